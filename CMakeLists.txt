@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(rowflow VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(fmt REQUIRED)
+find_library(GMSH_LIBRARY gmsh REQUIRED)
+find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
+find_package(GTest REQUIRED)
+
+enable_testing()
+
+# rowflow_add_test(NAME SOURCE [LABELS ...]): one line per test beside its code.
+function(rowflow_add_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE rowflow_solver GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${name})
+  if(ARGN)
+    set_tests_properties(${name} PROPERTIES LABELS "${ARGN}")
+  endif()
+endfunction()
+
+add_subdirectory(solver)
+add_subdirectory(app)
+add_subdirectory(tests)
+add_subdirectory(benchmarks)

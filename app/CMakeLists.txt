@@ -1,0 +1,3 @@
+# The rowflow executable: one binary, subcommands.
+add_executable(rowflow rowflow_main.cc simulate_command.cc)
+target_link_libraries(rowflow PRIVATE rowflow_solver CLI11::CLI11)

@@ -1,0 +1,78 @@
+#include "app/simulate_command.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "solver/io/atomic_file.h"
+#include "solver/io/config_reader.h"
+#include "solver/model/case_outputs.h"
+#include "solver/model/flow_run.h"
+
+namespace rowflow::app {
+
+int RunSimulate(const SimulateArgs& args) {
+  // 1. Validate everything before writing anything.
+  std::unique_ptr<FlowCase> fc;
+  std::string case_text;
+  try {
+    const CaseConfig config = ReadCaseConfig(args.case_path);
+    std::ifstream in(args.case_path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    case_text = ss.str();
+    fc = std::make_unique<FlowCase>(config);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rowflow simulate: {}\n", e.what());
+    fmt::print(stderr, "rowflow simulate: nothing was written\n");
+    return 2;
+  }
+  const CaseConfig& cfg = fc->config();
+  const Mesh& mesh = fc->mesh();
+  if (!args.quiet) {
+    fmt::print("rowflow simulate: case '{}' from {}\n", cfg.name, args.case_path);
+    fmt::print("  mesh: {} triangles, {} edges, mean edge {:.4g} m\n", mesh.num_cells(),
+               mesh.num_edges(), mesh.mean_edge_length_m());
+    fmt::print("  flow: depth {} m, {} layer(s), theta {}, dt {} s, end {} s, frame {}\n",
+               cfg.flow.depth_m, cfg.flow.num_layers, cfg.flow.theta, cfg.time.dt_s,
+               cfg.time.end_time_s, cfg.frame);
+    fmt::print("  hull: {}, contact solver {}, subgrid {}x{}\n",
+               cfg.hull.enabled ? cfg.hull.shape : "none", cfg.contact.type,
+               cfg.hull.subgrid_refinement, cfg.hull.subgrid_refinement);
+    fmt::print("  output: {}\n", args.out_dir);
+    std::fflush(stdout);
+  }
+
+  // 2. Run, with progress every 2 s of wall time.
+  const std::filesystem::path dir(args.out_dir);
+  CaseOutputWriter writer(*fc, dir);
+  io::WriteFileAtomically(dir / "case.toml", case_text);
+  double next_report_s = 2.0;
+  auto observer = [&](const StepRecord& r) {
+    writer.OnStep(r);
+    if (args.quiet) return;
+    if (r.wall_time_s >= next_report_s || r.step == r.num_steps) {
+      fmt::print("  step {:6d}/{}  t = {:8.3f} s  wall {:7.1f} s  constraint it {} (solves {})  "
+                 "max|eta| {:.4f} m\n",
+                 r.step, r.num_steps, r.time_s, r.wall_time_s, r.diagnostics->contact.iterations,
+                 r.diagnostics->contact.linear_solves, r.state->eta_m.cwiseAbs().maxCoeff());
+      std::fflush(stdout);
+      next_report_s = r.wall_time_s + 2.0;
+    }
+  };
+  FlowState final_state;
+  const FlowRunSummary summary = RunFlowCase(*fc, observer, &final_state);
+  writer.Finish(final_state, summary);
+  if (!args.quiet) {
+    fmt::print("{}\n", summary.BriefReport());
+    for (const auto& [k, v] : summary.outputs) fmt::print("  outputs.{} = {:.6g}\n", k, v);
+    fmt::print("wrote {}\n", (dir / "summary.json").string());
+  }
+  return summary.termination == FlowRunSummary::Termination::kCompleted ? 0 : 1;
+}
+
+}  // namespace rowflow::app

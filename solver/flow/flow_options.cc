@@ -1,0 +1,38 @@
+#include "solver/flow/flow_options.h"
+
+#include <fmt/format.h>
+
+namespace rowflow {
+
+namespace {
+bool InRange(const char* key, double v, double lo, double hi, std::string* error) {
+  if (v >= lo && v <= hi) return true;
+  *error = fmt::format("flow.{} = {} is out of range [{}, {}]", key, v, lo, hi);
+  return false;
+}
+}  // namespace
+
+bool FlowOptions::IsValid(std::string* error) const {
+  if (velocity_interpolation != "p2" && velocity_interpolation != "nodal_p1") {
+    *error = fmt::format("flow.velocity_interpolation = \"{}\" is not one of \"p2\", \"nodal_p1\"",
+                         velocity_interpolation);
+    return false;
+  }
+  return InRange("gravity_m_s2", gravity_m_s2, 0.1, 100.0, error) &&
+         InRange("density_kg_m3", density_kg_m3, 1.0, 1e5, error) &&
+         InRange("depth_m", depth_m, 1e-3, 1e4, error) &&
+         InRange("num_layers", num_layers, 1, 200, error) &&
+         InRange("theta", theta, 0.5, 1.0, error) &&
+         InRange("horizontal_viscosity_m2_s", horizontal_viscosity_m2_s, 0.0, 1e3, error) &&
+         InRange("vertical_viscosity_m2_s", vertical_viscosity_m2_s, 0.0, 1e3, error) &&
+         InRange("chezy_m05_s", chezy_m05_s, 0.0, 1e4, error) &&
+         (chezy_m05_s == 0.0 || InRange("chezy_m05_s", chezy_m05_s, 1.0, 1e4, error)) &&
+         InRange("backtrack_courant", backtrack_courant, 0.01, 10.0, error) &&
+         InRange("max_backtrack_substeps", max_backtrack_substeps, 1, 10000, error) &&
+         InRange("sponge_width_m", sponge_width_m, 0.0, 1e5, error) &&
+         InRange("sponge_rate_per_s", sponge_rate_per_s, 0.0, 1e3, error) &&
+         InRange("surface_iterations", surface_iterations, 1, 10, error) &&
+         InRange("min_depth_m", min_depth_m, 1e-9, 1.0, error);
+}
+
+}  // namespace rowflow

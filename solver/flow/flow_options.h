@@ -1,0 +1,53 @@
+// Options of the hydrostatic free-surface step (paper eqs. 9, 11-14, section
+// 2.4), with documented defaults, units and valid ranges.
+#pragma once
+
+#include <string>
+
+namespace rowflow {
+
+struct FlowOptions {
+  double gravity_m_s2 = 9.81;
+  // Water density: scales lambda (pressure over density) to pascals for hull
+  // loads; the flow equations are written per unit density.
+  double density_kg_m3 = 1000.0;
+  // Still-water depth h of the flat bottom (paper section 2), metres.
+  double depth_m = 3.0;
+  // Number of z-layers; 1 is the depth-averaged model. Layers are of equal
+  // thickness h / N below z = 0; the top layer reaches up to the surface.
+  int num_layers = 1;
+  // Implicitness of the surface gradient and divergence, in [0.5, 1]. 0.5 is
+  // second order and non-dissipative; larger values damp short waves.
+  double theta = 0.55;
+  // Kinematic eddy viscosities, m^2/s. Horizontal: explicit, stable for
+  // nu_h dt / dx^2 < 1/4. Vertical: implicit (only with num_layers > 1).
+  double horizontal_viscosity_m2_s = 0.0;
+  double vertical_viscosity_m2_s = 1e-4;
+  // Chezy coefficient C, m^0.5/s: nu du/dz = (g / C^2) |u| u at the bottom
+  // (section 2.4), semi-implicit. 0 disables bottom friction.
+  double chezy_m05_s = 0.0;
+  // Semi-Lagrangian back-tracking (eq. 7): Euler sub-steps are chosen so that
+  // each moves at most this fraction of the local edge length.
+  double backtrack_courant = 0.5;
+  // Velocity at the foot points: "p2" (exact at zero displacement) or
+  // "nodal_p1" (smoother, more damping); see flow/semi_lagrangian.h.
+  std::string velocity_interpolation = "nodal_p1";
+  int max_backtrack_substeps = 50;
+  // Absorbing layer along open boundaries: momentum relaxes toward the
+  // exterior state at rate sponge_rate_per_s * ((w - d) / w)^2 within
+  // distance w = sponge_width_m of an open boundary. 0 width disables it.
+  double sponge_width_m = 0.0;
+  double sponge_rate_per_s = 2.0;
+  // Passes of the elevation solve per step (see hydrostatic_step.h): 1
+  // takes the flux areas from eta^n (the paper's eta*); 2 recomputes them
+  // from the mean of eta^n and eta^{n+1}, which keeps the transport of eta by
+  // a strong mean flow accurate. Each pass costs one factorization.
+  int surface_iterations = 1;
+  // Water columns thinner than this are an error (the hull touching the
+  // bottom), metres.
+  double min_depth_m = 1e-3;
+
+  bool IsValid(std::string* error) const;
+};
+
+}  // namespace rowflow

@@ -1,0 +1,389 @@
+#include "solver/flow/hydrostatic_step.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace rowflow {
+
+namespace {
+
+// Solves the tridiagonal system (sub, diag, super) x = rhs in place
+// (Thomas algorithm; the matrices here are diagonally dominant).
+void SolveTridiagonal(int n, const double* sub, const double* diag, const double* sup,
+                      double* rhs, double* work) {
+  work[0] = sup[0] / diag[0];
+  rhs[0] /= diag[0];
+  for (int k = 1; k < n; ++k) {
+    const double m = diag[k] - sub[k] * work[k - 1];
+    work[k] = k + 1 < n ? sup[k] / m : 0.0;
+    rhs[k] = (rhs[k] - sub[k] * rhs[k - 1]) / m;
+  }
+  for (int k = n - 2; k >= 0; --k) rhs[k] -= work[k] * rhs[k + 1];
+}
+
+}  // namespace
+
+HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
+                                 const ContactSolverOptions& contact)
+    : mesh_(mesh),
+      options_(flow),
+      locator_(mesh),
+      reconstruction_(mesh),
+      semi_lagrangian_(mesh, locator_, reconstruction_, flow.backtrack_courant,
+                       flow.max_backtrack_substeps,
+                       flow.velocity_interpolation == "nodal_p1"
+                           ? SemiLagrangian::Interpolation::kNodalP1
+                           : SemiLagrangian::Interpolation::kP2),
+      wave_operator_(mesh),
+      contact_(ConstrainedElevationSolver::Create(contact, mesh)) {
+  std::string error;
+  if (!flow.IsValid(&error)) throw std::invalid_argument(error);
+  area_.resize(mesh.num_cells());
+  for (int i = 0; i < mesh.num_cells(); ++i) area_[i] = mesh.cell_area_m2(i);
+  const int nl = flow.num_layers;
+  layer_bottom_m_.resize(nl);
+  for (int k = 0; k < nl; ++k) layer_bottom_m_[k] = -flow.depth_m + k * flow.depth_m / nl;
+  // Sponge: distance of each edge midpoint to the nearest open boundary edge.
+  sponge_rate_per_s_.assign(mesh.num_edges(), 0.0);
+  if (flow.sponge_width_m > 0) {
+    std::vector<int> open;
+    for (int j = 0; j < mesh.num_edges(); ++j)
+      if (mesh.is_boundary_edge(j) && mesh.edge_boundary_kind(j) == BoundaryKind::kOpen)
+        open.push_back(j);
+    for (int j = 0; j < mesh.num_edges(); ++j) {
+      double d = std::numeric_limits<double>::infinity();
+      const Eigen::Vector2d& x = mesh.edge_midpoint(j);
+      for (int b : open) {
+        const Eigen::Vector2d p = mesh.node(mesh.edge_nodes(b)[0]);
+        const Eigen::Vector2d q = mesh.node(mesh.edge_nodes(b)[1]);
+        const double t = std::clamp((x - p).dot(q - p) / (q - p).squaredNorm(), 0.0, 1.0);
+        d = std::min(d, (x - (p + t * (q - p))).norm());
+      }
+      if (d < flow.sponge_width_m) {
+        const double s = (flow.sponge_width_m - d) / flow.sponge_width_m;
+        sponge_rate_per_s_[j] = flow.sponge_rate_per_s * s * s;
+      }
+    }
+  }
+  dz_.resize(nl, mesh.num_edges());
+  ainv_dz_.resize(nl, mesh.num_edges());
+  ainv_g_.resize(nl, mesh.num_edges());
+}
+
+void HydrostaticStep::LayerThickness(double eta_edge, double* dz) const {
+  const int nl = options_.num_layers;
+  for (int k = 0; k < nl; ++k) {
+    const double top = k + 1 < nl ? std::min(layer_bottom_m_[k + 1], eta_edge) : eta_edge;
+    dz[k] = std::max(0.0, top - layer_bottom_m_[k]);
+  }
+}
+
+HydrostaticStep::OpenRegime HydrostaticStep::OpenBoundaryRegime(
+    int j, const Eigen::Vector2d& u_ext) const {
+  if (mesh_.edge_boundary_kind(j) == BoundaryKind::kWall) return OpenRegime::kWall;
+  const double un = u_ext.dot(mesh_.edge_normal(j));
+  const double c = std::sqrt(options_.gravity_m_s2 * options_.depth_m);
+  if (un >= c) return OpenRegime::kSupercriticalOutflow;
+  return OpenRegime::kFlather;
+}
+
+double HydrostaticStep::BoundaryVelocity(int j, const Eigen::Vector2d& u_ext,
+                                         const Eigen::Vector2d& frame_accel, double dt,
+                                         double flather_term) const {
+  const Eigen::Vector2d& n = mesh_.edge_normal(j);
+  switch (OpenBoundaryRegime(j, u_ext)) {
+    case OpenRegime::kWall: return 0.0;
+    case OpenRegime::kFlather: return u_ext.dot(n) + flather_term;
+    case OpenRegime::kSupercriticalOutflow: {
+      // Depth-mean of the traced layer velocities, with the frame force.
+      double s = 0.0;
+      for (int k = 0; k < options_.num_layers; ++k) s += fu_(k, j);
+      return s / options_.num_layers - dt * frame_accel.dot(n);
+    }
+  }
+  return 0.0;
+}
+
+double HydrostaticStep::EdgeSurface(const Eigen::VectorXd& eta, int j) const {
+  const auto& c = mesh_.edge_cells(j);
+  return c[1] < 0 ? eta[c[0]] : 0.5 * (eta[c[0]] + eta[c[1]]);
+}
+
+FlowState HydrostaticStep::MakeRestState(double level_m, const HullSamples* hull,
+                                         const Eigen::Vector2d& frame_velocity) const {
+  FlowState s;
+  const int nc = mesh_.num_cells(), ne = mesh_.num_edges(), nl = options_.num_layers;
+  s.head_m = Eigen::VectorXd::Constant(nc, level_m);
+  ElevationProblem p;
+  p.area_m2 = &area_;
+  p.hull = hull;
+  p.gravity_m_s2 = options_.gravity_m_s2;
+  EtaLambdaFromHead(p, s.head_m, &s.eta_m, &s.lambda_m2_s2);
+  s.u_m_s = Eigen::MatrixXd::Zero(nl, ne);
+  std::vector<double> dz(nl);
+  for (int j = 0; j < ne; ++j) {
+    if (mesh_.is_boundary_edge(j) && mesh_.edge_boundary_kind(j) == BoundaryKind::kWall) continue;
+    LayerThickness(EdgeSurface(s.eta_m, j), dz.data());
+    const double un = -frame_velocity.dot(mesh_.edge_normal(j));
+    for (int k = 0; k < nl; ++k) s.u_m_s(k, j) = dz[k] > 0 ? un : 0.0;
+  }
+  s.w_m_s = Eigen::MatrixXd::Zero(nl, nc);
+  return s;
+}
+
+bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMotion& frame,
+                              FlowState* state, StepDiagnostics* diag) {
+  *diag = StepDiagnostics();
+  const FlowOptions& o = options_;
+  const int ne = mesh_.num_edges(), nc = mesh_.num_cells(), nl = o.num_layers;
+  const double g = o.gravity_m_s2, theta = o.theta;
+  const double c_flather = std::sqrt(g / o.depth_m);
+  const Eigen::Vector2d u_ext = -frame.velocity_new_m_s;  // undisturbed water, frame-relative
+  const Eigen::Vector2d frame_accel = (frame.velocity_new_m_s - frame.velocity_old_m_s) / dt;
+  const Eigen::MatrixXd& u = state->u_m_s;
+  const Eigen::VectorXd& head = state->head_m;
+
+  // 1. Semi-Lagrangian term u^n(X^n) . n (eq. 7) and cell vectors at t^n;
+  //    foot points outside omega see the exterior state at t^n.
+  std::vector<std::vector<Eigen::Vector2d>> cell_vectors;
+  semi_lagrangian_.Advect(u, -frame.velocity_old_m_s, dt, &fu_, &cell_vectors);
+
+  // 2. Explicit horizontal viscosity on the reconstructed cell vectors.
+  if (o.horizontal_viscosity_m2_s > 0) {
+    for (int k = 0; k < nl; ++k) {
+      std::vector<Eigen::Vector2d> lap(nc, Eigen::Vector2d::Zero());
+      for (int j = 0; j < ne; ++j) {
+        if (mesh_.is_boundary_edge(j)) continue;
+        const auto [l, r] = mesh_.edge_cells(j);
+        const Eigen::Vector2d f = mesh_.edge_length_m(j) / mesh_.edge_delta_m(j) *
+                                  (cell_vectors[k][r] - cell_vectors[k][l]);
+        lap[l] += f / area_[l];
+        lap[r] -= f / area_[r];
+      }
+      for (int j = 0; j < ne; ++j) {
+        if (mesh_.is_boundary_edge(j)) continue;
+        const auto [l, r] = mesh_.edge_cells(j);
+        fu_(k, j) += dt * o.horizontal_viscosity_m2_s * 0.5 *
+                     (lap[l] + lap[r]).dot(mesh_.edge_normal(j));
+      }
+    }
+  }
+
+  // 3-4 are repeated `surface_iterations` times: pass 0 takes the layer
+  // thicknesses (the flux areas) from eta^n, later passes from
+  // (eta^n + eta^{n+1}) / 2 of the previous pass. That makes the transport of
+  // eta by the mean flow centred in time (explicit in a single pass, which
+  // slows short waves in a strong stream such as the boat-fixed frame's).
+  Eigen::VectorXd head_new = head, eta_new = state->eta_m, lambda_new = state->lambda_m2_s2;
+  Eigen::VectorXd eta_depth = state->eta_m;
+  ContactStepSummary contact_total;
+  for (int pass = 0; pass < o.surface_iterations; ++pass) {
+  // 3. Per-edge vertical systems: dz, A^{-1} dZ, A^{-1} G; assemble T and b.
+  wave_operator_.SetZero();
+  ElevationProblem problem;
+  problem.wave_operator = &wave_operator_;
+  problem.area_m2 = &area_;
+  problem.hull = hull;
+  problem.gravity_m_s2 = g;
+  problem.rhs_m3 = area_.cwiseProduct(state->eta_m);
+  std::vector<double> sub(nl), dia(nl), sup(nl), rhs1(nl), rhs2(nl), work(nl);
+  const double chezy2 = o.chezy_m05_s * o.chezy_m05_s;
+  for (int j = 0; j < ne; ++j) {
+    double* dz = dz_.col(j).data();
+    LayerThickness(EdgeSurface(eta_depth, j), dz);
+    double depth = 0.0;
+    for (int k = 0; k < nl; ++k) depth += dz[k];
+    if (depth < o.min_depth_m) {
+      diag->message = fmt::format(
+          "water column at edge {} ({:.4g}, {:.4g}) m is {:.3g} m deep (min {} m): the hull "
+          "touches the bottom",
+          j, mesh_.edge_midpoint(j).x(), mesh_.edge_midpoint(j).y(), depth, o.min_depth_m);
+      return false;
+    }
+    const double len = mesh_.edge_length_m(j);
+    const int l = mesh_.edge_cells(j)[0];
+    const bool boundary = mesh_.is_boundary_edge(j);
+    double flux_old = 0.0;
+    for (int k = 0; k < nl; ++k) flux_old += dz[k] * u(k, j);
+    if (boundary) {
+      ainv_dz_.col(j).setZero();
+      ainv_g_.col(j).setZero();
+      switch (OpenBoundaryRegime(j, u_ext)) {
+        case OpenRegime::kWall:
+          break;
+        case OpenRegime::kFlather: {
+          // flux^{n+1} = L D (u_ext.n + c H_l^{n+1}), implicit in H.
+          const double un_ext = u_ext.dot(mesh_.edge_normal(j));
+          wave_operator_.AddDiagonal(l, theta * dt * len * depth * c_flather);
+          problem.rhs_m3[l] -=
+              theta * dt * len * depth * un_ext + (1 - theta) * dt * len * flux_old;
+          break;
+        }
+        case OpenRegime::kSupercriticalOutflow: {
+          // Both characteristics leave: the normal velocity is carried out
+          // from inside (eq. 7 at the boundary midpoint); explicit flux.
+          const double un = BoundaryVelocity(j, u_ext, frame_accel, dt, 0.0);
+          double flux_new = 0.0;
+          for (int k = 0; k < nl; ++k) flux_new += dz[k] * un;
+          problem.rhs_m3[l] -= dt * len * (theta * flux_new + (1 - theta) * flux_old);
+          break;
+        }
+      }
+      continue;
+    }
+    const int r = mesh_.edge_cells(j)[1];
+    const Eigen::Vector2d& n = mesh_.edge_normal(j);
+    const double delta = mesh_.edge_delta_m(j);
+    const double sponge = sponge_rate_per_s_[j];
+    // Chezy friction coefficient on the bottom layer, velocity relative to
+    // the bottom (frame velocity added back), m/s.
+    double gamma = 0.0;
+    if (chezy2 > 0) {
+      const Eigen::Vector2d ub =
+          0.5 * (cell_vectors[0][l] + cell_vectors[0][r]) + frame.velocity_old_m_s;
+      gamma = g * ub.norm() / chezy2;
+    }
+    const double grad_old = g * (1 - theta) * dt / delta * (head[r] - head[l]);
+    const double un_ext = u_ext.dot(n);
+    const double accel_n = frame_accel.dot(n);
+    int top = -1;
+    for (int k = 0; k < nl; ++k) {
+      sub[k] = sup[k] = 0.0;
+      if (dz[k] > 0) top = k;
+    }
+    for (int k = 0; k < nl; ++k) {
+      if (dz[k] <= 0) {
+        dia[k] = 1.0;  // dry layer under the hull: u = 0
+        rhs1[k] = rhs2[k] = 0.0;
+        continue;
+      }
+      dia[k] = dz[k] * (1.0 + dt * sponge);
+      rhs1[k] = dz[k];
+      rhs2[k] = dz[k] * (fu_(k, j) - dt * accel_n + dt * sponge * un_ext) - grad_old * dz[k];
+    }
+    // Bottom friction acts on the velocity relative to the bottom,
+    // u' + V = u' - u_ext (layer 0 is always wet).
+    dia[0] += dt * gamma;
+    rhs2[0] += dt * gamma * un_ext;
+    if (o.vertical_viscosity_m2_s > 0) {
+      for (int k = 0; k < top; ++k) {
+        const double c = dt * o.vertical_viscosity_m2_s / (0.5 * (dz[k] + dz[k + 1]));
+        dia[k] += c;
+        dia[k + 1] += c;
+        sup[k] = -c;
+        sub[k + 1] = -c;
+      }
+    }
+    SolveTridiagonal(nl, sub.data(), dia.data(), sup.data(), rhs1.data(), work.data());
+    SolveTridiagonal(nl, sub.data(), dia.data(), sup.data(), rhs2.data(), work.data());
+    double q = 0.0, r_flux = 0.0;
+    for (int k = 0; k < nl; ++k) {
+      ainv_dz_(k, j) = rhs1[k];
+      ainv_g_(k, j) = rhs2[k];
+      q += dz[k] * rhs1[k];
+      r_flux += dz[k] * rhs2[k];
+    }
+    wave_operator_.AddEdgeCoupling(j, g * theta * theta * dt * dt * len / delta * q);
+    const double flux = dt * len * (theta * r_flux + (1 - theta) * flux_old);
+    problem.rhs_m3[l] -= flux;
+    problem.rhs_m3[r] += flux;
+  }
+
+  // 4. Constrained elevation solve (eqs. 12 and 14).
+  if (!contact_->Solve(problem, &head_new, &eta_new, &lambda_new, &diag->contact)) {
+    diag->message = "constraint solver: " + diag->contact.message;
+    return false;
+  }
+  contact_total.iterations += diag->contact.iterations;
+  contact_total.linear_solves += diag->contact.linear_solves;
+  contact_total.inner_iterations += diag->contact.inner_iterations;
+  contact_total.factorizations += diag->contact.factorizations;
+  eta_depth = 0.5 * (state->eta_m + eta_new);
+  }
+  contact_total.converged = true;
+  contact_total.residual_m3 = diag->contact.residual_m3;
+  diag->contact = contact_total;
+
+  // 5. Back-substitution for U^{n+1}; outflow through open boundaries.
+  Eigen::MatrixXd u_new(nl, ne);
+  double outflow = 0.0, max_courant = 0.0;
+  for (int j = 0; j < ne; ++j) {
+    const int l = mesh_.edge_cells(j)[0];
+    const double len = mesh_.edge_length_m(j);
+    if (mesh_.is_boundary_edge(j)) {
+      if (OpenBoundaryRegime(j, u_ext) == OpenRegime::kWall) {
+        u_new.col(j).setZero();
+        continue;
+      }
+      const double un = BoundaryVelocity(j, u_ext, frame_accel, dt, c_flather * head_new[l]);
+      double flux_new = 0.0, flux_old = 0.0;
+      for (int k = 0; k < nl; ++k) {
+        u_new(k, j) = dz_(k, j) > 0 ? un : 0.0;
+        flux_new += dz_(k, j) * u_new(k, j);
+        flux_old += dz_(k, j) * u(k, j);
+      }
+      outflow += dt * len * (theta * flux_new + (1 - theta) * flux_old);
+      continue;
+    }
+    const int r = mesh_.edge_cells(j)[1];
+    const double grad = g * theta * dt / mesh_.edge_delta_m(j) * (head_new[r] - head_new[l]);
+    for (int k = 0; k < nl; ++k) {
+      u_new(k, j) = ainv_g_(k, j) - grad * ainv_dz_(k, j);
+      max_courant = std::max(max_courant, std::abs(u_new(k, j)) * dt / mesh_.edge_delta_m(j));
+    }
+  }
+
+  // 6. Vertical velocity from continuity, bottom (w = 0) up.
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(nl, nc);
+  for (int i = 0; i < nc; ++i) {
+    double below = 0.0;
+    for (int k = 0; k < nl; ++k) {
+      double div = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        const int j = mesh_.cell_edge(i, a);
+        div += mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j) * dz_(k, j) *
+               (theta * u_new(k, j) + (1 - theta) * u(k, j));
+      }
+      below -= div / area_[i];
+      w(k, i) = below;
+    }
+  }
+
+  state->u_m_s = std::move(u_new);
+  state->w_m_s = std::move(w);
+  state->head_m = std::move(head_new);
+  state->eta_m = std::move(eta_new);
+  state->lambda_m2_s2 = std::move(lambda_new);
+  state->time_s += dt;
+  diag->boundary_outflow_m3 = outflow;
+  diag->max_courant = max_courant;
+  return true;
+}
+
+std::vector<Eigen::Vector2d> HydrostaticStep::DepthAveragedVelocity(const FlowState& s) const {
+  const int nl = options_.num_layers;
+  std::vector<Eigen::Vector2d> out(mesh_.num_cells(), Eigen::Vector2d::Zero());
+  Eigen::VectorXd flux(mesh_.num_edges());
+  std::vector<double> dz(nl);
+  for (int j = 0; j < mesh_.num_edges(); ++j) {
+    LayerThickness(EdgeSurface(s.eta_m, j), dz.data());
+    double q = 0.0, d = 0.0;
+    for (int k = 0; k < nl; ++k) {
+      q += dz[k] * s.u_m_s(k, j);
+      d += dz[k];
+    }
+    flux[j] = d > 0 ? q / d : 0.0;
+  }
+  reconstruction_.CellVectors(flux, &out);
+  return out;
+}
+
+double HydrostaticStep::WaterVolume_m3(const FlowState& s) const {
+  return area_.dot((s.eta_m.array() + options_.depth_m).matrix());
+}
+
+}  // namespace rowflow

@@ -1,0 +1,112 @@
+// One time step of the hydrostatic free-surface model with the hull
+// constraint (paper eq. 9 with q = 0, eqs. 11-14, section 2.4), in the
+// semi-implicit z-layer form of Casulli & Walters (2000) on the
+// orthogonal dual of the triangulation:
+//
+//  per edge j, layers k:  A_j U_j^{n+1} = G_j - g theta dt / delta_j
+//                                         (H_r - H_l)^{n+1} dZ_j
+//  per cell i:            W_i(H^{n+1}) = A_i eta_i^n - dt sum_j s_ij L_j
+//                                        dZ_j . (theta U^{n+1} + (1-theta) U^n)_j
+//
+// A_j: tridiagonal (layer thickness, implicit vertical viscosity, Chezy
+// friction in the bottom layer, sponge); G_j: semi-Lagrangian term (eq. 7),
+// explicit horizontal viscosity, frame inertial force and the explicit part
+// of the surface gradient. Eliminating U gives the constrained elevation
+// problem solved by ConstrainedElevationSolver. Open boundaries take the
+// Flather condition u_n - u_ext.n = sqrt(g / h) (H - eta_ext), implicit in H;
+// walls have u_n = 0.
+//
+// Ownership: holds mesh-dependent precomputation, work arrays and the
+// factorization; the caller owns the FlowState and the hull samples.
+//
+// Open boundaries follow the exterior flow's normal Froude number
+// (characteristic speeds u_ext.n +- c, c = sqrt(g h), outward normal):
+//   u_ext.n < c      Flather, implicit. Exact for one incoming
+//                    characteristic; at supercritical inflow (both incoming)
+//                    it still holds the undisturbed state, since nothing
+//                    from inside reaches an upstream boundary;
+//   u_ext.n >= c     supercritical outflow: nothing imposed, u_n carried out
+//                    by the semi-Lagrangian step (both outgoing).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "solver/contact/constrained_elevation_solver.h"
+#include "solver/flow/flow_options.h"
+#include "solver/flow/flow_state.h"
+#include "solver/flow/semi_lagrangian.h"
+#include "solver/flow/velocity_reconstruction.h"
+#include "solver/mesh/point_locator.h"
+
+namespace rowflow {
+
+// Motion of the computational frame (paper section 4.4): axes fixed,
+// translating horizontally with velocity V(t) relative to the still water and
+// the bottom. Zero in the inertial frame.
+struct FrameMotion {
+  Eigen::Vector2d velocity_old_m_s = Eigen::Vector2d::Zero();  // V(t^n)
+  Eigen::Vector2d velocity_new_m_s = Eigen::Vector2d::Zero();  // V(t^{n+1})
+};
+
+struct StepDiagnostics {
+  ContactStepSummary contact;
+  // Volume that left omega through open boundaries during the step, m^3.
+  double boundary_outflow_m3 = 0.0;
+  // Largest |u| dt / dx over edges and layers.
+  double max_courant = 0.0;
+  std::string message;  // why Advance failed
+};
+
+class HydrostaticStep {
+ public:
+  HydrostaticStep(const Mesh& mesh, const FlowOptions& flow, const ContactSolverOptions& contact);
+
+  // Still water at level `level_m` under the hull samples (may be null), with
+  // the frame moving at frame_velocity (water at rest in the earth frame).
+  FlowState MakeRestState(double level_m, const HullSamples* hull,
+                          const Eigen::Vector2d& frame_velocity_m_s) const;
+
+  // Advances `state` from t^n to t^n + dt with the hull at t^{n+1}. Returns
+  // false (state unchanged) when the constraint solve fails or a water
+  // column empties; the reason is in diagnostics->message.
+  bool Advance(double dt_s, const HullSamples* hull_new, const FrameMotion& frame,
+               FlowState* state, StepDiagnostics* diagnostics);
+
+  const Mesh& mesh() const { return mesh_; }
+  const FlowOptions& options() const { return options_; }
+  const Eigen::VectorXd& cell_area_m2() const { return area_; }
+  const PointLocator& locator() const { return locator_; }
+  const VelocityReconstruction& reconstruction() const { return reconstruction_; }
+  // Depth-averaged velocity vector per cell (frame-relative), m/s.
+  std::vector<Eigen::Vector2d> DepthAveragedVelocity(const FlowState& state) const;
+  // Total water volume in omega, m^3: sum_i A_i (h + eta_i).
+  double WaterVolume_m3(const FlowState& state) const;
+
+ private:
+  // Layer thicknesses of edge j for surface level eta_e (metres), into dz.
+  void LayerThickness(double eta_edge_m, double* dz) const;
+  double EdgeSurface(const Eigen::VectorXd& eta, int j) const;
+  enum class OpenRegime { kWall, kFlather, kSupercriticalOutflow };
+  OpenRegime OpenBoundaryRegime(int j, const Eigen::Vector2d& u_ext) const;
+  // Normal velocity at boundary edge j at t^{n+1}; flather_term is
+  // c H_l^{n+1} (used by the Flather regime only).
+  double BoundaryVelocity(int j, const Eigen::Vector2d& u_ext, const Eigen::Vector2d& frame_accel,
+                          double dt, double flather_term) const;
+
+  const Mesh& mesh_;
+  FlowOptions options_;
+  PointLocator locator_;
+  VelocityReconstruction reconstruction_;
+  SemiLagrangian semi_lagrangian_;
+  Eigen::VectorXd area_;
+  std::vector<double> layer_bottom_m_;   // z of the bottom of each layer
+  std::vector<double> sponge_rate_per_s_;// per edge
+  DualGraphMatrix wave_operator_;        // T, rebuilt every step
+  std::unique_ptr<ConstrainedElevationSolver> contact_;
+  // Work arrays, num_layers x num_edges.
+  Eigen::MatrixXd dz_, ainv_dz_, ainv_g_, fu_;
+};
+
+}  // namespace rowflow

@@ -1,0 +1,85 @@
+#include "solver/flow/semi_lagrangian.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rowflow {
+
+SemiLagrangian::SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
+                               const VelocityReconstruction& reconstruction, double courant,
+                               int max_substeps, Interpolation interpolation)
+    : mesh_(mesh),
+      locator_(locator),
+      reconstruction_(reconstruction),
+      courant_(courant),
+      max_substeps_(max_substeps),
+      interpolation_(interpolation) {
+  edge_scale_m_.resize(mesh.num_edges());
+  for (int j = 0; j < mesh.num_edges(); ++j) {
+    double s = mesh.edge_length_m(j);
+    for (int c : mesh.edge_cells(j)) {
+      if (c < 0) continue;
+      for (int a = 0; a < 3; ++a) s = std::min(s, mesh.edge_length_m(mesh.cell_edge(c, a)));
+    }
+    edge_scale_m_[j] = s;
+  }
+}
+
+void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_ext, double dt,
+                            Eigen::MatrixXd* fu,
+                            std::vector<std::vector<Eigen::Vector2d>>* cell_vectors) const {
+  const int nl = static_cast<int>(u.rows());
+  fu->resize(u.rows(), u.cols());
+  cell_vectors->resize(nl);
+  std::vector<Eigen::Vector2d> nodal, midpoint;
+  for (int k = 0; k < nl; ++k) {
+    const Eigen::VectorXd uk = u.row(k).transpose();
+    reconstruction_.CellVectors(uk, &(*cell_vectors)[k]);
+    if (interpolation_ != Interpolation::kRt0)
+      reconstruction_.NodalVectors((*cell_vectors)[k], &nodal);
+    if (interpolation_ == Interpolation::kP2)
+      reconstruction_.MidpointVectors(uk, (*cell_vectors)[k], &midpoint);
+    auto velocity = [&](int cell, const Eigen::Vector2d& x) -> Eigen::Vector2d {
+      switch (interpolation_) {
+        case Interpolation::kP2:
+          return reconstruction_.InterpolateP2(nodal, midpoint, cell, locator_.Barycentric(cell, x));
+        case Interpolation::kNodalP1:
+          return reconstruction_.Interpolate(nodal, cell, locator_.Barycentric(cell, x));
+        case Interpolation::kRt0:
+          break;
+      }
+      return reconstruction_.EvaluateRt0(uk, cell, x);
+    };
+    for (int j = 0; j < mesh_.num_edges(); ++j) {
+      if (mesh_.is_boundary_edge(j) &&
+          mesh_.edge_boundary_kind(j) == BoundaryKind::kWall) {
+        (*fu)(k, j) = 0.0;
+        continue;
+      }
+      Eigen::Vector2d x = mesh_.edge_midpoint(j);
+      int cell = mesh_.edge_cells(j)[0];
+      Eigen::Vector2d v = velocity(cell, x);
+      const int m = std::clamp(
+          static_cast<int>(std::ceil(v.norm() * dt / (courant_ * edge_scale_m_[j]))), 1,
+          max_substeps_);
+      const double h = dt / m;
+      for (int s = 0; s < m; ++s) {
+        const Eigen::Vector2d target = x - h * v;
+        const PointLocator::Walk w = locator_.Locate(cell, target);
+        if (!w.inside) {
+          if (w.exit_edge >= 0 && mesh_.edge_boundary_kind(w.exit_edge) == BoundaryKind::kOpen) {
+            v = u_ext;
+          }
+          // Through a wall: stay at the last point inside.
+          break;
+        }
+        cell = w.cell;
+        x = target;
+        v = velocity(cell, x);
+      }
+      (*fu)(k, j) = v.dot(mesh_.edge_normal(j));
+    }
+  }
+}
+
+}  // namespace rowflow

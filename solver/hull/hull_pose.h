@@ -1,0 +1,30 @@
+// Pose of the hull in the vertical symmetry plane (paper section 2.3:
+// S_x, S_z, phi) and the map from pose and shape to the constraint surface
+// Psi(x, y) of section 3.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "solver/hull/hull_shape.h"
+
+namespace rowflow {
+
+// World axes: x along the course (the boat moves toward +x), y to port, z up.
+// Pitch is positive bow-up. (The paper's body x_b points from bow to stern;
+// we point it to the bow so that surge speed is positive.)
+struct HullPose {
+  double x_m = 0.0;       // S_x: world x of the hull reference point
+  double y_m = 0.0;       // lateral position (fixed; motion is planar)
+  double z_m = 0.0;       // S_z: height of the deck plane at the reference point
+  double pitch_rad = 0.0; // phi
+};
+
+// Psi(x, y) = world height of the hull skin above (x, y), with its gradient
+// (dPsi/dx, dPsi/dy). Solves x - S_x = x_b cos(phi) - r_hat(x_b) sin(phi) for
+// x_b by fixed-point iteration (contraction factor |dr/dx_b tan(phi)|; six
+// iterations reach round-off for |phi| < 5 deg away from the deck edge), then
+// Psi = S_z + x_b sin(phi) + r_hat cos(phi).
+double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, double y_m,
+                   Eigen::Vector2d* gradient);
+
+}  // namespace rowflow

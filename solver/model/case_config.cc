@@ -1,0 +1,190 @@
+#include "solver/model/case_config.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "solver/hull/offset_table_hull.h"
+#include "solver/hull/semi_ellipsoid_hull.h"
+#include "solver/io/config_reader.h"
+
+namespace rowflow {
+
+namespace {
+
+BoundaryKind ReadKind(io::ConfigTable& t, const std::string& key, BoundaryKind fallback) {
+  const std::string v = t.GetString(key, BoundaryKindName(fallback), {"wall", "open"});
+  return v == "open" ? BoundaryKind::kOpen : BoundaryKind::kWall;
+}
+
+template <typename Options>
+void Check(const Options& o, const std::string& source) {
+  std::string error;
+  if (!o.IsValid(&error)) throw io::ConfigError(source + ": " + error);
+}
+
+CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
+  CaseConfig c;
+  c.source_path = source_path;
+  const std::string& src = root.source();
+  c.name = root.GetString("name", "case");
+  c.frame = root.GetString("frame", "inertial", {"inertial", "boat_fixed"});
+
+  {
+    io::ConfigTable m = root.Table("mesh");
+    c.mesh.source = m.GetString("source", "rectangle", {"rectangle", "gmsh"});
+    RectangleMeshOptions& r = c.mesh.rectangle;
+    r.x_min_m = m.GetDouble("x_min_m", r.x_min_m, -1e5, 1e5);
+    r.x_max_m = m.GetDouble("x_max_m", r.x_max_m, -1e5, 1e5);
+    r.y_min_m = m.GetDouble("y_min_m", r.y_min_m, -1e5, 1e5);
+    r.y_max_m = m.GetDouble("y_max_m", r.y_max_m, -1e5, 1e5);
+    r.spacing_m = m.GetDouble("spacing_m", r.spacing_m, 1e-4, 1e4);
+    r.refine_spacing_m = m.GetDouble("refine_spacing_m", 0.0, 0.0, 1e4);
+    r.refine_x_min_m = m.GetDouble("refine_x_min_m", r.refine_x_min_m, -1e5, 1e5);
+    r.refine_x_max_m = m.GetDouble("refine_x_max_m", r.refine_x_max_m, -1e5, 1e5);
+    r.refine_y_min_m = m.GetDouble("refine_y_min_m", r.refine_y_min_m, -1e5, 1e5);
+    r.refine_y_max_m = m.GetDouble("refine_y_max_m", r.refine_y_max_m, -1e5, 1e5);
+    r.grading_length_m = m.GetDouble("grading_length_m", r.grading_length_m, 1e-4, 1e5);
+    r.west = ReadKind(m, "west", r.west);
+    r.east = ReadKind(m, "east", r.east);
+    r.south = ReadKind(m, "south", r.south);
+    r.north = ReadKind(m, "north", r.north);
+    if (c.mesh.source == "gmsh") {
+      c.mesh.gmsh.path = m.RequireString("file");
+      const std::filesystem::path p(c.mesh.gmsh.path);
+      if (p.is_relative())
+        c.mesh.gmsh.path = (std::filesystem::path(source_path).parent_path() / p).string();
+      c.mesh.gmsh.scale_to_m = m.GetDouble("scale_to_m", 1.0, 1e-9, 1e9);
+      c.mesh.gmsh.default_kind = ReadKind(m, "default_boundary", BoundaryKind::kWall);
+      Check(c.mesh.gmsh, src);
+    } else {
+      Check(r, src);
+    }
+  }
+  {
+    io::ConfigTable f = root.Table("flow");
+    FlowOptions& o = c.flow;
+    o.gravity_m_s2 = f.GetDouble("gravity_m_s2", o.gravity_m_s2, 0.1, 100);
+    o.depth_m = f.GetDouble("depth_m", o.depth_m, 1e-3, 1e4);
+    o.density_kg_m3 = f.GetDouble("density_kg_m3", o.density_kg_m3, 1.0, 1e5);
+    o.num_layers = f.GetInt("num_layers", o.num_layers, 1, 200);
+    o.theta = f.GetDouble("theta", o.theta, 0.5, 1.0);
+    o.horizontal_viscosity_m2_s =
+        f.GetDouble("horizontal_viscosity_m2_s", o.horizontal_viscosity_m2_s, 0, 1e3);
+    o.vertical_viscosity_m2_s =
+        f.GetDouble("vertical_viscosity_m2_s", o.vertical_viscosity_m2_s, 0, 1e3);
+    o.chezy_m05_s = f.GetDouble("chezy_m05_s", o.chezy_m05_s, 0, 1e4);
+    o.backtrack_courant = f.GetDouble("backtrack_courant", o.backtrack_courant, 0.01, 10);
+    o.velocity_interpolation =
+        f.GetString("velocity_interpolation", o.velocity_interpolation, {"p2", "nodal_p1"});
+    o.surface_iterations = f.GetInt("surface_iterations", o.surface_iterations, 1, 10);
+    o.sponge_width_m = f.GetDouble("sponge_width_m", o.sponge_width_m, 0, 1e5);
+    o.sponge_rate_per_s = f.GetDouble("sponge_rate_per_s", o.sponge_rate_per_s, 0, 1e3);
+    Check(o, src);
+  }
+  {
+    io::ConfigTable k = root.Table("contact");
+    ContactSolverOptions& o = c.contact;
+    o.type = k.GetString("solver", o.type, {"active_set", "uzawa"});
+    o.max_newton_iterations = k.GetInt("max_newton_iterations", o.max_newton_iterations, 1, 1000);
+    o.uzawa_rho_m_s2 = k.GetDouble("uzawa_rho_m_s2", o.uzawa_rho_m_s2, 1e-6, 19.62);
+    o.uzawa_epsilon = k.GetDouble("uzawa_epsilon", o.uzawa_epsilon, 1e-16, 1e3);
+    o.max_uzawa_iterations = k.GetInt("max_uzawa_iterations", o.max_uzawa_iterations, 1, 1000000);
+    Check(o, src);
+  }
+  {
+    io::ConfigTable h = root.Table("hull");
+    HullConfig& o = c.hull;
+    o.enabled = h.GetBool("enabled", o.enabled);
+    o.shape = h.GetString("shape", o.shape, {"semi_ellipsoid", "offset_table"});
+    o.length_m = h.GetDouble("length_m", o.length_m, 0.01, 100);
+    o.breadth_m = h.GetDouble("breadth_m", o.breadth_m, 0.01, 100);
+    o.height_m = h.GetDouble("height_m", o.height_m, 0.001, 100);
+    o.subgrid_refinement = h.GetInt("subgrid_refinement", o.subgrid_refinement, 1, 16);
+    if (o.shape == "offset_table") {
+      o.offsets_csv = h.RequireString("offsets_csv");
+      const std::filesystem::path p(o.offsets_csv);
+      if (p.is_relative())
+        o.offsets_csv = (std::filesystem::path(source_path).parent_path() / p).string();
+    }
+    if (o.enabled && c.contact.type == "uzawa" && o.subgrid_refinement != 1)
+      throw io::ConfigError(fmt::format(
+          "{}: hull.subgrid_refinement = {} must be 1 with contact.solver = \"uzawa\" (Uzawa "
+          "enforces one Psi sample per cell)",
+          src, o.subgrid_refinement));
+  }
+  {
+    io::ConfigTable m = root.Table("motion");
+    PrescribedMotionOptions& o = c.motion;
+    o.x0_m = m.GetDouble("x0_m", o.x0_m, -1e5, 1e5);
+    o.y_m = m.GetDouble("y_m", o.y_m, -1e5, 1e5);
+    o.z_m = m.GetDouble("z_m", o.z_m, -100, 100);
+    o.speed_m_s = m.GetDouble("speed_m_s", o.speed_m_s, 0, 30);
+    o.ramp_time_s = m.GetDouble("ramp_time_s", o.ramp_time_s, 0, 1e4);
+    o.heave_amplitude_m = m.GetDouble("heave_amplitude_m", o.heave_amplitude_m, 0, 10);
+    o.heave_period_s = m.GetDouble("heave_period_s", o.heave_period_s, 1e-3, 1e4);
+    o.pitch_deg = m.GetDouble("pitch_deg", o.pitch_deg, -10, 10);
+    o.pitch_amplitude_deg = m.GetDouble("pitch_amplitude_deg", o.pitch_amplitude_deg, 0, 10);
+    o.pitch_period_s = m.GetDouble("pitch_period_s", o.pitch_period_s, 1e-3, 1e4);
+    Check(o, src);
+  }
+  {
+    io::ConfigTable t = root.Table("time");
+    c.time.dt_s = t.RequireDouble("dt_s", 1e-6, 100);
+    c.time.end_time_s = t.RequireDouble("end_time_s", 0, 1e7);
+    if (c.time.end_time_s / c.time.dt_s > 1e8)
+      throw io::ConfigError(fmt::format("{}: time.end_time_s / time.dt_s = {:.3g} steps exceeds 1e8",
+                                        src, c.time.end_time_s / c.time.dt_s));
+  }
+  {
+    io::ConfigTable i = root.Table("initial");
+    c.initial_level_m = i.GetDouble("level_m", 0.0, -100, 100);
+  }
+  {
+    io::ConfigTable o = root.Table("output");
+    OutputConfig& out = c.output;
+    out.fields_interval_s = o.GetDouble("fields_interval_s", 0.0, 0.0, 1e7);
+    out.probes_interval_s = o.GetDouble("probes_interval_s", 0.0, 0.0, 1e7);
+    out.probes_m = o.GetPoints("probes_m");
+    io::ConfigTable w = o.Table("wake_angle");
+    out.wake_angle = w.GetBool("enabled", false);
+    out.wake_y_min_m = w.GetDouble("y_min_m", out.wake_y_min_m, 0.0, 1e5);
+    out.wake_y_max_m = w.GetDouble("y_max_m", out.wake_y_max_m, 0.0, 1e5);
+    out.wake_lines = w.GetInt("lines", out.wake_lines, 2, 1000);
+    out.wake_threshold = w.GetDouble("threshold", out.wake_threshold, 0.01, 0.99);
+    if (!(out.wake_y_max_m > out.wake_y_min_m))
+      throw io::ConfigError(fmt::format(
+          "{}: output.wake_angle.y_max_m = {} must exceed output.wake_angle.y_min_m = {}", src,
+          out.wake_y_max_m, out.wake_y_min_m));
+  }
+  root.CheckNoUnknownKeys();
+  // Hull files are read now so that a bad offset table stops before any run.
+  if (c.hull.enabled) {
+    try {
+      MakeHullShape(c.hull);
+    } catch (const std::invalid_argument& e) {
+      throw io::ConfigError(fmt::format("{}: hull: {}", src, e.what()));
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
+CaseConfig ParseCaseConfig(const std::string& text, const std::string& source_name) {
+  return Parse(io::ConfigTable::FromString(text, source_name), source_name);
+}
+
+CaseConfig ReadCaseConfig(const std::string& path) {
+  return Parse(io::ConfigTable::FromFile(path), path);
+}
+
+std::unique_ptr<HullShape> MakeHullShape(const HullConfig& c) {
+  if (c.shape == "offset_table")
+    return std::make_unique<OffsetTableHull>(OffsetTableHull::FromCsv(c.offsets_csv));
+  return std::make_unique<SemiEllipsoidHull>(c.length_m, c.breadth_m, c.height_m);
+}
+
+}  // namespace rowflow

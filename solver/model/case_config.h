@@ -1,0 +1,71 @@
+// A rowflow case: everything `rowflow simulate` needs, read from TOML and
+// validated as a whole before anything runs or is written.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solver/contact/constrained_elevation_solver.h"
+#include "solver/flow/flow_options.h"
+#include "solver/hull/hull_shape.h"
+#include "solver/mesh/gmsh_reader.h"
+#include "solver/mesh/rectangle_mesh.h"
+#include "solver/model/prescribed_motion.h"
+
+namespace rowflow {
+
+struct MeshConfig {
+  std::string source = "rectangle";  // "rectangle" (built-in) or "gmsh"
+  RectangleMeshOptions rectangle;
+  GmshImportOptions gmsh;
+};
+
+struct HullConfig {
+  bool enabled = true;
+  std::string shape = "semi_ellipsoid";  // or "offset_table"
+  // Semi-ellipsoid dimensions (paper section 4.1 defaults), metres.
+  double length_m = 6.0, breadth_m = 0.8, height_m = 0.6;
+  std::string offsets_csv;  // offset_table: path (relative to the case file)
+  // Psi samples per cell = r^2 (see contact/hull_samples.h); 1 for uzawa.
+  int subgrid_refinement = 4;
+};
+
+struct TimeConfig {
+  double dt_s = 0.02;
+  double end_time_s = 10.0;
+};
+
+struct OutputConfig {
+  double fields_interval_s = 0.0;     // VTK frames every ...; 0: final state only
+  double probes_interval_s = 0.0;     // 0: every step
+  std::vector<std::array<double, 2>> probes_m;
+  // Wake half-angle measurement at the end of the run (model/wake_angle.h).
+  bool wake_angle = false;
+  double wake_y_min_m = 2.0, wake_y_max_m = 6.0;
+  int wake_lines = 9;
+  double wake_threshold = 0.3;
+};
+
+struct CaseConfig {
+  std::string name = "case";
+  std::string source_path;  // the TOML file it was read from
+  MeshConfig mesh;
+  FlowOptions flow;
+  ContactSolverOptions contact;
+  HullConfig hull;
+  PrescribedMotionOptions motion;
+  std::string frame = "inertial";  // or "boat_fixed" (paper section 4.4)
+  TimeConfig time;
+  double initial_level_m = 0.0;    // still-water level at t = 0
+  OutputConfig output;
+};
+
+// Reads and validates; throws io::ConfigError naming key, value and range.
+CaseConfig ReadCaseConfig(const std::string& path);
+CaseConfig ParseCaseConfig(const std::string& toml_text, const std::string& source_name);
+
+std::unique_ptr<HullShape> MakeHullShape(const HullConfig& config);
+
+}  // namespace rowflow

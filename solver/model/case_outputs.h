@@ -1,0 +1,42 @@
+// Files written by `rowflow simulate` into its output directory, all
+// atomically (temporary file, then rename):
+//   summary.json         case, options echoed, mesh, steps, timings,
+//                        constraint statistics, volume bookkeeping, outputs
+//   case.toml            the case file as run (re-run with it)
+//   fields.pvd, fields/frame_NNNNN.vtu   eta, lambda, head, Psi, velocity
+//   probes.csv           eta at the probe points, one row per sample time
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "solver/io/csv_writer.h"
+#include "solver/io/vtk_writer.h"
+#include "solver/model/flow_run.h"
+
+namespace rowflow {
+
+nlohmann::json CaseConfigToJson(const CaseConfig& config);
+nlohmann::json FlowRunSummaryToJson(const FlowRunSummary& summary);
+
+class CaseOutputWriter {
+ public:
+  CaseOutputWriter(const FlowCase& flow_case, std::filesystem::path dir);
+  // Records probes and writes field frames when their intervals are due.
+  void OnStep(const StepRecord& record);
+  void WriteFrame(const FlowState& state, double time_s);
+  // Final frame, probes.csv, fields.pvd and summary.json.
+  void Finish(const FlowState& final_state, const FlowRunSummary& summary);
+
+ private:
+  const FlowCase& case_;
+  std::filesystem::path dir_;
+  io::PvdCollection pvd_;
+  io::CsvTimeSeries probes_;
+  CellFieldSampler sampler_;
+  double next_frame_s_ = 0.0, next_probe_s_ = 0.0;
+  double last_frame_time_s_ = -1.0;
+  int frames_ = 0;
+};
+
+}  // namespace rowflow

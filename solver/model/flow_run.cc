@@ -1,0 +1,116 @@
+#include "solver/model/flow_run.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace rowflow {
+
+std::string FlowRunSummary::BriefReport() const {
+  const char* t = termination == Termination::kCompleted ? "completed"
+                  : termination == Termination::kFailed  ? "FAILED"
+                                                         : "not run";
+  return fmt::format(
+      "{}: {} steps to t = {:.4g} s in {:.3g} s wall; constraint iterations mean {:.2f} max {}, "
+      "linear solves mean {:.2f} max {}; volume error {:.2e} (relative){}",
+      t, steps, simulated_time_s, wall_time_s, mean_iterations, max_iterations,
+      mean_linear_solves, max_linear_solves, volume_error_relative,
+      message.empty() ? "" : "; " + message);
+}
+
+FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState* final_state) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  FlowRunSummary sum;
+  sum.message.clear();
+  const CaseConfig& cfg = fc.config();
+  const double dt = cfg.time.dt_s;
+  const int num_steps = static_cast<int>(std::llround(cfg.time.end_time_s / dt));
+  HullSamples hull;
+  FlowState state = fc.InitialState(&hull);
+  sum.initial_volume_m3 = fc.step().WaterVolume_m3(state);
+  double iter_sum = 0, solve_sum = 0;
+  StepDiagnostics diag;
+  for (int n = 0; n < num_steps; ++n) {
+    const double t_new = (n + 1) * dt;
+    fc.SampleHullAt(t_new, &hull);
+    FrameMotion frame;
+    frame.velocity_old_m_s = fc.FrameVelocity(n * dt);
+    frame.velocity_new_m_s = fc.FrameVelocity(t_new);
+    if (!fc.step().Advance(dt, fc.has_hull() ? &hull : nullptr, frame, &state, &diag)) {
+      sum.termination = FlowRunSummary::Termination::kFailed;
+      sum.message = fmt::format("step {} (t = {:.6g} s): {}", n + 1, t_new, diag.message);
+      break;
+    }
+    state.time_s = t_new;  // exact multiple of dt, no accumulated round-off
+    ++sum.steps;
+    iter_sum += diag.contact.iterations;
+    solve_sum += diag.contact.linear_solves;
+    sum.max_iterations = std::max(sum.max_iterations, diag.contact.iterations);
+    sum.max_linear_solves = std::max(sum.max_linear_solves, diag.contact.linear_solves);
+    sum.max_residual_m3 = std::max(sum.max_residual_m3, diag.contact.residual_m3);
+    sum.boundary_outflow_m3 += diag.boundary_outflow_m3;
+    if (observer) {
+      StepRecord rec;
+      rec.step = n + 1;
+      rec.num_steps = num_steps;
+      rec.time_s = t_new;
+      rec.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+      rec.state = &state;
+      rec.hull = &hull;
+      rec.diagnostics = &diag;
+      observer(rec);
+    }
+  }
+  if (sum.termination == FlowRunSummary::Termination::kNotRun)
+    sum.termination = FlowRunSummary::Termination::kCompleted;
+  sum.simulated_time_s = state.time_s;
+  sum.final_volume_m3 = fc.step().WaterVolume_m3(state);
+  sum.volume_error_relative =
+      std::abs(sum.final_volume_m3 - sum.initial_volume_m3 + sum.boundary_outflow_m3) /
+      sum.initial_volume_m3;
+  if (sum.steps > 0) {
+    sum.mean_iterations = iter_sum / sum.steps;
+    sum.mean_linear_solves = solve_sum / sum.steps;
+  }
+
+  // Named outputs.
+  auto& out = sum.outputs;
+  out["max_abs_eta_m"] = state.eta_m.cwiseAbs().maxCoeff();
+  out["volume_error_relative"] = sum.volume_error_relative;
+  if (fc.has_hull()) {
+    const HullLoads loads = fc.Loads(hull, state, state.time_s);
+    out["hull_force_x_N"] = loads.force_N.x();
+    out["hull_force_z_N"] = loads.force_N.z();
+    out["hull_pitch_moment_Nm"] = loads.pitch_moment_Nm;
+    out["hull_displaced_volume_m3"] = loads.displaced_volume_m3;
+    out["hull_wetted_plan_area_m2"] = loads.wetted_plan_area_m2;
+  }
+  if (cfg.output.wake_angle && fc.has_hull()) {
+    const HullPose pose = fc.PoseInFrame(state.time_s);
+    const double x_bow = pose.x_m + fc.hull_shape()->footprint_max_m().x();
+    WakeAngleOptions wo;
+    wo.y_min_m = cfg.output.wake_y_min_m;
+    wo.y_max_m = cfg.output.wake_y_max_m;
+    wo.lines = cfg.output.wake_lines;
+    wo.threshold = cfg.output.wake_threshold;
+    wo.sample_spacing_m = 0.25 * fc.mesh().mean_edge_length_m();
+    CellFieldSampler sampler(fc.mesh(), fc.step().locator());
+    sum.wake = MeasureWakeAngle(fc.mesh(), sampler, state.eta_m, x_bow, pose.y_m, wo);
+    const double u = cfg.motion.speed_m_s;
+    const double c = std::sqrt(cfg.flow.gravity_m_s2 * cfg.flow.depth_m);
+    if (u > c) out["theory_wake_half_angle_deg"] = std::asin(c / u) * 180.0 / M_PI;
+    if (sum.wake.ok) {
+      out["wake_half_angle_deg"] = sum.wake.half_angle_deg;
+      out["wake_fit_rms_m"] = sum.wake.fit_rms_m;
+    }
+    out["wake_crest_points"] = sum.wake.crest_points;
+    if (!sum.wake.ok) sum.message += (sum.message.empty() ? "" : "; ") + sum.wake.message;
+  }
+  sum.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  if (final_state) *final_state = std::move(state);
+  return sum;
+}
+
+}  // namespace rowflow
