@@ -49,10 +49,27 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head,
   for (int it = 0; it < options_.max_newton_iterations; ++it) {
     EvaluateVolumeAboveDatum(p, h, &w);
     rhs = p.rhs_m3 - w + diag.cwiseProduct(h);
-    if (it == 0) {
+    // Cells whose diagonal differs from the factorized one.
+    int changed = 0;
+    for (int i = 0; i < n; ++i) changed += diag[i] != diag0[i];
+    if (changed > options_.max_pcg_rank) {
+      // Too many changes for a cheap correction: refactorize T + P_k.
+      k0_.AssignValues(*p.wave_operator);
+      for (int i = 0; i < n; ++i) k0_.AddDiagonal(i, diag[i]);
+      if (!factor_.Factorize(k0_)) {
+        summary->message = "elevation matrix T + P is not positive definite";
+        return false;
+      }
+      ++summary->factorizations;
+      diag0 = diag;
+      changed = 0;
+    }
+    if (changed == 0) {
       factor_.Solve(rhs, &h_new);
+      ++summary->triangular_solves;
     } else {
-      // CG on (T + P_k) x = rhs, preconditioned by the factor of T + P_0.
+      // CG on (T + P_k) x = rhs, preconditioned by the factor of T + P_0:
+      // converges in about changed + 1 iterations.
       const Eigen::VectorXd ddiff = diag - diag0;
       auto apply = [&](const Eigen::VectorXd& x) -> Eigen::VectorXd {
         return k0_.matrix() * x + ddiff.cwiseProduct(x);
@@ -75,11 +92,9 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head,
         pdir = z + (rz_new / rz) * pdir;
         rz = rz_new;
         ++k;
-        // Round-off floor: stop when the residual no longer decreases usefully.
-        if (k > 3 && r.norm() < 1e3 * 2.2e-16 * rhs_norm) break;
       }
       summary->inner_iterations += k;
-      summary->linear_solves += k;
+      summary->triangular_solves += k + 1;
     }
     ++summary->linear_solves;
     ++summary->iterations;

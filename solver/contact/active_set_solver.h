@@ -10,7 +10,8 @@
 // Cost: one numeric factorization per step (of T + P_0 at the warm start);
 // later iterations differ from it only on the diagonal of cells whose
 // samples changed status, so they are solved by CG preconditioned with that
-// factor, which converges in about (number of changed cells + 1) iterations.
+// factor, which converges in about (number of changed cells + 1) iterations;
+// past max_pcg_rank changed cells the matrix is refactorized instead.
 #pragma once
 
 #include "solver/contact/constrained_elevation_solver.h"

@@ -34,9 +34,12 @@ struct ElevationProblem {
 struct ContactStepSummary {
   bool converged = false;
   int iterations = 0;         // outer iterations (Newton or Uzawa)
-  int linear_solves = 0;      // solves with the elevation matrix
+  int linear_solves = 0;      // linear systems solved to full precision
+                              // (one per Newton or Uzawa iteration)
+  int triangular_solves = 0;  // forward/back substitutions with a factor
+                              // (the unit of cost once factorized)
   int inner_iterations = 0;   // PCG iterations inside active-set corrections
-  int factorizations = 0;
+  int factorizations = 0;     // numeric factorizations
   double residual_m3 = 0.0;   // max_i |W_i(H) + (T H)_i - b_i| at the end
   std::string message;
 };
@@ -51,6 +54,9 @@ struct ContactSolverOptions {
   int max_newton_iterations = 50;
   double pcg_relative_tolerance = 1e-14;
   int max_pcg_iterations = 200;
+  // When more cells than this changed status since the last factorization,
+  // refactorize instead of correcting by PCG.
+  int max_pcg_rank = 16;
   // uzawa: step rho, m/s^2 (converges for 0 < rho < 2 g), stopping test
   // ||lambda^{k+1} - lambda^k||_{L2(omega)} <= epsilon (m^3/s^2), and cap.
   double uzawa_rho_m_s2 = 9.81;

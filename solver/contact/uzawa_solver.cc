@@ -38,6 +38,7 @@ bool UzawaSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head, Eigen:
   for (int it = 0; it < options_.max_uzawa_iterations; ++it) {
     factor_.Solve(p.rhs_m3 - t * (lam / g), &e);
     ++summary->linear_solves;
+    ++summary->triangular_solves;
     ++summary->iterations;
     double change2 = 0.0;
     Eigen::VectorXd lam_new = lam;

@@ -301,6 +301,7 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   contact_total.iterations += diag->contact.iterations;
   contact_total.linear_solves += diag->contact.linear_solves;
   contact_total.inner_iterations += diag->contact.inner_iterations;
+  contact_total.triangular_solves += diag->contact.triangular_solves;
   contact_total.factorizations += diag->contact.factorizations;
   eta_depth = 0.5 * (state->eta_m + eta_new);
   }

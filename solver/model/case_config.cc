@@ -123,6 +123,8 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.z_m = m.GetDouble("z_m", o.z_m, -100, 100);
     o.speed_m_s = m.GetDouble("speed_m_s", o.speed_m_s, 0, 30);
     o.ramp_time_s = m.GetDouble("ramp_time_s", o.ramp_time_s, 0, 1e4);
+    o.sink_time_s = m.GetDouble("sink_time_s", o.sink_time_s, 0, 1e4);
+    o.z_start_m = m.GetDouble("z_start_m", o.z_m, -100, 100);
     o.heave_amplitude_m = m.GetDouble("heave_amplitude_m", o.heave_amplitude_m, 0, 10);
     o.heave_period_s = m.GetDouble("heave_period_s", o.heave_period_s, 1e-3, 1e4);
     o.pitch_deg = m.GetDouble("pitch_deg", o.pitch_deg, -10, 10);

@@ -60,7 +60,8 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                {"offsets_csv", h.offsets_csv}, {"subgrid_refinement", h.subgrid_refinement}};
   const PrescribedMotionOptions& m = c.motion;
   j["motion"] = {{"x0_m", m.x0_m}, {"y_m", m.y_m}, {"z_m", m.z_m}, {"speed_m_s", m.speed_m_s},
-                 {"ramp_time_s", m.ramp_time_s}, {"heave_amplitude_m", m.heave_amplitude_m},
+                 {"ramp_time_s", m.ramp_time_s}, {"z_start_m", m.z_start_m},
+                 {"sink_time_s", m.sink_time_s}, {"heave_amplitude_m", m.heave_amplitude_m},
                  {"heave_period_s", m.heave_period_s}, {"pitch_deg", m.pitch_deg},
                  {"pitch_amplitude_deg", m.pitch_amplitude_deg},
                  {"pitch_period_s", m.pitch_period_s}};
@@ -89,6 +90,10 @@ nlohmann::json FlowRunSummaryToJson(const FlowRunSummary& s) {
                      {"max_iterations", s.max_iterations},
                      {"mean_linear_solves", s.mean_linear_solves},
                      {"max_linear_solves", s.max_linear_solves},
+                     {"mean_triangular_solves", s.mean_triangular_solves},
+                     {"max_triangular_solves", s.max_triangular_solves},
+                     {"mean_factorizations", s.mean_factorizations},
+                     {"max_factorizations", s.max_factorizations},
                      {"max_residual_m3", s.max_residual_m3}};
   j["volume"] = {{"initial_m3", s.initial_volume_m3},
                  {"final_m3", s.final_volume_m3},

@@ -21,8 +21,8 @@ FlowCase::FlowCase(const CaseConfig& config)
     : config_(config), mesh_(BuildMesh(config.mesh)), motion_(config.motion) {
   if (config.hull.enabled) {
     hull_shape_ = MakeHullShape(config.hull);
-    const double keel = config.motion.z_m - config.motion.heave_amplitude_m -
-                        hull_shape_->max_depth_m();
+    const double keel = std::min(config.motion.z_m, config.motion.z_start_m) -
+                        config.motion.heave_amplitude_m - hull_shape_->max_depth_m();
     if (keel <= -config.flow.depth_m + config.flow.min_depth_m)
       throw std::invalid_argument(fmt::format(
           "motion.z_m = {} m puts the keel at {:.4g} m, at or below the bottom (flow.depth_m = {})",

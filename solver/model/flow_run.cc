@@ -13,9 +13,11 @@ std::string FlowRunSummary::BriefReport() const {
                                                          : "not run";
   return fmt::format(
       "{}: {} steps to t = {:.4g} s in {:.3g} s wall; constraint iterations mean {:.2f} max {}, "
-      "linear solves mean {:.2f} max {}; volume error {:.2e} (relative){}",
+      "linear solves mean {:.2f} max {}, triangular solves mean {:.2f} max {}, factorizations "
+      "mean {:.2f} max {}; volume error {:.2e} (relative){}",
       t, steps, simulated_time_s, wall_time_s, mean_iterations, max_iterations,
-      mean_linear_solves, max_linear_solves, volume_error_relative,
+      mean_linear_solves, max_linear_solves, mean_triangular_solves, max_triangular_solves,
+      mean_factorizations, max_factorizations, volume_error_relative,
       message.empty() ? "" : "; " + message);
 }
 
@@ -30,7 +32,7 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
   HullSamples hull;
   FlowState state = fc.InitialState(&hull);
   sum.initial_volume_m3 = fc.step().WaterVolume_m3(state);
-  double iter_sum = 0, solve_sum = 0;
+  double iter_sum = 0, solve_sum = 0, tri_sum = 0, fact_sum = 0;
   StepDiagnostics diag;
   for (int n = 0; n < num_steps; ++n) {
     const double t_new = (n + 1) * dt;
@@ -47,6 +49,10 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     ++sum.steps;
     iter_sum += diag.contact.iterations;
     solve_sum += diag.contact.linear_solves;
+    tri_sum += diag.contact.triangular_solves;
+    fact_sum += diag.contact.factorizations;
+    sum.max_triangular_solves = std::max(sum.max_triangular_solves, diag.contact.triangular_solves);
+    sum.max_factorizations = std::max(sum.max_factorizations, diag.contact.factorizations);
     sum.max_iterations = std::max(sum.max_iterations, diag.contact.iterations);
     sum.max_linear_solves = std::max(sum.max_linear_solves, diag.contact.linear_solves);
     sum.max_residual_m3 = std::max(sum.max_residual_m3, diag.contact.residual_m3);
@@ -73,6 +79,8 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
   if (sum.steps > 0) {
     sum.mean_iterations = iter_sum / sum.steps;
     sum.mean_linear_solves = solve_sum / sum.steps;
+    sum.mean_triangular_solves = tri_sum / sum.steps;
+    sum.mean_factorizations = fact_sum / sum.steps;
   }
 
   // Named outputs.

@@ -33,6 +33,9 @@ struct FlowRunSummary {
   // Constraint solver per step: outer iterations and linear solves.
   double mean_iterations = 0.0, mean_linear_solves = 0.0;
   int max_iterations = 0, max_linear_solves = 0;
+  // Cost units: triangular solves with a factor, numeric factorizations.
+  double mean_triangular_solves = 0.0, mean_factorizations = 0.0;
+  int max_triangular_solves = 0, max_factorizations = 0;
   double max_residual_m3 = 0.0;
   // Volume bookkeeping: V(T) - V(0) + outflow should vanish.
   double initial_volume_m3 = 0.0, final_volume_m3 = 0.0, boundary_outflow_m3 = 0.0;

@@ -15,6 +15,10 @@ bool PrescribedMotionOptions::IsValid(std::string* error) const {
     *error = fmt::format("motion.ramp_time_s = {} must be >= 0", ramp_time_s);
     return false;
   }
+  if (!(sink_time_s >= 0)) {
+    *error = fmt::format("motion.sink_time_s = {} must be >= 0", sink_time_s);
+    return false;
+  }
   if (!(heave_period_s > 0 && pitch_period_s > 0)) {
     *error = "motion.heave_period_s and motion.pitch_period_s must be > 0";
     return false;
@@ -50,7 +54,12 @@ HullPose PrescribedMotion::PoseAt(double t) const {
   HullPose p;
   p.x_m = o.x0_m + x;
   p.y_m = o.y_m;
-  p.z_m = o.z_m + o.heave_amplitude_m * std::sin(2 * M_PI * t / o.heave_period_s);
+  double z = o.z_m;
+  if (o.sink_time_s > 0 && t < o.sink_time_s) {
+    const double s = std::max(0.0, t / o.sink_time_s);
+    z = o.z_start_m + (o.z_m - o.z_start_m) * s * s * (3 - 2 * s);
+  }
+  p.z_m = z + o.heave_amplitude_m * std::sin(2 * M_PI * t / o.heave_period_s);
   p.pitch_rad = (o.pitch_deg + o.pitch_amplitude_deg * std::sin(2 * M_PI * t / o.pitch_period_s)) *
                 M_PI / 180.0;
   return p;

@@ -18,6 +18,9 @@ struct PrescribedMotionOptions {
   // Ramp time: U(t) = U s(t / T_r) with s the C1 smoothstep 3s^2 - 2s^3 on
   // [0, 1]; 0 starts impulsively.
   double ramp_time_s = 0.0;
+  // Optional lowering at the start: S_z goes from z_start_m to z_m over
+  // sink_time_s along the same smoothstep (0: no lowering).
+  double z_start_m = 0.0, sink_time_s = 0.0;
   double heave_amplitude_m = 0.0, heave_period_s = 1.0;
   double pitch_deg = 0.0;         // mean pitch, positive bow-up
   double pitch_amplitude_deg = 0.0, pitch_period_s = 1.0;
