@@ -17,7 +17,16 @@ int main(int argc, char** argv) {
   simulate->add_option("--out", sim.out_dir, "output directory")->required();
   simulate->add_flag("--quiet", sim.quiet, "no progress output");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;  // bad input: nothing was written
+  }
   if (simulate->parsed()) return rowflow::app::RunSimulate(sim);
   return 2;
 }

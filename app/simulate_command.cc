@@ -50,7 +50,7 @@ int RunSimulate(const SimulateArgs& args) {
   // 2. Run, with progress every 2 s of wall time.
   const std::filesystem::path dir(args.out_dir);
   CaseOutputWriter writer(*fc, dir);
-  io::WriteFileAtomically(dir / "case.toml", case_text);
+  io::WriteFileAtomically(dir / "case.toml", RerunnableCaseToml(case_text, cfg, dir));
   double next_report_s = 2.0;
   auto observer = [&](const StepRecord& r) {
     writer.OnStep(r);

@@ -1,1 +1,6 @@
 # Benchmarks (not tests): added as they are written.
+
+# Wall time per step and per triangle of the hydrostatic step with a moving
+# hull, active set vs Uzawa (plain text table; `--quick` for a smoke run).
+add_executable(elevation_step_benchmark elevation_step_benchmark.cc)
+target_link_libraries(elevation_step_benchmark PRIVATE rowflow_solver)

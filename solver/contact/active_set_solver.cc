@@ -7,7 +7,7 @@
 namespace rowflow::internal {
 
 ActiveSetSolver::ActiveSetSolver(const ContactSolverOptions& options, const Mesh& mesh)
-    : options_(options), k0_(mesh), factor_(k0_) {}
+    : options_(options), k_(mesh), k_ref_(mesh), factor_(k_ref_) {}
 
 void ActiveSetSolver::NewtonDiagonal(const ElevationProblem& p, const Eigen::VectorXd& head,
                                      Eigen::VectorXd* diag, std::vector<int>* free_count) const {
@@ -26,76 +26,72 @@ void ActiveSetSolver::NewtonDiagonal(const ElevationProblem& p, const Eigen::Vec
   }
 }
 
+bool ActiveSetSolver::Refactorize(ContactStepSummary* summary) {
+  k_ref_.AssignValues(k_);
+  ++summary->factorizations;
+  have_factor_ = factor_.Factorize(k_ref_);
+  if (!have_factor_) summary->message = "elevation matrix T + P is not positive definite";
+  return have_factor_;
+}
+
+bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::VectorXd* x,
+                                        ContactStepSummary* summary) {
+  if (!have_factor_ && !Refactorize(summary)) return false;
+  // CG on K x = rhs preconditioned by the kept factor of K_ref (an earlier
+  // step's or iteration's matrix). K differs from K_ref by the change of the
+  // flux areas since then and the diagonal of cells whose contact changed,
+  // so a few iterations suffice; when they do not, refactorize.
+  const Eigen::SparseMatrix<double>& k = k_.matrix();
+  const double rhs_norm = std::max(rhs.norm(), 1e-300);
+  const double tol = options_.pcg_relative_tolerance * rhs_norm;
+  Eigen::VectorXd r = rhs - k * *x, z, d, kd;
+  int it = 0;
+  if (r.norm() > tol) {
+    factor_.Solve(r, &z);
+    ++summary->triangular_solves;
+    d = z;
+    double rz = r.dot(z);
+    while (it < options_.max_pcg_iterations) {
+      kd = k * d;
+      const double alpha = rz / d.dot(kd);
+      *x += alpha * d;
+      r -= alpha * kd;
+      ++it;
+      if (r.norm() <= tol) break;
+      factor_.Solve(r, &z);
+      ++summary->triangular_solves;
+      const double rz_new = r.dot(z);
+      d = z + (rz_new / rz) * d;
+      rz = rz_new;
+    }
+  }
+  summary->inner_iterations += it;
+  // Accept on the true residual (the recurrence can drift from it).
+  if (r.norm() <= tol && (rhs - k * *x).norm() <= 10 * tol) return true;
+  // Slow convergence: the kept factor is too far from K. Start afresh.
+  if (!Refactorize(summary)) return false;
+  factor_.Solve(rhs, x);
+  ++summary->triangular_solves;
+  return true;
+}
+
 bool ActiveSetSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head,
                             Eigen::VectorXd* eta, Eigen::VectorXd* lambda,
                             ContactStepSummary* summary) {
   *summary = ContactStepSummary();
   const int n = static_cast<int>(p.rhs_m3.size());
   Eigen::VectorXd h = *head;
-  Eigen::VectorXd diag0, diag, w, rhs, h_new;
-  std::vector<int> free0, free_k, free_new;
-
-  NewtonDiagonal(p, h, &diag0, &free0);
-  k0_.AssignValues(*p.wave_operator);
-  for (int i = 0; i < n; ++i) k0_.AddDiagonal(i, diag0[i]);
-  if (!factor_.Factorize(k0_)) {
-    summary->message = "elevation matrix T + P is not positive definite (all cells covered?)";
-    return false;
-  }
-  summary->factorizations = 1;
-  diag = diag0;
-  free_k = free0;
+  Eigen::VectorXd diag, w, rhs, h_new;
+  std::vector<int> free_k, free_new;
+  NewtonDiagonal(p, h, &diag, &free_k);
 
   for (int it = 0; it < options_.max_newton_iterations; ++it) {
     EvaluateVolumeAboveDatum(p, h, &w);
     rhs = p.rhs_m3 - w + diag.cwiseProduct(h);
-    // Cells whose diagonal differs from the factorized one.
-    int changed = 0;
-    for (int i = 0; i < n; ++i) changed += diag[i] != diag0[i];
-    if (changed > options_.max_pcg_rank) {
-      // Too many changes for a cheap correction: refactorize T + P_k.
-      k0_.AssignValues(*p.wave_operator);
-      for (int i = 0; i < n; ++i) k0_.AddDiagonal(i, diag[i]);
-      if (!factor_.Factorize(k0_)) {
-        summary->message = "elevation matrix T + P is not positive definite";
-        return false;
-      }
-      ++summary->factorizations;
-      diag0 = diag;
-      changed = 0;
-    }
-    if (changed == 0) {
-      factor_.Solve(rhs, &h_new);
-      ++summary->triangular_solves;
-    } else {
-      // CG on (T + P_k) x = rhs, preconditioned by the factor of T + P_0:
-      // converges in about changed + 1 iterations.
-      const Eigen::VectorXd ddiff = diag - diag0;
-      auto apply = [&](const Eigen::VectorXd& x) -> Eigen::VectorXd {
-        return k0_.matrix() * x + ddiff.cwiseProduct(x);
-      };
-      h_new = h;
-      Eigen::VectorXd r = rhs - apply(h_new), z, pdir, ap;
-      const double rhs_norm = std::max(rhs.norm(), 1e-300);
-      factor_.Solve(r, &z);
-      pdir = z;
-      double rz = r.dot(z);
-      int k = 0;
-      while (r.norm() > options_.pcg_relative_tolerance * rhs_norm &&
-             k < options_.max_pcg_iterations) {
-        ap = apply(pdir);
-        const double alpha = rz / pdir.dot(ap);
-        h_new += alpha * pdir;
-        r -= alpha * ap;
-        factor_.Solve(r, &z);
-        const double rz_new = r.dot(z);
-        pdir = z + (rz_new / rz) * pdir;
-        rz = rz_new;
-        ++k;
-      }
-      summary->inner_iterations += k;
-      summary->triangular_solves += k + 1;
-    }
+    k_.AssignValues(*p.wave_operator);
+    for (int i = 0; i < n; ++i) k_.AddDiagonal(i, diag[i]);
+    h_new = h;
+    if (!SolveNewtonSystem(rhs, &h_new, summary)) return false;
     ++summary->linear_solves;
     ++summary->iterations;
     NewtonDiagonal(p, h_new, &diag, &free_new);

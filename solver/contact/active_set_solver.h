@@ -7,11 +7,14 @@
 // because -W(-y) is convex and T + P an M-matrix; in the Q = 1 case this is
 // the primal-dual active set method of Hintermueller, Ito & Kunisch 2002).
 //
-// Cost: one numeric factorization per step (of T + P_0 at the warm start);
-// later iterations differ from it only on the diagonal of cells whose
-// samples changed status, so they are solved by CG preconditioned with that
-// factor, which converges in about (number of changed cells + 1) iterations;
-// past max_pcg_rank changed cells the matrix is refactorized instead.
+// Cost: the Newton systems are solved by CG preconditioned with a kept
+// Cholesky factor of an earlier Newton matrix (of this step or an earlier
+// one). Between steps the matrix changes only through the flux areas (eta
+// moves by millimetres against metres of depth) and, between iterations,
+// on the diagonal of cells whose contact changed, so CG converges in a few
+// iterations; when it needs more than max_pcg_iterations the matrix is
+// refactorized (numeric only: the pattern was analysed once). The summary
+// counts factorizations, triangular solves and CG iterations.
 #pragma once
 
 #include "solver/contact/constrained_elevation_solver.h"
@@ -29,9 +32,17 @@ class ActiveSetSolver final : public ConstrainedElevationSolver {
   void NewtonDiagonal(const ElevationProblem& p, const Eigen::VectorXd& head,
                       Eigen::VectorXd* diag, std::vector<int>* free_count) const;
 
+  // Factorizes K_ref = K (the current Newton matrix).
+  bool Refactorize(ContactStepSummary* summary);
+  // Solves K x = rhs (x: in, the initial guess; out, the solution).
+  bool SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::VectorXd* x,
+                         ContactStepSummary* summary);
+
   ContactSolverOptions options_;
-  DualGraphMatrix k0_;        // T + P_0, factorized once per step
-  SpdFactorization factor_;
+  DualGraphMatrix k_;       // current Newton matrix T + P_k
+  DualGraphMatrix k_ref_;   // the matrix whose factor is kept
+  SpdFactorization factor_; // Cholesky factor of k_ref_, kept across steps
+  bool have_factor_ = false;
 };
 
 }  // namespace rowflow::internal

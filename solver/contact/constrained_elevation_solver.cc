@@ -24,6 +24,10 @@ bool ContactSolverOptions::IsValid(std::string* error) const {
                          pcg_relative_tolerance);
     return false;
   }
+  if (max_pcg_iterations < 0 || max_pcg_iterations > 1000) {
+    *error = fmt::format("contact.max_pcg_iterations = {} must be in [0, 1000]", max_pcg_iterations);
+    return false;
+  }
   if (!(uzawa_rho_m_s2 > 0 && uzawa_rho_m_s2 < 2 * 9.81 * 1.0001)) {
     *error = fmt::format("contact.uzawa_rho_m_s2 = {} must be in (0, 2 g = 19.62)", uzawa_rho_m_s2);
     return false;

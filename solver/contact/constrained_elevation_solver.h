@@ -50,13 +50,12 @@ struct ContactSolverOptions {
   // "uzawa": the paper's section 2.2 algorithm; needs Q = 1.
   std::string type = "active_set";
   // active_set: cap on Newton iterations (finite termination is typically
-  // 2-5); PCG tolerance of the corrections (relative residual).
+  // 2-5); CG tolerance (relative residual) of each Newton system, which
+  // bounds the volume error per step to about that times the volume
+  // change; CG iterations before the kept factor is renewed.
   int max_newton_iterations = 50;
-  double pcg_relative_tolerance = 1e-14;
-  int max_pcg_iterations = 200;
-  // When more cells than this changed status since the last factorization,
-  // refactorize instead of correcting by PCG.
-  int max_pcg_rank = 16;
+  double pcg_relative_tolerance = 1e-13;
+  int max_pcg_iterations = 12;
   // uzawa: step rho, m/s^2 (converges for 0 < rho < 2 g), stopping test
   // ||lambda^{k+1} - lambda^k||_{L2(omega)} <= epsilon (m^3/s^2), and cap.
   double uzawa_rho_m_s2 = 9.81;

@@ -13,11 +13,6 @@ bool InRange(const char* key, double v, double lo, double hi, std::string* error
 }  // namespace
 
 bool FlowOptions::IsValid(std::string* error) const {
-  if (velocity_interpolation != "p2" && velocity_interpolation != "nodal_p1") {
-    *error = fmt::format("flow.velocity_interpolation = \"{}\" is not one of \"p2\", \"nodal_p1\"",
-                         velocity_interpolation);
-    return false;
-  }
   return InRange("gravity_m_s2", gravity_m_s2, 0.1, 100.0, error) &&
          InRange("density_kg_m3", density_kg_m3, 1.0, 1e5, error) &&
          InRange("depth_m", depth_m, 1e-3, 1e4, error) &&

@@ -29,9 +29,6 @@ struct FlowOptions {
   // Semi-Lagrangian back-tracking (eq. 7): Euler sub-steps are chosen so that
   // each moves at most this fraction of the local edge length.
   double backtrack_courant = 0.5;
-  // Velocity at the foot points: "p2" (exact at zero displacement) or
-  // "nodal_p1" (smoother, more damping); see flow/semi_lagrangian.h.
-  std::string velocity_interpolation = "nodal_p1";
   int max_backtrack_substeps = 50;
   // Absorbing layer along open boundaries: momentum relaxes toward the
   // exterior state at rate sponge_rate_per_s * ((w - d) / w)^2 within

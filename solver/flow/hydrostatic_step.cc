@@ -34,10 +34,7 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
       locator_(mesh),
       reconstruction_(mesh),
       semi_lagrangian_(mesh, locator_, reconstruction_, flow.backtrack_courant,
-                       flow.max_backtrack_substeps,
-                       flow.velocity_interpolation == "nodal_p1"
-                           ? SemiLagrangian::Interpolation::kNodalP1
-                           : SemiLagrangian::Interpolation::kP2),
+                       flow.max_backtrack_substeps),
       wave_operator_(mesh),
       contact_(ConstrainedElevationSolver::Create(contact, mesh)) {
   std::string error;

@@ -7,13 +7,12 @@ namespace rowflow {
 
 SemiLagrangian::SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
                                const VelocityReconstruction& reconstruction, double courant,
-                               int max_substeps, Interpolation interpolation)
+                               int max_substeps)
     : mesh_(mesh),
       locator_(locator),
       reconstruction_(reconstruction),
       courant_(courant),
-      max_substeps_(max_substeps),
-      interpolation_(interpolation) {
+      max_substeps_(max_substeps) {
   edge_scale_m_.resize(mesh.num_edges());
   for (int j = 0; j < mesh.num_edges(); ++j) {
     double s = mesh.edge_length_m(j);
@@ -31,24 +30,13 @@ void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_e
   const int nl = static_cast<int>(u.rows());
   fu->resize(u.rows(), u.cols());
   cell_vectors->resize(nl);
-  std::vector<Eigen::Vector2d> nodal, midpoint;
+  std::vector<Eigen::Vector2d> nodal;
   for (int k = 0; k < nl; ++k) {
     const Eigen::VectorXd uk = u.row(k).transpose();
     reconstruction_.CellVectors(uk, &(*cell_vectors)[k]);
-    if (interpolation_ != Interpolation::kRt0)
-      reconstruction_.NodalVectors((*cell_vectors)[k], &nodal);
-    if (interpolation_ == Interpolation::kP2)
-      reconstruction_.MidpointVectors(uk, (*cell_vectors)[k], &midpoint);
+    reconstruction_.NodalVectors((*cell_vectors)[k], &nodal);
     auto velocity = [&](int cell, const Eigen::Vector2d& x) -> Eigen::Vector2d {
-      switch (interpolation_) {
-        case Interpolation::kP2:
-          return reconstruction_.InterpolateP2(nodal, midpoint, cell, locator_.Barycentric(cell, x));
-        case Interpolation::kNodalP1:
-          return reconstruction_.Interpolate(nodal, cell, locator_.Barycentric(cell, x));
-        case Interpolation::kRt0:
-          break;
-      }
-      return reconstruction_.EvaluateRt0(uk, cell, x);
+      return reconstruction_.Interpolate(nodal, cell, locator_.Barycentric(cell, x));
     };
     for (int j = 0; j < mesh_.num_edges(); ++j) {
       if (mesh_.is_boundary_edge(j) &&

@@ -1,9 +1,17 @@
 // Semi-Lagrangian treatment of the material derivative (paper eq. 7): for
-// every interior edge midpoint x and layer, trace the characteristic back
-// over dt with the frame-relative velocity at t^n (Euler sub-steps on the P1
-// reconstruction), and return the normal component there, u^n(X^n) . n_j.
-// Foot points that leave omega through an open boundary take the exterior
-// state u_ext; through a wall they stop at the wall.
+// every edge midpoint x and layer, trace the characteristic back over dt
+// with the frame-relative velocity at t^n (Euler sub-steps), and return the
+// normal component there, u^n(X^n) . n_j. Foot points that leave omega
+// through an open boundary take the exterior state u_ext; through a wall
+// they stop at the wall.
+//
+// The velocity at foot points is P1 interpolation of area-averaged nodal
+// vectors. That interpolation smooths the field a little at every step,
+// even at zero displacement. The smoothing keeps the step stable with the
+// explicit transport of eta by a strong mean flow (interpolants exact at
+// the edge midpoints, P2 Lagrange or the RT0 field itself, were tried and
+// grow without bound in the boat-fixed frame's stream), at the price of
+// slowing the transport of short waves by that stream.
 #pragma once
 
 #include <Eigen/Core>
@@ -16,15 +24,14 @@ namespace rowflow {
 
 class SemiLagrangian {
  public:
-  enum class Interpolation { kP2, kNodalP1, kRt0 };
   SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
-                 const VelocityReconstruction& reconstruction, double courant, int max_substeps,
-                 Interpolation interpolation = Interpolation::kP2);
+                 const VelocityReconstruction& reconstruction, double courant, int max_substeps);
 
   // u: num_layers x num_edges at t^n; exterior_velocity: frame-relative
   // velocity of undisturbed water (m/s). Output fu has the shape of u; it is
-  // zero on walls and traced from the midpoint on open boundary edges. cell_vectors (per layer, per cell)
-  // are returned for reuse (friction, viscosity).
+  // zero on walls and traced from the midpoint on open boundary edges.
+  // cell_vectors (per layer, per cell) are returned for reuse (friction,
+  // viscosity).
   void Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& exterior_velocity_m_s,
               double dt_s, Eigen::MatrixXd* fu,
               std::vector<std::vector<Eigen::Vector2d>>* cell_vectors) const;
@@ -35,7 +42,6 @@ class SemiLagrangian {
   const VelocityReconstruction& reconstruction_;
   double courant_;
   int max_substeps_;
-  Interpolation interpolation_;
   std::vector<double> edge_scale_m_;  // per edge: shortest edge of the adjacent cells
 };
 

@@ -41,7 +41,7 @@ OffsetTableHull OffsetTableHull::FromCsv(const std::string& path) {
     throw std::invalid_argument(fmt::format(
         "{}:1: header must be 'x_m,half_breadth_m,depth_m', found '{}'", path, line));
   std::vector<Station> st;
-  int lineno = 1;
+  int lineno = 1, previous_line = 0;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
@@ -60,7 +60,19 @@ OffsetTableHull OffsetTableHull::FromCsv(const std::string& path) {
             fmt::format("{}:{}: column {} = '{}' is not a number", path, lineno, c + 1, cell));
       }
     }
+    if (std::getline(ss, cell, ',') && cell.find_first_not_of(" \t\r") != std::string::npos)
+      throw std::invalid_argument(fmt::format(
+          "{}:{}: expected 3 columns (x_m, half_breadth_m, depth_m), found more: '{}'", path,
+          lineno, line));
+    if (!st.empty() && !(v[0] > st.back().x_m))
+      throw std::invalid_argument(fmt::format(
+          "{}:{}: x_m = {} is not above the previous station's x_m = {} (line {})", path, lineno,
+          v[0], st.back().x_m, previous_line));
+    if (!(v[1] >= 0 && v[2] >= 0))
+      throw std::invalid_argument(fmt::format(
+          "{}:{}: half_breadth_m = {} and depth_m = {} must both be >= 0", path, lineno, v[1], v[2]));
     st.push_back({v[0], v[1], v[2]});
+    previous_line = lineno;
   }
   return OffsetTableHull(std::move(st), path);
 }

@@ -63,7 +63,10 @@ const toml::node* ConfigTable::Node(const std::string& key) {
   return table_->get(key);
 }
 
-bool ConfigTable::Has(const std::string& key) const { return table_ && table_->contains(key); }
+bool ConfigTable::Has(const std::string& key) const {
+  shared_->asked.insert(Path(key));
+  return table_ && table_->contains(key);
+}
 
 double ConfigTable::GetDouble(const std::string& key, double fallback, double lo, double hi) {
   const toml::node* n = Node(key);
@@ -135,7 +138,10 @@ std::vector<std::array<double, 2>> ConfigTable::GetPoints(const std::string& key
     const toml::array* p = (*a)[i].as_array();
     if (!p || p->size() != 2 || !(*p)[0].is_number() || !(*p)[1].is_number())
       Fail(fmt::format("{}[{}] = {} must be a pair [x_m, y_m]", Path(key), i, Describe((*a)[i])));
-    out.push_back({*(*p)[0].value<double>(), *(*p)[1].value<double>()});
+    const double x = *(*p)[0].value<double>(), y = *(*p)[1].value<double>();
+    if (!std::isfinite(x) || !std::isfinite(y))
+      Fail(fmt::format("{}[{}] = {} must be finite", Path(key), i, Describe((*a)[i])));
+    out.push_back({x, y});
   }
   return out;
 }

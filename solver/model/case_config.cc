@@ -77,8 +77,6 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
         f.GetDouble("vertical_viscosity_m2_s", o.vertical_viscosity_m2_s, 0, 1e3);
     o.chezy_m05_s = f.GetDouble("chezy_m05_s", o.chezy_m05_s, 0, 1e4);
     o.backtrack_courant = f.GetDouble("backtrack_courant", o.backtrack_courant, 0.01, 10);
-    o.velocity_interpolation =
-        f.GetString("velocity_interpolation", o.velocity_interpolation, {"p2", "nodal_p1"});
     o.surface_iterations = f.GetInt("surface_iterations", o.surface_iterations, 1, 10);
     o.sponge_width_m = f.GetDouble("sponge_width_m", o.sponge_width_m, 0, 1e5);
     o.sponge_rate_per_s = f.GetDouble("sponge_rate_per_s", o.sponge_rate_per_s, 0, 1e3);
@@ -89,6 +87,7 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     ContactSolverOptions& o = c.contact;
     o.type = k.GetString("solver", o.type, {"active_set", "uzawa"});
     o.max_newton_iterations = k.GetInt("max_newton_iterations", o.max_newton_iterations, 1, 1000);
+    o.max_pcg_iterations = k.GetInt("max_pcg_iterations", o.max_pcg_iterations, 0, 1000);
     o.uzawa_rho_m_s2 = k.GetDouble("uzawa_rho_m_s2", o.uzawa_rho_m_s2, 1e-6, 19.62);
     o.uzawa_epsilon = k.GetDouble("uzawa_epsilon", o.uzawa_epsilon, 1e-16, 1e3);
     o.max_uzawa_iterations = k.GetInt("max_uzawa_iterations", o.max_uzawa_iterations, 1, 1000000);
@@ -156,6 +155,7 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     out.wake_y_max_m = w.GetDouble("y_max_m", out.wake_y_max_m, 0.0, 1e5);
     out.wake_lines = w.GetInt("lines", out.wake_lines, 2, 1000);
     out.wake_threshold = w.GetDouble("threshold", out.wake_threshold, 0.01, 0.99);
+    out.wake_method = w.GetString("method", out.wake_method, {"lobe_centroid", "crest"});
     if (!(out.wake_y_max_m > out.wake_y_min_m))
       throw io::ConfigError(fmt::format(
           "{}: output.wake_angle.y_max_m = {} must exceed output.wake_angle.y_min_m = {}", src,

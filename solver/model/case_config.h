@@ -46,6 +46,7 @@ struct OutputConfig {
   double wake_y_min_m = 2.0, wake_y_max_m = 6.0;
   int wake_lines = 9;
   double wake_threshold = 0.3;
+  std::string wake_method = "lobe_centroid";  // or "crest" (model/wake_angle.h)
 };
 
 struct CaseConfig {

@@ -4,6 +4,10 @@
 
 #include <cmath>
 
+#include <toml++/toml.h>
+
+#include <sstream>
+
 #include "solver/io/atomic_file.h"
 
 namespace rowflow {
@@ -43,7 +47,6 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                {"vertical_viscosity_m2_s", f.vertical_viscosity_m2_s},
                {"chezy_m05_s", f.chezy_m05_s},
                {"backtrack_courant", f.backtrack_courant},
-               {"velocity_interpolation", f.velocity_interpolation},
                {"surface_iterations", f.surface_iterations},
                {"sponge_width_m", f.sponge_width_m},
                {"sponge_rate_per_s", f.sponge_rate_per_s}};
@@ -51,6 +54,7 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
   j["contact"] = {{"solver", k.type},
                   {"max_newton_iterations", k.max_newton_iterations},
                   {"pcg_relative_tolerance", k.pcg_relative_tolerance},
+                  {"max_pcg_iterations", k.max_pcg_iterations},
                   {"uzawa_rho_m_s2", k.uzawa_rho_m_s2},
                   {"uzawa_epsilon", k.uzawa_epsilon},
                   {"max_uzawa_iterations", k.max_uzawa_iterations}};
@@ -73,8 +77,30 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                  {"wake_angle",
                   {{"enabled", c.output.wake_angle}, {"y_min_m", c.output.wake_y_min_m},
                    {"y_max_m", c.output.wake_y_max_m}, {"lines", c.output.wake_lines},
-                   {"threshold", c.output.wake_threshold}}}};
+                   {"threshold", c.output.wake_threshold}, {"method", c.output.wake_method}}}};
   return j;
+}
+
+std::string RerunnableCaseToml(const std::string& text, const CaseConfig& c,
+                               const std::filesystem::path& dir) {
+  std::vector<std::pair<std::string, std::string>> files;  // (table.key, path)
+  if (c.hull.enabled && c.hull.shape == "offset_table") files.push_back({"hull.offsets_csv", c.hull.offsets_csv});
+  if (c.mesh.source == "gmsh") files.push_back({"mesh.file", c.mesh.gmsh.path});
+  if (files.empty()) return text;
+  toml::table t = toml::parse(text, c.source_path);
+  for (const auto& [key, path] : files) {
+    const std::filesystem::path src(path);
+    const std::string name = src.filename().string();
+    std::filesystem::copy_file(src, dir / name, std::filesystem::copy_options::overwrite_existing);
+    const std::string table = key.substr(0, key.find('.'));
+    const std::string leaf = key.substr(key.find('.') + 1);
+    t[table].as_table()->insert_or_assign(leaf, name);
+  }
+  std::ostringstream os;
+  os << "# Case as run by rowflow simulate (from " << c.source_path
+     << "); referenced files are copied beside it.\n"
+     << t << "\n";
+  return os.str();
 }
 
 nlohmann::json FlowRunSummaryToJson(const FlowRunSummary& s) {

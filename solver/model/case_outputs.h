@@ -17,6 +17,13 @@
 namespace rowflow {
 
 nlohmann::json CaseConfigToJson(const CaseConfig& config);
+
+// The case file text to store as DIR/case.toml so that it re-runs from DIR:
+// files it references (offset table, Gmsh mesh) are copied into `dir` and
+// their keys rewritten to the copies' names; without such files the text is
+// kept verbatim.
+std::string RerunnableCaseToml(const std::string& case_text, const CaseConfig& config,
+                               const std::filesystem::path& dir);
 nlohmann::json FlowRunSummaryToJson(const FlowRunSummary& summary);
 
 class CaseOutputWriter {

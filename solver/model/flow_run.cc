@@ -103,6 +103,8 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     wo.y_max_m = cfg.output.wake_y_max_m;
     wo.lines = cfg.output.wake_lines;
     wo.threshold = cfg.output.wake_threshold;
+    wo.method = cfg.output.wake_method == "crest" ? WakeAngleOptions::Method::kCrest
+                                                  : WakeAngleOptions::Method::kLobeCentroid;
     wo.sample_spacing_m = 0.25 * fc.mesh().mean_edge_length_m();
     CellFieldSampler sampler(fc.mesh(), fc.step().locator());
     sum.wake = MeasureWakeAngle(fc.mesh(), sampler, state.eta_m, x_bow, pose.y_m, wo);

@@ -38,7 +38,22 @@ WakeAngleResult MeasureWakeAngle(const Mesh& mesh, const CellFieldSampler& sampl
       const double a = es[k - 1], b = es[k], c = es[k + 1];
       const double denom = a - 2 * b + c;
       const double off = denom != 0 ? 0.5 * (a - c) / denom : 0.0;
-      const double xc = xs[k] - off * o.sample_spacing_m;
+      double xc = xs[k] - off * o.sample_spacing_m;
+      if (o.method == WakeAngleOptions::Method::kLobeCentroid) {
+        // Lobe: where eta stays above 5 % of the crest (the water ahead of
+        // the front is not exactly at rest).
+        const double floor = 0.05 * es[k];
+        size_t lo = k, hi = k;
+        while (lo > 0 && es[lo - 1] > floor) --lo;
+        while (hi + 1 < es.size() && es[hi + 1] > floor) ++hi;
+        if (lo == 0 || hi + 1 == es.size()) continue;  // lobe cut by the scan ends
+        double m0 = 0, m1 = 0;
+        for (size_t q = lo; q <= hi; ++q) {
+          m0 += es[q];
+          m1 += es[q] * xs[q];
+        }
+        xc = m1 / m0;
+      }
       res.crests_m.push_back({dy, xc});
     }
   }

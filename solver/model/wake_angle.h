@@ -4,6 +4,11 @@
 // and take the leading crest: the first local maximum of eta after eta first
 // exceeds `threshold` times the line's largest elevation, located to
 // sub-sample accuracy by a parabola through the three samples around it.
+// Alternatively (method kLobeCentroid) the point of the line is the centroid
+// int x eta dx / int eta dx of the leading positive lobe (the contiguous
+// interval around that crest where eta exceeds 5 % of the crest): a first moment, which symmetric
+// numerical diffusion and dispersion of the front leave in place, where the
+// crest itself drifts.
 // A straight line x = a + b |y| fitted to the crest points gives the front;
 // the half-angle is beta = atan(-1 / b). Theory (shallow water, U > c):
 // beta = asin(sqrt(g h) / U).
@@ -17,6 +22,8 @@
 namespace rowflow {
 
 struct WakeAngleOptions {
+  enum class Method { kCrest, kLobeCentroid };
+  Method method = Method::kLobeCentroid;
   double y_min_m = 2.0, y_max_m = 6.0;  // lateral band, from the track
   int lines = 9;                        // per side
   double sample_spacing_m = 0.05;

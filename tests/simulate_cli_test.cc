@@ -1,0 +1,286 @@
+// `rowflow simulate CASE.toml --out DIR`, run as a separate process: bad
+// input exits with code 2 and writes nothing; a valid case writes its outputs
+// atomically, and the case.toml it writes re-runs the same case.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef ROWFLOW_BINARY
+#error "ROWFLOW_BINARY (path of the rowflow executable) must be defined by CMake"
+#endif
+
+namespace rowflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A 4 m x 2 m basin at 0.5 m spacing, no hull, three steps of 0.1 s.
+constexpr const char* kTinyCase = R"(name = "tiny"
+
+[mesh]
+x_min_m = 0.0
+x_max_m = 4.0
+y_min_m = 0.0
+y_max_m = 2.0
+spacing_m = 0.5
+
+[hull]
+enabled = false
+
+[time]
+dt_s = 0.1
+end_time_s = 0.3
+
+[output]
+probes_m = [[1.0, 1.0], [3.0, 0.5]]
+)";
+
+std::string Quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+}
+
+struct RunResult {
+  int exit_code = -1;  // -1: did not exit normally
+  std::string out, err;
+};
+
+// Paths of leftover temporaries ("*.tmp.*") anywhere below dir.
+std::vector<std::string> Temporaries(const fs::path& dir) {
+  std::vector<std::string> found;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp.") != std::string::npos)
+      found.push_back(e.path().string());
+  return found;
+}
+
+class SimulateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(::testing::TempDir()) /
+           ("rowflow_simulate_cli_test_" + std::to_string(::getpid()) + "_" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+
+  // Runs `rowflow ARGS...` with stdout and stderr captured.
+  RunResult Run(const std::vector<std::string>& args) {
+    const fs::path out = dir_ / ("run" + std::to_string(runs_) + ".stdout");
+    const fs::path err = dir_ / ("run" + std::to_string(runs_) + ".stderr");
+    ++runs_;
+    std::string cmd = Quote(ROWFLOW_BINARY);
+    for (const std::string& a : args) cmd += " " + Quote(a);
+    cmd += " >" + Quote(out.string()) + " 2>" + Quote(err.string()) + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    RunResult r;
+    if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+    r.out = ReadText(out);
+    r.err = ReadText(err);
+    return r;
+  }
+
+  RunResult Simulate(const fs::path& case_path, const fs::path& out_dir, bool quiet = true) {
+    std::vector<std::string> args = {"simulate", case_path.string(), "--out", out_dir.string()};
+    if (quiet) args.push_back("--quiet");
+    return Run(args);
+  }
+
+  fs::path dir_;
+  int runs_ = 0;
+};
+
+::testing::AssertionResult Contains(const std::string& text, const std::string& part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "'" << text << "' does not contain '" << part << "'";
+}
+
+TEST_F(SimulateCli, UnknownKeyExitsWith2AndWritesNothing) {
+  const fs::path case_path = dir_ / "typo.toml";
+  WriteText(case_path, std::string(kTinyCase) + "\n[flow]\nthetta = 0.6\n");
+  const fs::path out = dir_ / "out" / "typo";
+  const RunResult r = Simulate(case_path, out, /*quiet=*/false);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(Contains(r.err, "unknown key 'flow.thetta'")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "\"theta\"")) << r.err;  // the known keys are listed
+  EXPECT_TRUE(Contains(r.err, case_path.string())) << r.err;
+  EXPECT_TRUE(Contains(r.err, "nothing was written")) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+TEST_F(SimulateCli, OutOfRangeValueExitsWith2NamingKeyValueAndRange) {
+  const fs::path case_path = dir_ / "theta.toml";
+  WriteText(case_path, std::string(kTinyCase) + "\n[flow]\ntheta = 1.5\n");
+  const fs::path out = dir_ / "out";
+  const RunResult r = Simulate(case_path, out);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(Contains(r.err, "flow.theta = 1.5 is out of range [0.5, 1]")) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  // A syntax error likewise.
+  WriteText(case_path, std::string(kTinyCase) + "\n[flow\n");
+  const RunResult s = Simulate(case_path, out);
+  EXPECT_EQ(s.exit_code, 2) << s.err;
+  EXPECT_TRUE(Contains(s.err, case_path.string() + ":")) << s.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(SimulateCli, MissingCaseFileExitsWith2AndWritesNothing) {
+  const fs::path out = dir_ / "out";
+  const RunResult r = Simulate(dir_ / "no_such_case.toml", out);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+}
+
+TEST_F(SimulateCli, TinyValidCaseWritesItsOutputsAndReRunsFromCaseToml) {
+  const fs::path case_path = dir_ / "tiny.toml";
+  WriteText(case_path, kTinyCase);
+  const fs::path out = dir_ / "out";
+  const RunResult r = Simulate(case_path, out, /*quiet=*/false);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_TRUE(Contains(r.out, "wrote " + (out / "summary.json").string())) << r.out;
+
+  ASSERT_TRUE(fs::exists(out / "summary.json"));
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "summary.json"));
+  EXPECT_EQ(j.at("case"), "tiny");
+  EXPECT_EQ(j.at("termination"), "completed");
+  ASSERT_TRUE(j.contains("outputs"));
+  EXPECT_TRUE(j.at("outputs").is_object());
+  EXPECT_FALSE(j.at("outputs").empty());
+  EXPECT_EQ(j.at("steps"), 3);
+  EXPECT_EQ(j.at("options").at("time").at("dt_s").get<double>(), 0.1);
+  EXPECT_EQ(j.at("options").at("time").at("end_time_s").get<double>(), 0.3);
+  EXPECT_EQ(j.at("options").at("hull").at("enabled"), false);
+  EXPECT_EQ(j.at("options").at("mesh").at("spacing_m").get<double>(), 0.5);
+  EXPECT_NEAR(j.at("simulated_time_s").get<double>(), 0.3, 1e-12);
+  EXPECT_GT(j.at("mesh").at("cells").get<int>(), 0);
+
+  // The other outputs.
+  EXPECT_EQ(ReadText(out / "case.toml"), kTinyCase);
+  EXPECT_TRUE(fs::exists(out / "fields.pvd"));
+  EXPECT_TRUE(fs::exists(out / "fields" / "frame_00000.vtu"));
+  ASSERT_TRUE(fs::exists(out / "probes.csv"));
+  {
+    std::istringstream csv(ReadText(out / "probes.csv"));
+    std::string line;
+    int lines = 0;
+    while (std::getline(csv, line))
+      if (!line.empty()) ++lines;
+    EXPECT_EQ(lines, 1 + 3);  // header and one row per step
+  }
+  EXPECT_TRUE(Temporaries(out).empty()) << ::testing::PrintToString(Temporaries(out));
+
+  // OUT/case.toml re-runs the case.
+  const fs::path out2 = dir_ / "out2";
+  const RunResult again = Simulate(out / "case.toml", out2);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const nlohmann::json j2 = nlohmann::json::parse(ReadText(out2 / "summary.json"));
+  EXPECT_EQ(j2.at("steps"), j.at("steps"));
+  EXPECT_EQ(j2.at("mesh"), j.at("mesh"));
+  nlohmann::json o1 = j.at("options"), o2 = j2.at("options");
+  EXPECT_EQ(o2.at("source_path"), (out / "case.toml").string());
+  o1.erase("source_path");
+  o2.erase("source_path");
+  EXPECT_EQ(o2, o1);
+  EXPECT_EQ(ReadText(out2 / "case.toml"), kTinyCase);
+  EXPECT_TRUE(Temporaries(out2).empty()) << ::testing::PrintToString(Temporaries(out2));
+
+  // Running into an existing output folder replaces the files in place.
+  const RunResult third = Simulate(case_path, out);
+  ASSERT_EQ(third.exit_code, 0) << third.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadText(out / "summary.json")).at("steps"), 3);
+  EXPECT_TRUE(Temporaries(out).empty()) << ::testing::PrintToString(Temporaries(out));
+}
+
+TEST_F(SimulateCli, TinyCaseWithASmallHull) {
+  const fs::path case_path = dir_ / "hull.toml";
+  WriteText(case_path, R"(name = "tiny_hull"
+[mesh]
+x_min_m = -2.0
+x_max_m = 2.0
+y_min_m = -1.0
+y_max_m = 1.0
+spacing_m = 0.5
+[hull]
+length_m = 1.5
+breadth_m = 0.6
+height_m = 0.3
+subgrid_refinement = 2
+[motion]
+z_m = 0.2
+[time]
+dt_s = 0.1
+end_time_s = 0.3
+)");
+  const fs::path out = dir_ / "out";
+  const RunResult r = Simulate(case_path, out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "summary.json"));
+  EXPECT_EQ(j.at("steps"), 3);
+  EXPECT_EQ(j.at("options").at("hull").at("enabled"), true);
+  EXPECT_EQ(j.at("options").at("time").at("dt_s").get<double>(), 0.1);
+  EXPECT_TRUE(j.at("outputs").is_object());
+  EXPECT_TRUE(Temporaries(out).empty()) << ::testing::PrintToString(Temporaries(out));
+}
+
+TEST_F(SimulateCli, CaseTomlWithARelativeOffsetTableReRuns) {
+  // The case refers to its offset table by a path relative to its folder.
+  const fs::path folder = dir_ / "case";
+  WriteText(folder / "hull.csv",
+            "x_m,half_breadth_m,depth_m\n-0.75,0.05,0.05\n0.0,0.3,0.2\n0.75,0.05,0.05\n");
+  const std::string text = R"(name = "relative_table"
+[mesh]
+x_min_m = -2.0
+x_max_m = 2.0
+y_min_m = -1.0
+y_max_m = 1.0
+spacing_m = 0.5
+[hull]
+shape = "offset_table"
+offsets_csv = "hull.csv"
+subgrid_refinement = 2
+[motion]
+z_m = 0.1
+[time]
+dt_s = 0.1
+end_time_s = 0.2
+)";
+  WriteText(folder / "boat.toml", text);
+  const fs::path out = dir_ / "out";
+  const RunResult r = Simulate(folder / "boat.toml", out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path out2 = dir_ / "out2";
+  const RunResult again = Simulate(out / "case.toml", out2);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(nlohmann::json::parse(ReadText(out2 / "summary.json")).at("steps"),
+            nlohmann::json::parse(ReadText(out / "summary.json")).at("steps"));
+}
+
+}  // namespace
+}  // namespace rowflow
