@@ -4,3 +4,7 @@
 # hull, active set vs Uzawa (plain text table; `--quick` for a smoke run).
 add_executable(elevation_step_benchmark elevation_step_benchmark.cc)
 target_link_libraries(elevation_step_benchmark PRIVATE rowflow_solver)
+
+# Oblique reflection at the radiation boundary (reported, not a test).
+add_executable(radiation_reflection radiation_reflection.cc)
+target_link_libraries(radiation_reflection PRIVATE rowflow_solver)

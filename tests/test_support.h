@@ -2,6 +2,7 @@
 // hydrostatic step directly on a state the test prepares.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <string>
 
@@ -39,6 +40,24 @@ inline void SetElevation(const FlowCase& fc, FlowState* s,
     const auto c = fc.mesh().cell_centroid(i);
     s->eta_m[i] += f(c.x(), c.y());
     s->head_m[i] = s->eta_m[i];
+  }
+}
+
+// Sets a plane pulse travelling along `direction` (unit), centred at
+// `centre`, with the velocity of a progressive long wave.
+inline void SetPlanePulse(FlowCase& fc, FlowState* s, const Eigen::Vector2d& centre,
+                   const Eigen::Vector2d& direction, double amplitude_m, double width_m) {
+  const double h = fc.config().flow.depth_m, g = fc.config().flow.gravity_m_s2;
+  auto eta = [&](const Eigen::Vector2d& p) {
+    const double d = (p - centre).dot(direction);
+    return amplitude_m * std::exp(-d * d / (2 * width_m * width_m));
+  };
+  SetElevation(fc, s, [&](double x, double y) { return eta({x, y}); });
+  const Mesh& m = fc.mesh();
+  for (int j = 0; j < m.num_edges(); ++j) {
+    if (m.is_boundary_edge(j) && m.edge_boundary_kind(j) == BoundaryKind::kWall) continue;
+    const double un = std::sqrt(g / h) * eta(m.edge_midpoint(j)) * direction.dot(m.edge_normal(j));
+    for (int k = 0; k < s->u_m_s.rows(); ++k) s->u_m_s(k, j) = un;
   }
 }
 

@@ -30,9 +30,10 @@ struct FlowOptions {
   // each moves at most this fraction of the local edge length.
   double backtrack_courant = 0.5;
   int max_backtrack_substeps = 50;
-  // Absorbing layer along open boundaries: momentum relaxes toward the
-  // exterior state at rate sponge_rate_per_s * ((w - d) / w)^2 within
-  // distance w = sponge_width_m of an open boundary. 0 width disables it.
+  // Absorbing layer along open boundaries: momentum and elevation relax
+  // toward the exterior state at rate sponge_rate_per_s * ((w - d) / w)^2
+  // within distance w = sponge_width_m of an open boundary (the volume the
+  // elevation relaxation removes counts as outflow). 0 width disables it.
   double sponge_width_m = 0.0;
   double sponge_rate_per_s = 2.0;
   // Passes of the elevation solve per step (see hydrostatic_step.h): 1

@@ -44,27 +44,29 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
   const int nl = flow.num_layers;
   layer_bottom_m_.resize(nl);
   for (int k = 0; k < nl; ++k) layer_bottom_m_[k] = -flow.depth_m + k * flow.depth_m / nl;
-  // Sponge: distance of each edge midpoint to the nearest open boundary edge.
+  // Sponge: rate from the distance to the nearest open boundary edge, at
+  // edge midpoints (momentum) and cell centroids (elevation).
   sponge_rate_per_s_.assign(mesh.num_edges(), 0.0);
+  sponge_cell_rate_per_s_.assign(mesh.num_cells(), 0.0);
   if (flow.sponge_width_m > 0) {
     std::vector<int> open;
     for (int j = 0; j < mesh.num_edges(); ++j)
       if (mesh.is_boundary_edge(j) && mesh.edge_boundary_kind(j) == BoundaryKind::kOpen)
         open.push_back(j);
-    for (int j = 0; j < mesh.num_edges(); ++j) {
+    auto rate = [&](const Eigen::Vector2d& x) {
       double d = std::numeric_limits<double>::infinity();
-      const Eigen::Vector2d& x = mesh.edge_midpoint(j);
       for (int b : open) {
         const Eigen::Vector2d p = mesh.node(mesh.edge_nodes(b)[0]);
         const Eigen::Vector2d q = mesh.node(mesh.edge_nodes(b)[1]);
         const double t = std::clamp((x - p).dot(q - p) / (q - p).squaredNorm(), 0.0, 1.0);
         d = std::min(d, (x - (p + t * (q - p))).norm());
       }
-      if (d < flow.sponge_width_m) {
-        const double s = (flow.sponge_width_m - d) / flow.sponge_width_m;
-        sponge_rate_per_s_[j] = flow.sponge_rate_per_s * s * s;
-      }
-    }
+      if (d >= flow.sponge_width_m) return 0.0;
+      const double s = (flow.sponge_width_m - d) / flow.sponge_width_m;
+      return flow.sponge_rate_per_s * s * s;
+    };
+    for (int j = 0; j < mesh.num_edges(); ++j) sponge_rate_per_s_[j] = rate(mesh.edge_midpoint(j));
+    for (int i = 0; i < mesh.num_cells(); ++i) sponge_cell_rate_per_s_[i] = rate(mesh.cell_centroid(i));
   }
   dz_.resize(nl, mesh.num_edges());
   ainv_dz_.resize(nl, mesh.num_edges());
@@ -290,6 +292,12 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
     problem.rhs_m3[r] += flux;
   }
 
+  // Sponge on the elevation: d eta / dt = ... - sigma (eta - eta_ext), implicit,
+  // eta_ext = 0; the volume it removes is counted as boundary outflow.
+  for (int i = 0; i < nc; ++i)
+    if (sponge_cell_rate_per_s_[i] > 0)
+      wave_operator_.AddDiagonal(i, dt * sponge_cell_rate_per_s_[i] * area_[i]);
+
   // 4. Constrained elevation solve (eqs. 12 and 14).
   if (!contact_->Solve(problem, &head_new, &eta_new, &lambda_new, &diag->contact)) {
     diag->message = "constraint solver: " + diag->contact.message;
@@ -334,6 +342,9 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
       max_courant = std::max(max_courant, std::abs(u_new(k, j)) * dt / mesh_.edge_delta_m(j));
     }
   }
+
+  for (int i = 0; i < nc; ++i)
+    outflow += dt * sponge_cell_rate_per_s_[i] * area_[i] * head_new[i];
 
   // 6. Vertical velocity from continuity, bottom (w = 0) up.
   Eigen::MatrixXd w = Eigen::MatrixXd::Zero(nl, nc);

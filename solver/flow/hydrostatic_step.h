@@ -52,7 +52,8 @@ struct FrameMotion {
 
 struct StepDiagnostics {
   ContactStepSummary contact;
-  // Volume that left omega through open boundaries during the step, m^3.
+  // Volume that left omega through open boundaries during the step, m^3
+  // (including what the sponge layer removed).
   double boundary_outflow_m3 = 0.0;
   // Largest |u| dt / dx over edges and layers.
   double max_courant = 0.0;
@@ -102,7 +103,8 @@ class HydrostaticStep {
   SemiLagrangian semi_lagrangian_;
   Eigen::VectorXd area_;
   std::vector<double> layer_bottom_m_;   // z of the bottom of each layer
-  std::vector<double> sponge_rate_per_s_;// per edge
+  std::vector<double> sponge_rate_per_s_;       // per edge (momentum)
+  std::vector<double> sponge_cell_rate_per_s_;  // per cell (elevation)
   DualGraphMatrix wave_operator_;        // T, rebuilt every step
   std::unique_ptr<ConstrainedElevationSolver> contact_;
   // Work arrays, num_layers x num_edges.
