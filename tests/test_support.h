@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <string>
 
@@ -27,7 +28,10 @@ inline bool Advance(FlowCase& fc, FlowState* state, int num_steps,
     const double t0 = state->time_s, t1 = t0 + dt;
     fc.SampleHullAt(t1, &hull);
     FrameMotion frame{fc.FrameVelocity(t0), fc.FrameVelocity(t1)};
-    if (!fc.step().Advance(dt, fc.has_hull() ? &hull : nullptr, frame, state, &diag)) return false;
+    if (!fc.step().Advance(dt, fc.has_hull() ? &hull : nullptr, frame, state, &diag)) {
+      std::fprintf(stderr, "step %d (t = %g s) failed: %s\n", n + 1, t1, diag.message.c_str());
+      return false;
+    }
     if (each) each(*state, diag);
   }
   return true;

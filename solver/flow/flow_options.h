@@ -19,8 +19,9 @@ struct FlowOptions {
   // Implicitness of the surface gradient and divergence, in [0.5, 1]. 0.5 is
   // second order and non-dissipative; larger values damp short waves.
   double theta = 0.55;
-  // Kinematic eddy viscosities, m^2/s. Horizontal: explicit, stable for
-  // nu_h dt / dx^2 < 1/4. Vertical: implicit (only with num_layers > 1).
+  // Kinematic eddy viscosities, m^2/s. Horizontal: explicit (vector
+  // Laplacian grad div - curl zeta, free slip at walls), sub-cycled for
+  // stability. Vertical: implicit (only with num_layers > 1).
   double horizontal_viscosity_m2_s = 0.0;
   double vertical_viscosity_m2_s = 1e-4;
   // Chezy coefficient C, m^0.5/s: nu du/dz = (g / C^2) |u| u at the bottom

@@ -68,6 +68,31 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
     for (int j = 0; j < mesh.num_edges(); ++j) sponge_rate_per_s_[j] = rate(mesh.edge_midpoint(j));
     for (int i = 0; i < mesh.num_cells(); ++i) sponge_cell_rate_per_s_[i] = rate(mesh.cell_centroid(i));
   }
+  // Dual (Voronoi) geometry for the horizontal viscosity: the dual area of
+  // interior vertices (zero on the boundary, where free slip sets zeta = 0),
+  // and for each edge whether the dual edge, run along n_j, goes
+  // counter-clockwise (+1) around each of the edge's two nodes.
+  dual_area_m2_.assign(mesh.num_nodes(), 0.0);
+  vertex_circulation_sign_.assign(mesh.num_edges(), {0.0, 0.0});
+  std::vector<bool> on_boundary(mesh.num_nodes(), false);
+  for (int j = 0; j < mesh.num_edges(); ++j)
+    if (mesh.is_boundary_edge(j))
+      for (int v : mesh.edge_nodes(j)) on_boundary[v] = true;
+  for (int j = 0; j < mesh.num_edges(); ++j) {
+    const Eigen::Vector2d& n = mesh.edge_normal(j);
+    const Eigen::Vector2d t_hat(-n.y(), n.x());
+    for (int e = 0; e < 2; ++e) {
+      const int v = mesh.edge_nodes(j)[e];
+      vertex_circulation_sign_[j][e] = (mesh.node(v) - mesh.edge_midpoint(j)).dot(t_hat) > 0 ? 1.0 : -1.0;
+      if (!on_boundary[v] && !mesh.is_boundary_edge(j))
+        dual_area_m2_[v] += 0.25 * mesh.edge_length_m(j) * mesh.edge_delta_m(j);
+    }
+  }
+  for (int v = 0; v < mesh.num_nodes(); ++v)
+    if (on_boundary[v]) dual_area_m2_[v] = 0.0;
+  min_delta_m_ = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < mesh.num_edges(); ++j)
+    if (!mesh.is_boundary_edge(j)) min_delta_m_ = std::min(min_delta_m_, mesh.edge_delta_m(j));
   dz_.resize(nl, mesh.num_edges());
   ainv_dz_.resize(nl, mesh.num_edges());
   ainv_g_.resize(nl, mesh.num_edges());
@@ -151,24 +176,56 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   std::vector<std::vector<Eigen::Vector2d>> cell_vectors;
   semi_lagrangian_.Advect(u, -frame.velocity_old_m_s, dt, &fu_, &cell_vectors);
 
-  // 2. Explicit horizontal viscosity on the reconstructed cell vectors.
+  // 2. Explicit horizontal viscosity, nu_h lap(u) . n with the vector
+  //    identity lap(u) = grad(div u) - curl(zeta) of C-grid schemes: the
+  //    divergence per cell from the fluxes, the vorticity per vertex from the
+  //    circulation around its dual (Voronoi) cell, whose sides are the dual
+  //    edges along n_j. Free slip at walls: zeta = 0 on the boundary.
   if (o.horizontal_viscosity_m2_s > 0) {
+    // Explicit, sub-cycled so that nu dt_sub / delta_min^2 <= 0.1 (the
+    // right triangles closing a rectangle have dual edges of a quarter of
+    // the spacing, where a single explicit step would be unstable).
+    const int nn = mesh_.num_nodes();
+    const int sub = std::max(
+        1, static_cast<int>(std::ceil(o.horizontal_viscosity_m2_s * dt /
+                                      (0.1 * min_delta_m_ * min_delta_m_))));
+    const double h = dt / sub;
+    Eigen::VectorXd div(nc), zeta(nn), uk(ne), lap(ne);
     for (int k = 0; k < nl; ++k) {
-      std::vector<Eigen::Vector2d> lap(nc, Eigen::Vector2d::Zero());
-      for (int j = 0; j < ne; ++j) {
-        if (mesh_.is_boundary_edge(j)) continue;
-        const auto [l, r] = mesh_.edge_cells(j);
-        const Eigen::Vector2d f = mesh_.edge_length_m(j) / mesh_.edge_delta_m(j) *
-                                  (cell_vectors[k][r] - cell_vectors[k][l]);
-        lap[l] += f / area_[l];
-        lap[r] -= f / area_[r];
+      uk = u.row(k).transpose();
+      for (int pass = 0; pass < sub; ++pass) {
+        div.setZero();
+        zeta.setZero();
+        for (int i = 0; i < nc; ++i) {
+          for (int a = 0; a < 3; ++a) {
+            const int j = mesh_.cell_edge(i, a);
+            div[i] += mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j) * uk[j];
+          }
+          div[i] /= area_[i];
+        }
+        for (int j = 0; j < ne; ++j) {
+          if (mesh_.is_boundary_edge(j)) continue;
+          for (int e = 0; e < 2; ++e)
+            zeta[mesh_.edge_nodes(j)[e]] +=
+                vertex_circulation_sign_[j][e] * mesh_.edge_delta_m(j) * uk[j];
+        }
+        for (int v = 0; v < nn; ++v)
+          zeta[v] = dual_area_m2_[v] > 0 ? zeta[v] / dual_area_m2_[v] : 0.0;
+        lap.setZero();
+        for (int j = 0; j < ne; ++j) {
+          if (mesh_.is_boundary_edge(j)) continue;
+          const auto [l, r] = mesh_.edge_cells(j);
+          const auto& en = mesh_.edge_nodes(j);
+          // d zeta / d t_hat, t_hat = n rotated +90 deg: from the node on
+          // the -t_hat side to the one on the +t_hat side.
+          const double dzeta = vertex_circulation_sign_[j][1] > 0 ? zeta[en[1]] - zeta[en[0]]
+                                                                  : zeta[en[0]] - zeta[en[1]];
+          lap[j] = (div[r] - div[l]) / mesh_.edge_delta_m(j) - dzeta / mesh_.edge_length_m(j);
+        }
+        uk += h * o.horizontal_viscosity_m2_s * lap;
       }
-      for (int j = 0; j < ne; ++j) {
-        if (mesh_.is_boundary_edge(j)) continue;
-        const auto [l, r] = mesh_.edge_cells(j);
-        fu_(k, j) += dt * o.horizontal_viscosity_m2_s * 0.5 *
-                     (lap[l] + lap[r]).dot(mesh_.edge_normal(j));
-      }
+      for (int j = 0; j < ne; ++j)
+        if (!mesh_.is_boundary_edge(j)) fu_(k, j) += uk[j] - u(k, j);
     }
   }
 

@@ -105,6 +105,9 @@ class HydrostaticStep {
   std::vector<double> layer_bottom_m_;   // z of the bottom of each layer
   std::vector<double> sponge_rate_per_s_;       // per edge (momentum)
   std::vector<double> sponge_cell_rate_per_s_;  // per cell (elevation)
+  std::vector<double> dual_area_m2_;            // per node; 0 on the boundary
+  double min_delta_m_ = 0.0;                    // smallest interior edge_delta_m
+  std::vector<std::array<double, 2>> vertex_circulation_sign_;  // per edge, per node
   DualGraphMatrix wave_operator_;        // T, rebuilt every step
   std::unique_ptr<ConstrainedElevationSolver> contact_;
   // Work arrays, num_layers x num_edges.
