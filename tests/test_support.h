@@ -28,7 +28,10 @@ inline bool Advance(FlowCase& fc, FlowState* state, int num_steps,
     const double t0 = state->time_s, t1 = t0 + dt;
     fc.SampleHullAt(t1, &hull);
     FrameMotion frame{fc.FrameVelocity(t0), fc.FrameVelocity(t1)};
-    if (!fc.step().Advance(dt, fc.has_hull() ? &hull : nullptr, frame, state, &diag)) {
+    Eigen::VectorXd guess;
+    if (fc.has_hull()) fc.PredictHead(*state, hull, t0, t1, &guess);
+    if (!fc.step().Advance(dt, fc.has_hull() ? &hull : nullptr, frame, state, &diag,
+                           fc.has_hull() ? &guess : nullptr)) {
       std::fprintf(stderr, "step %d (t = %g s) failed: %s\n", n + 1, t1, diag.message.c_str());
       return false;
     }

@@ -160,7 +160,8 @@ FlowState HydrostaticStep::MakeRestState(double level_m, const HullSamples* hull
 }
 
 bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMotion& frame,
-                              FlowState* state, StepDiagnostics* diag) {
+                              FlowState* state, StepDiagnostics* diag,
+                              const Eigen::VectorXd* head_guess) {
   *diag = StepDiagnostics();
   const FlowOptions& o = options_;
   const int ne = mesh_.num_edges(), nc = mesh_.num_cells(), nl = o.num_layers;
@@ -234,7 +235,8 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   // (eta^n + eta^{n+1}) / 2 of the previous pass. That makes the transport of
   // eta by the mean flow centred in time (explicit in a single pass, which
   // slows short waves in a strong stream such as the boat-fixed frame's).
-  Eigen::VectorXd head_new = head, eta_new = state->eta_m, lambda_new = state->lambda_m2_s2;
+  Eigen::VectorXd head_new = head_guess ? *head_guess : head;
+  Eigen::VectorXd eta_new = state->eta_m, lambda_new = state->lambda_m2_s2;
   Eigen::VectorXd eta_depth = state->eta_m;
   ContactStepSummary contact_total;
   for (int pass = 0; pass < o.surface_iterations; ++pass) {

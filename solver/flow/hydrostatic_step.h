@@ -72,8 +72,11 @@ class HydrostaticStep {
   // Advances `state` from t^n to t^n + dt with the hull at t^{n+1}. Returns
   // false (state unchanged) when the constraint solve fails or a water
   // column empties; the reason is in diagnostics->message.
+  // head_guess (optional, one value per cell): the constraint solver's
+  // starting point instead of H^n, e.g. H^n carried along with a moving hull.
   bool Advance(double dt_s, const HullSamples* hull_new, const FrameMotion& frame,
-               FlowState* state, StepDiagnostics* diagnostics);
+               FlowState* state, StepDiagnostics* diagnostics,
+               const Eigen::VectorXd* head_guess = nullptr);
 
   const Mesh& mesh() const { return mesh_; }
   const FlowOptions& options() const { return options_; }

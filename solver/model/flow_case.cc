@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 
+#include "solver/mesh/cell_field_sampler.h"
 #include "solver/mesh/mesh_quality.h"
 
 namespace rowflow {
@@ -54,6 +55,20 @@ FlowState FlowCase::InitialState(HullSamples* samples) const {
   SampleHullAt(0.0, samples);
   return step_->MakeRestState(config_.initial_level_m, has_hull() ? samples : nullptr,
                               FrameVelocity(0.0));
+}
+
+void FlowCase::PredictHead(const FlowState& state, const HullSamples& samples, double t_old,
+                           double t_new, Eigen::VectorXd* guess) const {
+  *guess = state.head_m;
+  const double shift = PoseInFrame(t_new).x_m - PoseInFrame(t_old).x_m;
+  if (shift == 0.0 || samples.cells.empty()) return;
+  const CellFieldSampler sampler(*mesh_, step_->locator());
+  const Eigen::VectorXd nodal = sampler.NodalValues(state.head_m);
+  int hint = -1;
+  for (int i : samples.cells) {
+    const Eigen::Vector2d from = mesh_->cell_centroid(i) - Eigen::Vector2d(shift, 0.0);
+    if (const auto h = sampler.Sample(nodal, from, &hint)) (*guess)[i] = *h;
+  }
 }
 
 HullLoads FlowCase::Loads(const HullSamples& samples, const FlowState& state, double t) const {

@@ -35,6 +35,12 @@ class FlowCase {
   void SampleHullAt(double t_s, HullSamples* samples) const;
   // Still water at the configured level, with the hull at its t = 0 pose.
   FlowState InitialState(HullSamples* samples_at_zero) const;
+  // Starting point for the constraint solve of the step t_old -> t_new: H^n
+  // carried along with the hull's displacement (P1 interpolation) in the
+  // cells the hull covers at t_new, H^n elsewhere. In the boat-fixed frame
+  // the hull does not move across the mesh and this is H^n.
+  void PredictHead(const FlowState& state, const HullSamples& samples_new, double t_old,
+                   double t_new, Eigen::VectorXd* head_guess) const;
   // Force and moment on the hull (about its reference point) for a state.
   HullLoads Loads(const HullSamples& samples, const FlowState& state, double t_s) const;
 

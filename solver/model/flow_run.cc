@@ -40,7 +40,10 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     FrameMotion frame;
     frame.velocity_old_m_s = fc.FrameVelocity(n * dt);
     frame.velocity_new_m_s = fc.FrameVelocity(t_new);
-    if (!fc.step().Advance(dt, fc.has_hull() ? &hull : nullptr, frame, &state, &diag)) {
+    Eigen::VectorXd guess;
+    if (fc.has_hull()) fc.PredictHead(state, hull, n * dt, t_new, &guess);
+    if (!fc.step().Advance(dt, fc.has_hull() ? &hull : nullptr, frame, &state, &diag,
+                           fc.has_hull() ? &guess : nullptr)) {
       sum.termination = FlowRunSummary::Termination::kFailed;
       sum.message = fmt::format("step {} (t = {:.6g} s): {}", n + 1, t_new, diag.message);
       break;
