@@ -17,7 +17,10 @@ struct FlowOptions {
   // thickness h / N below z = 0; the top layer reaches up to the surface.
   int num_layers = 1;
   // Implicitness of the surface gradient and divergence, in [0.5, 1]. 0.5 is
-  // second order and non-dissipative; larger values damp short waves.
+  // second order and non-dissipative; larger values damp short waves. Under
+  // a heaving hull the pressurized cells' head is undamped at 0.5 and was
+  // seen to grow on fine meshes (80k triangles); 0.55 was stable in every
+  // case run.
   double theta = 0.55;
   // Kinematic eddy viscosities, m^2/s. Horizontal: explicit (vector
   // Laplacian grad div - curl zeta, free slip at walls), sub-cycled for
