@@ -5,8 +5,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "solver/io/atomic_file.h"
 #include "solver/io/config_reader.h"
@@ -20,11 +18,7 @@ int RunSimulate(const SimulateArgs& args) {
   std::unique_ptr<FlowCase> fc;
   std::string case_text;
   try {
-    const CaseConfig config = ReadCaseConfig(args.case_path);
-    std::ifstream in(args.case_path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    case_text = ss.str();
+    const CaseConfig config = ReadCaseConfig(args.case_path, &case_text);
     fc = std::make_unique<FlowCase>(config);
   } catch (const std::exception& e) {
     fmt::print(stderr, "rowflow simulate: {}\n", e.what());

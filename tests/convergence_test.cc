@@ -22,23 +22,9 @@ namespace {
 
 double SeicheError(double spacing_m, double dt_s, double theta) {
   const double length_m = 20.0, depth_m = 3.0, g = 9.81, a = 1e-4;
-  const std::string toml = fmt::format(R"(
-[mesh]
-x_min_m = 0.0
-x_max_m = {}
-y_min_m = 0.0
-y_max_m = 1.0
-spacing_m = {}
-[flow]
-depth_m = {}
-theta = {}
-[hull]
-enabled = false
-[time]
-dt_s = {}
-end_time_s = 1.0
-)", length_m, spacing_m, depth_m, theta, dt_s);
-  FlowCase fc(testing::CaseFromToml(toml));
+  const std::unique_ptr<FlowCase> channel =
+      testing::ClosedChannel(length_m, 1.0, spacing_m, depth_m, theta, dt_s);
+  FlowCase& fc = *channel;
   HullSamples none;
   FlowState s = fc.InitialState(&none);
   const double k = M_PI / length_m;

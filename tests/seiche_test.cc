@@ -15,29 +15,15 @@ namespace {
 
 double MeasureSeichePeriod(double spacing_m, double dt_s, double theta, int periods) {
   const double length_m = 20.0, depth_m = 3.0, g = 9.81;
-  const std::string toml = fmt::format(R"(
-[mesh]
-x_min_m = 0.0
-x_max_m = {}
-y_min_m = 0.0
-y_max_m = 2.0
-spacing_m = {}
-[flow]
-depth_m = {}
-theta = {}
-[hull]
-enabled = false
-[time]
-dt_s = {}
-end_time_s = 1.0
-)", length_m, spacing_m, depth_m, theta, dt_s);
-  FlowCase fc(testing::CaseFromToml(toml));
+  const std::unique_ptr<FlowCase> channel =
+      testing::ClosedChannel(length_m, 2.0, spacing_m, depth_m, theta, dt_s);
+  FlowCase& fc = *channel;
   HullSamples none;
   FlowState s = fc.InitialState(&none);
   const double a = 1e-3;
   testing::SetElevation(fc, &s, [&](double x, double) { return a * std::cos(M_PI * x / length_m); });
-  // Mean elevation over the west quarter of the basin (projection on the mode).
-  auto west = [&](const FlowState& st) {
+  // Projection of eta on the mode cos(pi x / L) over the basin.
+  auto mode = [&](const FlowState& st) {
     double num = 0, den = 0;
     for (int i = 0; i < fc.mesh().num_cells(); ++i) {
       const double x = fc.mesh().cell_centroid(i).x();
@@ -50,9 +36,9 @@ end_time_s = 1.0
   const double period_exact = 2 * length_m / std::sqrt(g * depth_m);
   const int steps = static_cast<int>(std::ceil((periods + 0.3) * period_exact / dt_s));
   std::vector<double> crossings;
-  double prev = west(s), t_prev = 0;
+  double prev = mode(s), t_prev = 0;
   EXPECT_TRUE(testing::Advance(fc, &s, steps, [&](const FlowState& st, const StepDiagnostics&) {
-    const double v = west(st);
+    const double v = mode(st);
     if ((prev > 0) != (v > 0)) crossings.push_back(t_prev + dt_s * prev / (prev - v));
     prev = v;
     t_prev = st.time_s;

@@ -4,7 +4,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fmt/format.h>
+
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "solver/model/case_config.h"
@@ -15,6 +18,28 @@ namespace rowflow::testing {
 
 inline CaseConfig CaseFromToml(const std::string& toml) {
   return ParseCaseConfig(toml, "test.toml");
+}
+
+// A closed rectangular channel [0, length] x [0, width] of still water,
+// without hull: the basin of the seiche tests.
+inline std::unique_ptr<FlowCase> ClosedChannel(double length_m, double width_m, double spacing_m,
+                                               double depth_m, double theta, double dt_s) {
+  return std::make_unique<FlowCase>(CaseFromToml(fmt::format(R"(
+[mesh]
+x_min_m = 0.0
+x_max_m = {}
+y_min_m = 0.0
+y_max_m = {}
+spacing_m = {}
+[flow]
+depth_m = {}
+theta = {}
+[hull]
+enabled = false
+[time]
+dt_s = {}
+end_time_s = 1.0
+)", length_m, width_m, spacing_m, depth_m, theta, dt_s)));
 }
 
 // Advances `state` num_steps times with the case's prescribed hull and

@@ -13,14 +13,6 @@ double HullSamples::MeanSurface(int slot, double head_m) const {
   return s / q;
 }
 
-double HullSamples::FreeFraction(int slot, double head_m) const {
-  const int q = samples_per_cell;
-  const double* p = &psi_m[static_cast<size_t>(slot) * q];
-  int n = 0;
-  for (int k = 0; k < q; ++k) n += p[k] > head_m;
-  return static_cast<double>(n) / q;
-}
-
 std::vector<Eigen::Vector3d> SubgridBarycentres(int r) {
   std::vector<Eigen::Vector3d> out;
   for (int i = 0; i < r; ++i)

@@ -25,8 +25,6 @@ struct HullSamples {
   bool empty() const { return cells.empty(); }
   // Mean water surface of cell `slot` for head H: mean_q min(H, Psi_q).
   double MeanSurface(int slot, double head_m) const;
-  // Fraction of the cell's samples still free (Psi_q > H): dV/dH / A.
-  double FreeFraction(int slot, double head_m) const;
 };
 
 // Sub-triangle centroids in barycentric coordinates for refinement r

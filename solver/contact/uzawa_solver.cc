@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace rowflow::internal {
 
@@ -35,26 +36,25 @@ bool UzawaSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head, Eigen:
   if (p.hull)
     for (int i : p.hull->cells) lam[i] = std::max(0.0, (*lambda)[i]);
   Eigen::VectorXd e;
+  // lambda^{k+1} on the hull cells (lambda is zero elsewhere).
+  std::vector<double> lam_new(p.hull ? p.hull->cells.size() : 0);
   for (int it = 0; it < options_.max_uzawa_iterations; ++it) {
     factor_.Solve(p.rhs_m3 - t * (lam / g), &e);
     ++summary->linear_solves;
     ++summary->triangular_solves;
     ++summary->iterations;
     double change2 = 0.0;
-    Eigen::VectorXd lam_new = lam;
-    if (p.hull) {
-      for (size_t s = 0; s < p.hull->cells.size(); ++s) {
-        const int i = p.hull->cells[s];
-        lam_new[i] = std::max(0.0, lam[i] + rho * (e[i] - p.hull->psi_m[s]));
-        change2 += a[i] * (lam_new[i] - lam[i]) * (lam_new[i] - lam[i]);
-      }
+    for (size_t s = 0; s < lam_new.size(); ++s) {
+      const int i = p.hull->cells[s];
+      lam_new[s] = std::max(0.0, lam[i] + rho * (e[i] - p.hull->psi_m[s]));
+      change2 += a[i] * (lam_new[s] - lam[i]) * (lam_new[s] - lam[i]);
     }
     if (std::sqrt(change2) <= options_.uzawa_epsilon) {
       summary->converged = true;
       break;
     }
     if (it + 1 == options_.max_uzawa_iterations) break;  // keep the lambda e saw
-    lam = lam_new;
+    for (size_t s = 0; s < lam_new.size(); ++s) lam[p.hull->cells[s]] = lam_new[s];
   }
   *eta = e;
   *lambda = lam;

@@ -179,8 +179,14 @@ CaseConfig ParseCaseConfig(const std::string& text, const std::string& source_na
   return Parse(io::ConfigTable::FromString(text, source_name), source_name);
 }
 
-CaseConfig ReadCaseConfig(const std::string& path) {
-  return Parse(io::ConfigTable::FromFile(path), path);
+CaseConfig ReadCaseConfig(const std::string& path, std::string* case_text) {
+  std::ifstream in(path);
+  if (!in) throw io::ConfigError(fmt::format("cannot read case file '{}'", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  if (case_text) *case_text = text;
+  return Parse(io::ConfigTable::FromString(text, path), path);
 }
 
 std::unique_ptr<HullShape> MakeHullShape(const HullConfig& c) {

@@ -64,7 +64,8 @@ struct CaseConfig {
 };
 
 // Reads and validates; throws io::ConfigError naming key, value and range.
-CaseConfig ReadCaseConfig(const std::string& path);
+// case_text (optional) receives the file's text as read.
+CaseConfig ReadCaseConfig(const std::string& path, std::string* case_text = nullptr);
 CaseConfig ParseCaseConfig(const std::string& toml_text, const std::string& source_name);
 
 std::unique_ptr<HullShape> MakeHullShape(const HullConfig& config);
