@@ -1,6 +1,6 @@
-# rowflow_solver: mesh, flow, contact, hull, model and io in one static
+# rowflow_solver: mesh, flow, contact, hull, body, model and io in one static
 # library. Every *_test.cc beside the code is one ctest executable.
-set(ROWFLOW_SOLVER_DIRS mesh linalg flow contact hull model io)
+set(ROWFLOW_SOLVER_DIRS mesh linalg flow contact hull body model io)
 
 set(sources)
 set(tests)

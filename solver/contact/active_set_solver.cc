@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/LU>
 #include <cmath>
 
 namespace rowflow::internal {
@@ -75,15 +76,50 @@ bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::Vecto
   return true;
 }
 
-bool ActiveSetSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head,
+namespace {
+// The body's equations at (H, delta) (contact/body_coupling.h) and the
+// Psi samples moved by delta.
+void MovePsi(const BodyCoupling& b, const std::vector<double>& psi0, const Eigen::VectorXd& delta,
+             std::vector<double>* psi) {
+  const int m = b.num_dofs;
+  for (size_t q = 0; q < psi0.size(); ++q) {
+    double v = psi0[q];
+    for (int j = 0; j < m; ++j) v += b.psi_sensitivity[q * m + j] * delta[j];
+    (*psi)[q] = v;
+  }
+}
+}  // namespace
+
+bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
                             Eigen::VectorXd* eta, Eigen::VectorXd* lambda,
                             ContactStepSummary* summary) {
   *summary = ContactStepSummary();
-  const int n = static_cast<int>(p.rhs_m3.size());
+  const int n = static_cast<int>(p_in.rhs_m3.size());
+  // With a body, Psi moves with delta: the iteration works on a copy of the
+  // samples whose psi_m follows the current delta.
+  BodyCoupling* body = p_in.hull ? p_in.body : nullptr;
+  ElevationProblem p = p_in;
+  HullSamples moved;
+  const int m = body ? body->num_dofs : 0;
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(m);
+  if (body) {
+    moved = *p_in.hull;
+    p.hull = &moved;
+    if (body->delta.size() == m) delta = body->delta;  // warm start
+    MovePsi(*body, p_in.hull->psi_m, delta, &moved.psi_m);
+  }
   Eigen::VectorXd h = *head;
   Eigen::VectorXd diag, w, rhs, h_new;
   std::vector<int> free_k, free_new;
   NewtonDiagonal(p, h, &diag, &free_k);
+  Eigen::MatrixXd c_cols, y_cols;  // dR_H/d delta (n x m) and K^-1 of it
+  std::vector<char> pressed_k, pressed_new;  // per sample, with a body
+  if (body) {
+    const int q = moved.samples_per_cell;
+    pressed_k.resize(moved.psi_m.size());
+    for (size_t s = 0; s < moved.cells.size(); ++s)
+      for (int k = 0; k < q; ++k) pressed_k[s * q + k] = moved.psi_m[s * q + k] < h[moved.cells[s]];
+  }
 
   for (int it = 0; it < options_.max_newton_iterations; ++it) {
     EvaluateVolumeAboveDatum(p, h, &w);
@@ -94,11 +130,64 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head,
     if (!SolveNewtonSystem(rhs, &h_new, summary)) return false;
     ++summary->linear_solves;
     ++summary->iterations;
+    if (body) {
+      // Newton for (H, delta): K H_new = rhs - C d_delta, body rows
+      // E dH + D d_delta = -R_b; eliminate H by Y = K^-1 C.
+      const int q = moved.samples_per_cell;
+      c_cols.setZero(n, m);
+      Eigen::MatrixXd e_rows = Eigen::MatrixXd::Zero(m, n);
+      Eigen::MatrixXd d = body->jacobian;
+      Eigen::VectorXd r_b = body->jacobian * delta + body->residual0;
+      for (size_t s = 0; s < moved.cells.size(); ++s) {
+        const int i = moved.cells[s];
+        const double wq = (*p.area_m2)[i] / q;
+        for (int k = 0; k < q; ++k) {
+          const size_t idx = s * q + k;
+          const double depth = h[i] - moved.psi_m[idx];
+          if (depth <= 0) continue;
+          const double* sens = &body->psi_sensitivity[idx * m];
+          const double* arm = &body->force_arm[idx * m];
+          for (int j = 0; j < m; ++j) {
+            c_cols(i, j) += wq * sens[j];
+            e_rows(j, i) -= body->pressure_scale * wq * arm[j];
+            r_b[j] -= body->pressure_scale * wq * depth * arm[j];
+            for (int l = 0; l < m; ++l) d(j, l) += body->pressure_scale * wq * arm[j] * sens[l];
+          }
+        }
+      }
+      y_cols.resize(n, m);
+      for (int j = 0; j < m; ++j) {
+        Eigen::VectorXd y = Eigen::VectorXd::Zero(n);
+        if (c_cols.col(j).squaredNorm() > 0 &&
+            !SolveNewtonSystem(c_cols.col(j), &y, summary))
+          return false;
+        y_cols.col(j) = y;
+      }
+      const Eigen::MatrixXd schur = d - e_rows * y_cols;
+      const Eigen::VectorXd d_delta =
+          schur.fullPivLu().solve(-r_b - e_rows * (h_new - h));
+      h_new -= y_cols * d_delta;
+      delta += d_delta;
+      MovePsi(*body, p_in.hull->psi_m, delta, &moved.psi_m);
+    }
     NewtonDiagonal(p, h_new, &diag, &free_new);
+    if (body) {
+      // Samples of a cell move by different amounts under pitch: compare
+      // the status of each sample, not the count per cell.
+      pressed_new.resize(moved.psi_m.size());
+      const int q = moved.samples_per_cell;
+      for (size_t s = 0; s < moved.cells.size(); ++s)
+        for (int k = 0; k < q; ++k)
+          pressed_new[s * q + k] = moved.psi_m[s * q + k] < h_new[moved.cells[s]];
+      const bool same_samples = pressed_new == pressed_k;
+      pressed_k.swap(pressed_new);
+      if (!same_samples) free_k.clear();  // forces another iteration below
+    }
     h = h_new;
     // Unchanged status of every sample between H^k and H^{k+1}: exact. The
     // free samples of a cell are those with Psi_q > H_i, so equal counts
-    // mean equal sets.
+    // mean equal sets. (With a body the samples move with delta; the test is
+    // the same, on the moved samples.)
     const bool same = free_new == free_k;
     free_k = free_new;
     if (same) {
@@ -109,6 +198,7 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head,
   *head = h;
   EtaLambdaFromHead(p, h, eta, lambda);
   summary->residual_m3 = HeadFormResidual(p, h);
+  if (body) body->delta = delta;
   if (!summary->converged)
     summary->message = fmt::format("active set did not settle in {} iterations",
                                    options_.max_newton_iterations);

@@ -16,6 +16,7 @@
 #include <memory>
 #include <string>
 
+#include "solver/contact/body_coupling.h"
 #include "solver/contact/hull_samples.h"
 #include "solver/linalg/dual_graph_matrix.h"
 #include "solver/mesh/mesh.h"
@@ -28,6 +29,10 @@ struct ElevationProblem {
   const HullSamples* hull = nullptr;               // Psi samples at t^{n+1}
   Eigen::VectorXd rhs_m3;                          // b_i, one per cell
   double gravity_m_s2 = 9.81;                      // lambda = g (H - eta)
+  // Optional: body degrees of freedom solved with H (contact/body_coupling.h;
+  // active_set only). On return its delta is set and eta, lambda are those of
+  // Psi(delta).
+  BodyCoupling* body = nullptr;
 };
 
 // Per-step record of a constraint solve.

@@ -14,6 +14,12 @@ UzawaSolver::UzawaSolver(const ContactSolverOptions& options, const Mesh& mesh)
 bool UzawaSolver::Solve(const ElevationProblem& p, Eigen::VectorXd* head, Eigen::VectorXd* eta,
                         Eigen::VectorXd* lambda, ContactStepSummary* summary) {
   *summary = ContactStepSummary();
+  if (p.body) {
+    summary->message =
+        "uzawa cannot solve the body's heave and pitch with the elevation (dynamics.coupling = "
+        "\"implicit\"); use contact.solver = \"active_set\" or dynamics.coupling = \"explicit\"";
+    return false;
+  }
   if (p.hull && p.hull->samples_per_cell != 1) {
     summary->message = fmt::format(
         "uzawa needs one Psi sample per cell (hull.subgrid_refinement = 1), got {}",

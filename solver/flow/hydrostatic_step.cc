@@ -161,7 +161,7 @@ FlowState HydrostaticStep::MakeRestState(double level_m, const HullSamples* hull
 
 bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMotion& frame,
                               FlowState* state, StepDiagnostics* diag,
-                              const Eigen::VectorXd* head_guess) {
+                              const Eigen::VectorXd* head_guess, BodyCoupling* body) {
   *diag = StepDiagnostics();
   const FlowOptions& o = options_;
   const int ne = mesh_.num_edges(), nc = mesh_.num_cells(), nl = o.num_layers;
@@ -246,6 +246,7 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   problem.wave_operator = &wave_operator_;
   problem.area_m2 = &area_;
   problem.hull = hull;
+  problem.body = body;
   problem.gravity_m_s2 = g;
   problem.rhs_m3 = area_.cwiseProduct(state->eta_m);
   std::vector<double> sub(nl), dia(nl), sup(nl), rhs1(nl), rhs2(nl), work(nl);

@@ -74,9 +74,12 @@ class HydrostaticStep {
   // column empties; the reason is in diagnostics->message.
   // head_guess (optional, one value per cell): the constraint solver's
   // starting point instead of H^n, e.g. H^n carried along with a moving hull.
+  // body (optional): the floating body's degrees of freedom solved with the
+  // elevation (contact/body_coupling.h); hull_new is then the hull at the
+  // predicted pose and body->delta returns the correction.
   bool Advance(double dt_s, const HullSamples* hull_new, const FrameMotion& frame,
                FlowState* state, StepDiagnostics* diagnostics,
-               const Eigen::VectorXd* head_guess = nullptr);
+               const Eigen::VectorXd* head_guess = nullptr, BodyCoupling* body = nullptr);
 
   const Mesh& mesh() const { return mesh_; }
   const FlowOptions& options() const { return options_; }

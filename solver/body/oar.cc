@@ -1,0 +1,81 @@
+#include "solver/body/oar.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace rowflow {
+
+bool OarOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    *error = m;
+    return false;
+  };
+  if (!(inboard_m >= 0.5 && inboard_m <= 1.5))
+    return fail(fmt::format("oars.inboard_m = {}: allowed [0.5, 1.5]", inboard_m));
+  if (!(outboard_m >= 1.0 && outboard_m <= 3.0))
+    return fail(fmt::format("oars.outboard_m = {}: allowed [1, 3]", outboard_m));
+  if (!(catch_angle_deg >= -80 && catch_angle_deg <= -20))
+    return fail(fmt::format("oars.catch_angle_deg = {}: allowed [-80, -20]", catch_angle_deg));
+  if (!(peak_handle_force_N >= 0 && peak_handle_force_N <= 3000))
+    return fail(fmt::format("oars.peak_handle_force_N = {}: allowed [0, 3000]", peak_handle_force_N));
+  if (!(target_power_W >= 0 && target_power_W <= 3000))
+    return fail(fmt::format("oars.target_power_W = {}: allowed [0, 3000] (0: use the peak force)",
+                            target_power_W));
+  return true;
+}
+
+HandleForceCurve::HandleForceCurve(const std::string& source) : source_(source) {
+  if (source == "builtin") return;
+  std::ifstream in(source);
+  if (!in) throw std::invalid_argument("oars.force_curve: cannot open '" + source + "'");
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("drive_progress,handle_force_N", 0) != 0)
+    throw std::invalid_argument(fmt::format(
+        "{}:1: header must be 'drive_progress,handle_force_N', found '{}'", source, line));
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    std::istringstream ss(line);
+    double p, f;
+    char comma;
+    if (!(ss >> p >> comma >> f) || comma != ',')
+      throw std::invalid_argument(fmt::format("{}:{}: expected two numbers, found '{}'", source,
+                                              line_no, line));
+    if (!(p >= 0 && p <= 1) || (!progress_.empty() && p <= progress_.back()))
+      throw std::invalid_argument(fmt::format(
+          "{}:{}: drive_progress = {} must increase within [0, 1]", source, line_no, p));
+    if (!(f >= 0)) throw std::invalid_argument(fmt::format(
+        "{}:{}: handle_force_N = {} must be >= 0", source, line_no, f));
+    progress_.push_back(p);
+    shape_.push_back(f);
+  }
+  if (progress_.size() < 3)
+    throw std::invalid_argument(source + ": a force curve needs at least 3 samples");
+  const double peak = *std::max_element(shape_.begin(), shape_.end());
+  if (!(peak > 0)) throw std::invalid_argument(source + ": the force curve is zero everywhere");
+  for (double& s : shape_) s /= peak;
+}
+
+double HandleForceCurve::Shape(double tau) const {
+  if (tau <= 0 || tau >= 1) return 0.0;
+  if (progress_.empty()) {
+    // sin(pi tau^g)^1.5 with tau^g = 1/2 at tau = 0.4 (peak at 40 % of the
+    // drive, as in measured sculling curves); C1, zero at both ends.
+    const double g = std::log(0.5) / std::log(0.4);
+    return std::pow(std::sin(M_PI * std::pow(tau, g)), 1.5);
+  }
+  if (tau <= progress_.front() || tau >= progress_.back()) return 0.0;
+  const auto it = std::upper_bound(progress_.begin(), progress_.end(), tau);
+  const size_t k = it - progress_.begin();
+  const double s = (tau - progress_[k - 1]) / (progress_[k] - progress_[k - 1]);
+  return (1 - s) * shape_[k - 1] + s * shape_[k];
+}
+
+}  // namespace rowflow

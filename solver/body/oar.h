@@ -1,0 +1,56 @@
+// Sculls in the prescribed-force mode (paper section 2.3: the oarlock
+// forces F_s and handle forces F_m of eq. 17 are given). Each rower pulls a
+// pair of sculls symmetrically; lateral components cancel between the two
+// sides and vertical components are neglected, so every force is along x_b.
+//
+// The oar is a rigid, massless lever pivoting at the pin. With F_h the
+// handle force per oar (normal to the shaft, from a force curve against
+// drive progress), theta the oar angle (0 square to the hull, negative at
+// the catch, blade toward the bow) and the blade at `outboard_m`:
+//   blade normal force  F_b = F_h inboard / outboard       (moment balance)
+//   on the rower's hands F_m = -2 F_h cos(theta) e_x        (toward the stern)
+//   on the pins          F_s = 2 (F_h + F_b) cos(theta) e_x (toward the bow)
+//   net on boat + crew   F_s + F_m = 2 F_b cos(theta) e_x
+//   rower's power        P = 2 F_h inboard dtheta/dt  (as instrumented
+//                        oarlocks report it: pin moment times angular speed)
+// The oar angle follows the hands: sin(theta) = (x_hands - x_pin) / inboard,
+// with the pin placed so that theta = catch_angle at the catch.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace rowflow {
+
+struct OarOptions {
+  double inboard_m = 0.88;         // hands to pin along the shaft
+  double outboard_m = 1.75;        // pin to the blade's centre of pressure
+  double catch_angle_deg = -60.0;  // oar angle at the catch (blade toward the bow)
+  // Handle force per oar against drive progress: "builtin" (a typical
+  // sculling curve, peak at 40 % of the drive) or a CSV path with header
+  // "drive_progress,handle_force_N" (the paper's measured input), scaled so
+  // that its peak is peak_handle_force_N.
+  std::string force_curve = "builtin";
+  double peak_handle_force_N = 340.0;
+  // If > 0, the peak is instead set so that each rower's mean power over a
+  // cycle is this (W); the power depends only on the kinematics here, so the
+  // scale is exact before the run.
+  double target_power_W = 0.0;
+  bool IsValid(std::string* error) const;
+};
+
+// Shape of the handle force over the drive, peak 1.
+class HandleForceCurve {
+ public:
+  // Throws std::invalid_argument naming the file and line on bad CSV.
+  explicit HandleForceCurve(const std::string& source);
+  // In [0, 1]; 0 outside the drive.
+  double Shape(double drive_progress) const;
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+  std::vector<double> progress_, shape_;  // CSV samples; empty for builtin
+};
+
+}  // namespace rowflow
