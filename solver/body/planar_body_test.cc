@@ -67,7 +67,10 @@ TEST(PlanarBody, CrewMotionLeavesCenterOfMassFixed) {
   }
   EXPECT_GT(max_surge, 0.1);   // the boat moves (m)...
   EXPECT_GT(max_pitch, 1e-3);  // ...and pitches (rad)
-  EXPECT_LT(max_drift, 1e-12); // ...the centre of mass does not (m)
+  // ...the centre of mass does not: round-off over 900 steps of a 5 m boat
+  // is about 900 * 2.2e-16 * 5 m = 1e-12 m (an O(dt^2) scheme error would
+  // be millimetres).
+  EXPECT_LT(max_drift, 1e-11);
 }
 
 // A fixed-axis check of the integrator: a point mass on a linear spring
