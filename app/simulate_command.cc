@@ -10,21 +10,74 @@
 #include "solver/io/config_reader.h"
 #include "solver/model/case_outputs.h"
 #include "solver/model/flow_run.h"
+#include "solver/model/scull_outputs.h"
 
 namespace rowflow::app {
+
+namespace {
+
+// A scull case: the hull is a free body with a crew (model/scull_run.h).
+int RunScullCase(const SimulateArgs& args, ScullModel& model, const std::string& case_text) {
+  const CaseConfig& cfg = model.config();
+  const ScullConfig& sc = model.scull();
+  if (!args.quiet) {
+    fmt::print("rowflow simulate: scull case '{}' from {}\n", cfg.name, args.case_path);
+    fmt::print("  mode {}, coupling {}, frame {}, dt {:.5g} s, up to {:.4g} s\n", sc.mode,
+               sc.coupling, cfg.frame, cfg.time.dt_s, cfg.time.end_time_s);
+    fmt::print("  boat {} kg + crew {} kg ({} rowers) = {:.1f} kg; hull {} ; equilibrium deck "
+               "height {:.4f} m, pitch {:.3f} deg\n",
+               sc.boat.mass_kg, model.crew().total_mass_kg(), model.crew().num_rowers(),
+               model.total_mass_kg(), cfg.hull.shape, model.equilibrium().deck_height_m,
+               model.equilibrium().pitch_rad * 180 / M_PI);
+    if (model.crew().num_rowers() > 0)
+      fmt::print("  stroke {} spm, peak handle force {:.1f} N per oar\n",
+                 sc.crew.stroke.stroke_rate_spm, model.crew().peak_handle_force_N());
+    if (model.has_flow())
+      fmt::print("  mesh: {} triangles, depth {} m\n", model.flow_case()->mesh().num_cells(),
+                 cfg.flow.depth_m);
+    fmt::print("  output: {}\n", args.out_dir);
+    std::fflush(stdout);
+  }
+  const std::filesystem::path dir(args.out_dir);
+  std::filesystem::create_directories(dir);
+  io::WriteFileAtomically(dir / "case.toml", RerunnableCaseToml(case_text, cfg, dir));
+  double next_report_s = 2.0;
+  auto observer = [&](const ScullProgress& p, const ScullState& s) {
+    if (args.quiet || !(p.wall_time_s >= next_report_s || p.step == p.max_steps)) return;
+    fmt::print("  step {:6d}/{}  t = {:8.3f} s  wall {:7.1f} s  strokes {}  speed {:.3f} m/s  "
+               "heave {:.4f} m  pitch {:.3f} deg  constraint it {}\n",
+               p.step, p.max_steps, p.time_s, p.wall_time_s, p.strokes, p.speed_m_s, s.q[1],
+               s.q[2] * 180 / M_PI, p.contact_iterations);
+    std::fflush(stdout);
+    next_report_s = p.wall_time_s + 2.0;
+  };
+  const ScullRunSummary summary = RunScull(model, observer);
+  WriteScullOutputs(dir, model, summary);
+  if (!args.quiet) {
+    fmt::print("{}\n", summary.BriefReport());
+    for (const auto& [k, v] : summary.outputs) fmt::print("  outputs.{} = {:.6g}\n", k, v);
+    fmt::print("wrote {}\n", (dir / "summary.json").string());
+  }
+  return summary.ok() ? 0 : 1;
+}
+
+}  // namespace
 
 int RunSimulate(const SimulateArgs& args) {
   // 1. Validate everything before writing anything.
   std::unique_ptr<FlowCase> fc;
+  std::unique_ptr<ScullModel> scull;
   std::string case_text;
   try {
     const CaseConfig config = ReadCaseConfig(args.case_path, &case_text);
-    fc = std::make_unique<FlowCase>(config);
+    if (config.scull) scull = std::make_unique<ScullModel>(config);
+    else fc = std::make_unique<FlowCase>(config);
   } catch (const std::exception& e) {
     fmt::print(stderr, "rowflow simulate: {}\n", e.what());
     fmt::print(stderr, "rowflow simulate: nothing was written\n");
     return 2;
   }
+  if (scull) return RunScullCase(args, *scull, case_text);
   const CaseConfig& cfg = fc->config();
   const Mesh& mesh = fc->mesh();
   if (!args.quiet) {

@@ -1,6 +1,7 @@
 #include "solver/io/config_reader.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -142,6 +143,44 @@ std::vector<std::array<double, 2>> ConfigTable::GetPoints(const std::string& key
     if (!std::isfinite(x) || !std::isfinite(y))
       Fail(fmt::format("{}[{}] = {} must be finite", Path(key), i, Describe((*a)[i])));
     out.push_back({x, y});
+  }
+  return out;
+}
+
+std::vector<double> ConfigTable::GetDoubles(const std::string& key,
+                                            const std::vector<double>& fallback, double lo,
+                                            double hi) {
+  const toml::node* n = Node(key);
+  if (!n) return fallback;
+  const toml::array* a = n->as_array();
+  if (!a) Fail(fmt::format("{} = {} must be an array of numbers", Path(key), Describe(*n)));
+  std::vector<double> out;
+  for (size_t i = 0; i < a->size(); ++i) {
+    const auto v = (*a)[i].value<double>();
+    if (!(*a)[i].is_number() || !v)
+      Fail(fmt::format("{}[{}] = {} must be a number", Path(key), i, Describe((*a)[i])));
+    if (!(*v >= lo && *v <= hi))
+      Fail(fmt::format("{}[{}] = {} is out of range [{}, {}]", Path(key), i, *v, lo, hi));
+    out.push_back(*v);
+  }
+  return out;
+}
+
+std::vector<std::string> ConfigTable::GetStrings(const std::string& key,
+                                                 const std::vector<std::string>& fallback,
+                                                 const std::vector<std::string>& allowed) {
+  const toml::node* n = Node(key);
+  if (!n) return fallback;
+  const toml::array* a = n->as_array();
+  if (!a) Fail(fmt::format("{} = {} must be an array of strings", Path(key), Describe(*n)));
+  std::vector<std::string> out;
+  for (size_t i = 0; i < a->size(); ++i) {
+    const auto v = (*a)[i].value<std::string>();
+    if (!v) Fail(fmt::format("{}[{}] = {} must be a string", Path(key), i, Describe((*a)[i])));
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), *v) == allowed.end())
+      Fail(fmt::format("{}[{}] = \"{}\" is not one of {}", Path(key), i, *v,
+                       fmt::join(allowed, ", ")));
+    out.push_back(*v);
   }
   return out;
 }

@@ -38,6 +38,13 @@ class ConfigTable {
   std::string RequireString(const std::string& key, const std::vector<std::string>& allowed = {});
   // An array of [x, y] pairs (metres), e.g. probes = [[0, 1], [2, 3]].
   std::vector<std::array<double, 2>> GetPoints(const std::string& key);
+  // Arrays of numbers or strings; absent: the fallback. Every element is
+  // checked (the message names the index).
+  std::vector<double> GetDoubles(const std::string& key, const std::vector<double>& fallback,
+                                 double lo, double hi);
+  std::vector<std::string> GetStrings(const std::string& key,
+                                      const std::vector<std::string>& fallback,
+                                      const std::vector<std::string>& allowed = {});
   bool Has(const std::string& key) const;
   // A sub-table ([flow] or flow = {...}); an empty table when absent.
   ConfigTable Table(const std::string& key);

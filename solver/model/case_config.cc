@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "solver/hull/offset_table_hull.h"
+#include "solver/hull/racing_shell_hull.h"
 #include "solver/hull/semi_ellipsoid_hull.h"
 #include "solver/io/config_reader.h"
 
@@ -97,7 +98,16 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     io::ConfigTable h = root.Table("hull");
     HullConfig& o = c.hull;
     o.enabled = h.GetBool("enabled", o.enabled);
-    o.shape = h.GetString("shape", o.shape, {"semi_ellipsoid", "offset_table"});
+    o.shape = h.GetString("shape", o.shape, {"semi_ellipsoid", "offset_table", "racing_shell"});
+    if (o.shape == "racing_shell") {
+      o.racing_preset = h.GetString("preset", o.racing_preset, {"single", "quad", "eight", "custom"});
+      if (o.racing_preset == "custom") {
+        o.displaced_volume_m3 = h.RequireDouble("displaced_volume_m3", 1e-4, 100);
+        o.waterline_length_m = h.RequireDouble("waterline_length_m", 0.1, 100);
+        o.waterline_beam_m = h.RequireDouble("waterline_beam_m", 0.01, 10);
+        o.draft_m = h.RequireDouble("draft_m", 0.01, 10);
+      }
+    }
     o.length_m = h.GetDouble("length_m", o.length_m, 0.01, 100);
     o.breadth_m = h.GetDouble("breadth_m", o.breadth_m, 0.01, 100);
     o.height_m = h.GetDouble("height_m", o.height_m, 0.001, 100);
@@ -131,7 +141,23 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.pitch_period_s = m.GetDouble("pitch_period_s", o.pitch_period_s, 1e-3, 1e4);
     Check(o, src);
   }
-  {
+  if (root.Has("boat")) {
+    c.scull.emplace();
+    ParseScullConfig(root, std::filesystem::path(source_path).parent_path().string(),
+                     c.flow.gravity_m_s2, &*c.scull);
+    if (!c.hull.enabled)
+      throw io::ConfigError(src + ": a scull case ([boat]) needs hull.enabled = true");
+  }
+  if (c.scull && !c.scull->crew.rowers.empty()) {
+    // Rowing: dt is an integer fraction of the stroke period.
+    const ScullConfig& s = *c.scull;
+    const double period = s.crew.stroke.period_s();
+    c.time.dt_s = period / s.steps_per_stroke;
+    c.time.end_time_s = period * (s.fixed_strokes > 0 ? s.fixed_strokes : s.max_strokes);
+    if (root.Has("time"))
+      throw io::ConfigError(src + ": [time] is set by [run] (steps_per_stroke, max_strokes or "
+                                  "fixed_strokes) in a case with a crew; remove it");
+  } else {
     io::ConfigTable t = root.Table("time");
     c.time.dt_s = t.RequireDouble("dt_s", 1e-6, 100);
     c.time.end_time_s = t.RequireDouble("end_time_s", 0, 1e7);
@@ -192,6 +218,18 @@ CaseConfig ReadCaseConfig(const std::string& path, std::string* case_text) {
 std::unique_ptr<HullShape> MakeHullShape(const HullConfig& c) {
   if (c.shape == "offset_table")
     return std::make_unique<OffsetTableHull>(OffsetTableHull::FromCsv(c.offsets_csv));
+  if (c.shape == "racing_shell") {
+    if (c.racing_preset == "single")
+      return std::make_unique<RacingShellHull>(RacingShellHull::EmpacherSingle());
+    if (c.racing_preset == "eight") return std::make_unique<RacingShellHull>(RacingShellHull::Eight());
+    if (c.racing_preset == "quad") return std::make_unique<RacingShellHull>(RacingShellHull::Quad());
+    RacingShellDimensions d;
+    d.displaced_volume_m3 = c.displaced_volume_m3;
+    d.waterline_length_m = c.waterline_length_m;
+    d.waterline_beam_m = c.waterline_beam_m;
+    d.draft_m = c.draft_m;
+    return std::make_unique<RacingShellHull>(RacingShellHull::Fit(d));
+  }
   return std::make_unique<SemiEllipsoidHull>(c.length_m, c.breadth_m, c.height_m);
 }
 

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "solver/mesh/gmsh_reader.h"
 #include "solver/mesh/rectangle_mesh.h"
 #include "solver/model/prescribed_motion.h"
+#include "solver/model/scull_config.h"
 
 namespace rowflow {
 
@@ -24,10 +26,15 @@ struct MeshConfig {
 
 struct HullConfig {
   bool enabled = true;
-  std::string shape = "semi_ellipsoid";  // or "offset_table"
+  std::string shape = "semi_ellipsoid";  // or "offset_table", "racing_shell"
   // Semi-ellipsoid dimensions (paper section 4.1 defaults), metres.
   double length_m = 6.0, breadth_m = 0.8, height_m = 0.6;
   std::string offsets_csv;  // offset_table: path (relative to the case file)
+  // racing_shell: "single", "quad", "eight" (hull/racing_shell_hull.h) or
+  // "custom" with the four main dimensions at the design waterline.
+  std::string racing_preset = "quad";
+  double displaced_volume_m3 = 0.423, waterline_length_m = 13.26, waterline_beam_m = 0.437,
+         draft_m = 0.155;
   // Psi samples per cell = r^2 (see contact/hull_samples.h); 1 for uzawa.
   int subgrid_refinement = 4;
 };
@@ -61,6 +68,8 @@ struct CaseConfig {
   TimeConfig time;
   double initial_level_m = 0.0;    // still-water level at t = 0
   OutputConfig output;
+  // Present for a scull case ([boat] table): the hull is a free body.
+  std::optional<ScullConfig> scull;
 };
 
 // Reads and validates; throws io::ConfigError naming key, value and range.

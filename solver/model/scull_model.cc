@@ -1,0 +1,375 @@
+#include "solver/model/scull_model.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "solver/body/friction_drag.h"
+#include "solver/hull/hull_forces.h"
+
+namespace rowflow {
+
+namespace {
+Eigen::Vector2d Xz(const Eigen::Vector3d& q) { return {q[0], q[1]}; }
+
+// Moment of `w` (given about the reference point `ref`) about point `o`.
+double MomentAbout(const Wrench& w, const Eigen::Vector2d& ref, const Eigen::Vector2d& o) {
+  return w.moment_Nm + Cross2(ref - o, w.force_N);
+}
+}  // namespace
+
+ScullModel::ScullModel(const CaseConfig& config)
+    : config_(config),
+      hull_shape_(MakeHullShape(config.hull)),
+      crew_(config.scull.value().crew),
+      body_(config.scull->boat, config.scull->ballast, config.scull->dynamics) {
+  const ScullConfig& s = *config_.scull;
+  const double rho = config_.flow.density_kg_m3, g = config_.flow.gravity_m_s2;
+  // Static equilibrium of boat, ballast and crew at the catch.
+  const HullHydrostatics hydro(*hull_shape_);
+  const CrewState at_catch = crew_.StateAt(0.0);
+  const Eigen::Vector2d com = body_.CenterOfMass(Eigen::Vector3d::Zero(), at_catch.masses);
+  equilibrium_ = hydro.FindEquilibrium(total_mass_kg(), com.x(), rho, g);
+  const bool need_eq = s.initial_equilibrium || s.mode == "surge_only";
+  if (need_eq && equilibrium_.termination != HydrostaticEquilibrium::Termination::kConverged)
+    throw std::invalid_argument("hydrostatic equilibrium of boat plus crew: " +
+                                equilibrium_.message);
+  // Length of the wet hull at equilibrium (Reynolds number of the friction
+  // line) and the surge-only stiffness and damping.
+  double x_min = 1e300, x_max = -1e300;
+  for (const auto& c : hydro.columns())
+    if (-(equilibrium_.deck_height_m + c.x_b_m * equilibrium_.pitch_rad) - c.r_hat_m > 0) {
+      x_min = std::min(x_min, c.x_b_m);
+      x_max = std::max(x_max, c.x_b_m);
+    }
+  hull_length_m_ = x_max > x_min ? x_max - x_min
+                                 : hull_shape_->footprint_max_m().x() - hull_shape_->footprint_min_m().x();
+  const HydrostaticState& hs = equilibrium_.state;
+  stiffness_ << -hs.dforce_dz_N_per_m, -hs.dforce_dpitch_N_per_rad, -hs.dmoment_dz_N,
+      -hs.dmoment_dpitch_Nm_per_rad;
+  double inertia = s.boat.pitch_inertia_kg_m2;
+  for (const auto& p : at_catch.masses) inertia += p.mass_kg * p.position_m.squaredNorm();
+  inertia += s.boat.mass_kg * s.boat.center_of_mass_m.squaredNorm();
+  for (const auto& p : s.ballast) inertia += p.mass_kg * p.position_m.squaredNorm();
+  heave_damping_N_s_m_ =
+      2 * s.heave_damping_ratio * std::sqrt(std::max(stiffness_(0, 0), 0.0) * total_mass_kg());
+  pitch_damping_N_m_s_ =
+      2 * s.pitch_damping_ratio * std::sqrt(std::max(stiffness_(1, 1), 0.0) * inertia);
+  q_initial_ = {config_.motion.x0_m,
+                s.initial_equilibrium ? equilibrium_.deck_height_m : s.initial_z_m,
+                s.initial_equilibrium ? equilibrium_.pitch_rad : s.initial_pitch_deg * M_PI / 180.0};
+  if (s.mode == "flow") {
+    flow_case_ = std::make_unique<FlowCase>(config_);
+    if (s.coupling == "implicit" && config_.contact.type != "active_set")
+      throw std::invalid_argument(
+          "dynamics.coupling = \"implicit\" needs contact.solver = \"active_set\" (Uzawa cannot "
+          "carry the body's unknowns)");
+  }
+}
+
+double ScullModel::total_mass_kg() const {
+  return body_.total_mass_kg(crew_.StateAt(0.0).masses);
+}
+
+HullPose ScullModel::PoseOf(const Eigen::Vector3d& q) const {
+  HullPose p;
+  p.x_m = config_.frame == "boat_fixed" ? config_.motion.x0_m : q[0];
+  p.y_m = config_.motion.y_m;
+  p.z_m = q[1];
+  p.pitch_rad = q[2];
+  return p;
+}
+
+Wrench ScullModel::OarWrench(const CrewState& crew, double pitch) const {
+  Wrench w;
+  const double fx = crew.oar_wrench_body.force_N.x();
+  w.force_N = {std::cos(pitch) * fx, std::sin(pitch) * fx};
+  w.moment_Nm = crew.oar_wrench_body.moment_Nm;
+  return w;
+}
+
+Wrench ScullModel::AirDrag(double u) const {
+  const ScullConfig& s = *config_.scull;
+  Wrench w;
+  w.force_N.x() = -0.5 * s.air_density_kg_m3 * s.air_drag_area_m2_per_rower * crew_.num_rowers() *
+                  u * std::abs(u);
+  return w;
+}
+
+double ScullModel::FrictionDragN(double area, double u) const {
+  const ScullConfig& s = *config_.scull;
+  if (!s.friction_drag) return 0.0;
+  return ComputeFrictionDrag(s.drag, config_.flow.density_kg_m3, hull_length_m_, area, u).drag_N;
+}
+
+void ScullModel::FlowLoads(const HullSamples& hull, const FlowState& flow, const Eigen::Vector3d& q,
+                           Wrench* w, double* wetted) const {
+  const HullPose pose = PoseOf(q);
+  const Eigen::VectorXd& area = flow_case_->step().cell_area_m2();
+  const HullLoads loads = ComputeHullLoads(hull, area, flow.head_m, config_.flow.gravity_m_s2,
+                                           config_.flow.density_kg_m3, {pose.x_m, pose.z_m});
+  w->force_N = {loads.force_N.x(), loads.force_N.z()};
+  w->moment_Nm = loads.pitch_moment_Nm;
+  double s = 0;
+  const int nq = hull.samples_per_cell;
+  for (size_t slot = 0; slot < hull.cells.size(); ++slot) {
+    const int i = hull.cells[slot];
+    for (int k = 0; k < nq; ++k) {
+      const size_t idx = slot * nq + k;
+      if (flow.head_m[i] > hull.psi_m[idx])
+        s += area[i] / nq * std::sqrt(1.0 + hull.grad_psi[idx].squaredNorm());
+    }
+  }
+  *wetted = s;
+}
+
+double ScullModel::SurroundingLevel(const FlowState& flow, const HullSamples& hull) const {
+  const Eigen::VectorXd& area = flow_case_->step().cell_area_m2();
+  double v = 0, a = 0;
+  for (int i = 0; i < area.size(); ++i)
+    if (hull.slot_of_cell.empty() || hull.slot_of_cell[i] < 0) {
+      v += area[i] * flow.eta_m[i];
+      a += area[i];
+    }
+  return a > 0 ? v / a : 0.0;
+}
+
+ScullState ScullModel::InitialState() const {
+  const ScullConfig& s = *config_.scull;
+  ScullState st;
+  st.q = q_initial_;
+  st.q_old = st.q - Eigen::Vector3d(s.initial_speed_m_s * dt_s(), 0, 0);
+  st.frame_velocity_m_s = s.initial_speed_m_s;
+  if (flow_case_) {
+    SampleHull(flow_case_->mesh(), *hull_shape_, PoseOf(st.q), config_.hull.subgrid_refinement,
+               &st.hull);
+    const Eigen::Vector2d v_frame =
+        config_.frame == "boat_fixed" ? Eigen::Vector2d(s.initial_speed_m_s, 0) : Eigen::Vector2d::Zero();
+    st.flow = flow_case_->step().MakeRestState(config_.initial_level_m, &st.hull, v_frame);
+    FlowLoads(st.hull, st.flow, st.q, &st.flow_wrench, &st.wetted_area_m2);
+  } else {
+    st.wetted_area_m2 = equilibrium_.state.wetted_area_m2;
+  }
+  st.flow_wrench_old = st.flow_wrench;
+  return st;
+}
+
+bool ScullModel::CheckState(const ScullState& s, const Eigen::Vector3d& q, std::string* msg) const {
+  const double t = s.time_s + dt_s();
+  const double speed = (q[0] - s.q[0]) / dt_s();
+  std::string what;
+  if (!q.allFinite()) what = "the body state is not finite";
+  else if (std::abs(q[2]) > 20 * M_PI / 180)
+    what = fmt::format("pitch {:.3g} deg exceeds 20 deg", q[2] * 180 / M_PI);
+  else if (q[1] < -3 * hull_shape_->max_depth_m() || q[1] > 3 * hull_shape_->max_depth_m())
+    what = fmt::format("heave S_z = {:.4g} m is beyond 3 hull depths ({:.3g} m)", q[1],
+                       hull_shape_->max_depth_m());
+  else if (std::abs(speed) > 30)
+    what = fmt::format("surge speed {:.4g} m/s exceeds 30 m/s", speed);
+  if (what.empty()) return true;
+  const ScullConfig& sc = *config_.scull;
+  const std::string cause =
+      sc.mode == "flow" && sc.coupling == "explicit"
+          ? "the explicit coupling is unstable when the added mass exceeds the body's mass; use "
+            "dynamics.coupling = \"implicit\" or a smaller dt"
+          : "too large a time step for the forces (run.steps_per_stroke / time.dt_s) or forces "
+            "out of proportion to the masses";
+  *msg = fmt::format("step {} (t = {:.6g} s): {}: the run diverged. Likely cause: {}", s.step + 1,
+                     t, what, cause);
+  return false;
+}
+
+bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message) {
+  const ScullConfig& sc = *config_.scull;
+  const double dt = dt_s(), t = st->time_s, t_new = t + dt;
+  const double theta_b = sc.dynamics.implicit_weight;
+  const CrewState crew_old = crew_.StateAt(t - dt), crew = crew_.StateAt(t),
+                  crew_new = crew_.StateAt(t_new);
+  const double u = (st->q[0] - st->q_old[0]) / dt;  // v^{n-1/2}
+  const Eigen::Vector2d o = Xz(st->q);
+
+  BodyStepInput in;
+  in.dt_s = dt;
+  in.q_old = st->q_old;
+  in.q = st->q;
+  in.q_fixed = q_initial_;
+  in.crew_old = &crew_old.masses;
+  in.crew = &crew.masses;
+  in.crew_new = &crew_new.masses;
+  in.explicit_wrench = OarWrench(crew, st->q[2]);
+  in.explicit_wrench += AirDrag(u);
+  // Friction drag on the central velocity, applied at 0.6 hull depths below
+  // the deck plane (an estimate of the wetted surface's centre).
+  const double area = st->wetted_area_m2;
+  const Eigen::Vector2d drag_point(0.0, -0.6 * hull_shape_->max_depth_m());
+  in.velocity_wrench = [&](const Eigen::Vector3d& q, const Eigen::Vector3d& v) {
+    Wrench w;
+    w.force_N.x() = -FrictionDragN(area, v[0]);
+    w.moment_Nm = Cross2(BodyToWorld(q, drag_point) - Xz(q), w.force_N);
+    if (!flow_case_) {
+      w.force_N.y() -= heave_damping_N_s_m_ * v[1];
+      w.moment_Nm -= pitch_damping_N_m_s_ * v[2];
+    }
+    return w;
+  };
+  if (!flow_case_) {
+    // Linear hydrostatic restoring about the static equilibrium.
+    const HydrostaticState& hs = equilibrium_.state;
+    in.position_wrench = [&](const Eigen::Vector3d& q) {
+      const Eigen::Vector2d dq(q[1] - equilibrium_.deck_height_m, q[2] - equilibrium_.pitch_rad);
+      const Eigen::Vector2d f = Eigen::Vector2d(hs.heave_force_N, hs.pitch_moment_Nm) - stiffness_ * dq;
+      Wrench w;
+      w.force_N.y() = f[0];
+      w.moment_Nm = f[1];
+      return w;
+    };
+  }
+
+  Eigen::Vector3d q_new;
+  ScullStepRecord r;
+  StepDiagnostics diag;
+  if (!flow_case_) {
+    const BodyStepSummary bs = body_.Solve(in, &q_new);
+    r.body_iterations = bs.newton_iterations;
+    if (!bs.converged) {
+      *message = fmt::format("step {} (t = {:.6g} s): {}", st->step + 1, t_new, bs.message);
+      return false;
+    }
+  } else {
+    // Flow wrench at t^n and t^{n-1} as (F, moment about O).
+    auto about_o = [&](const Wrench& w, const Eigen::Vector3d& q_at) {
+      Wrench a = w;
+      a.moment_Nm = MomentAbout(w, Xz(q_at), o);
+      return a;
+    };
+    const Wrench w_n = about_o(st->flow_wrench, st->q), w_old = about_o(st->flow_wrench_old, st->q_old);
+    BodyCoupling coupling;
+    BodyCoupling* coupling_ptr = nullptr;
+    if (sc.coupling == "explicit") {
+      in.explicit_wrench += w_n;
+      const BodyStepSummary bs = body_.Solve(in, &q_new);
+      r.body_iterations = bs.newton_iterations;
+      if (!bs.converged) {
+        *message = fmt::format("step {} (t = {:.6g} s): {}", st->step + 1, t_new, bs.message);
+        return false;
+      }
+    } else {
+      Wrench known;
+      known.force_N = (1 - 2 * theta_b) * w_n.force_N + theta_b * w_old.force_N;
+      known.moment_Nm = (1 - 2 * theta_b) * w_n.moment_Nm + theta_b * w_old.moment_Nm;
+      in.explicit_wrench += known;
+      // Predictor: the theta_b part at t^{n+1} taken as at t^n.
+      BodyStepInput pred = in;
+      Wrench guess;
+      guess.force_N = theta_b * w_n.force_N;
+      guess.moment_Nm = theta_b * w_n.moment_Nm;
+      pred.explicit_wrench += guess;
+      const BodyStepSummary bs = body_.Solve(pred, &q_new);
+      r.body_iterations = bs.newton_iterations;
+      if (!bs.converged) {
+        *message = fmt::format("step {} (t = {:.6g} s): {}", st->step + 1, t_new, bs.message);
+        return false;
+      }
+    }
+    // Hull at the (predicted) new pose.
+    HullSamples hull;
+    const HullPose pose0 = PoseOf(q_new);
+    SampleHull(flow_case_->mesh(), *hull_shape_, pose0, config_.hull.subgrid_refinement, &hull);
+    if (sc.coupling == "implicit") {
+      Eigen::Vector3d r0;
+      Eigen::Matrix3d jac;
+      body_.Residual(in, q_new, &r0, &jac);
+      std::vector<int> dofs;
+      for (int d = 0; d < 3; ++d)
+        if (body_.dof_free(d)) dofs.push_back(d);
+      const int m = static_cast<int>(dofs.size());
+      coupling.num_dofs = m;
+      coupling.jacobian.resize(m, m);
+      coupling.residual0.resize(m);
+      for (int a = 0; a < m; ++a) {
+        coupling.residual0[a] = r0[dofs[a]];
+        for (int b = 0; b < m; ++b) coupling.jacobian(a, b) = jac(dofs[a], dofs[b]);
+      }
+      coupling.pressure_scale =
+          config_.flow.density_kg_m3 * config_.flow.gravity_m_s2 * theta_b * dt * dt;
+      const bool boat_fixed = config_.frame == "boat_fixed";
+      // O in the computational frame: the reference point at t^n.
+      const Eigen::Vector2d o_frame(boat_fixed ? config_.motion.x0_m : st->q[0], st->q[1]);
+      const size_t ns = hull.psi_m.size();
+      coupling.psi_sensitivity.assign(ns * m, 0.0);
+      coupling.force_arm.assign(ns * m, 0.0);
+      for (size_t k = 0; k < ns; ++k) {
+        const double psi = hull.psi_m[k], psi_x = hull.grad_psi[k].x(), x = hull.points_m[k].x();
+        for (int a = 0; a < m; ++a) {
+          double sens = 0, arm = 0;
+          switch (dofs[a]) {
+            case 0:
+              sens = boat_fixed ? 0.0 : -psi_x;
+              arm = -psi_x;
+              break;
+            case 1:
+              sens = 1.0;
+              arm = 1.0;
+              break;
+            default:
+              sens = (x - pose0.x_m) + psi_x * (psi - pose0.z_m);
+              arm = (x - o_frame.x()) + psi_x * (psi - o_frame.y());
+          }
+          coupling.psi_sensitivity[k * m + a] = sens;
+          coupling.force_arm[k * m + a] = arm;
+        }
+      }
+      coupling_ptr = &coupling;
+    }
+    FrameMotion frame;
+    if (config_.frame == "boat_fixed") {
+      const double v_new = (q_new[0] - st->q[0]) / dt;
+      frame.velocity_old_m_s = {st->frame_velocity_m_s, 0.0};
+      frame.velocity_new_m_s = {v_new, 0.0};
+    }
+    Eigen::VectorXd guess = st->flow.head_m;
+    if (!flow_case_->step().Advance(dt, &hull, frame, &st->flow, &diag, &guess, coupling_ptr)) {
+      *message = fmt::format("step {} (t = {:.6g} s): flow: {}", st->step + 1, t_new, diag.message);
+      return false;
+    }
+    r.contact_iterations = diag.contact.iterations;
+    if (coupling_ptr) {
+      int a = 0;
+      for (int d = 0; d < 3; ++d)
+        if (body_.dof_free(d)) q_new[d] += coupling.delta[a++];
+    }
+    st->frame_velocity_m_s = frame.velocity_new_m_s.x();
+  }
+  if (!CheckState(*st, q_new, message)) return false;
+
+  // Record the step (forces at t^n unless stated), then shift the levels.
+  r.time_s = t_new;
+  r.q = q_new;
+  r.speed_m_s = (q_new[0] - st->q[0]) / dt;
+  const double u_central = (q_new[0] - st->q_old[0]) / (2 * dt);
+  r.viscous_drag_N = FrictionDragN(area, u_central);
+  r.air_drag_N = -AirDrag(u).force_N.x();
+  for (const auto& os : crew.oars) {
+    r.power_W.push_back(os.power_W);
+    r.propulsive_force_N += os.propulsive_force_N;
+  }
+  st->q_old = st->q;
+  st->q = q_new;
+  st->flow_wrench_old = st->flow_wrench;
+  if (flow_case_) {
+    SampleHull(flow_case_->mesh(), *hull_shape_, PoseOf(q_new), config_.hull.subgrid_refinement,
+               &st->hull);
+    FlowLoads(st->hull, st->flow, q_new, &st->flow_wrench, &st->wetted_area_m2);
+    r.wave_drag_N = -st->flow_wrench.force_N.x();
+    r.water_level_m = SurroundingLevel(st->flow, st->hull);
+  }
+  r.wetted_area_m2 = st->wetted_area_m2;
+  st->time_s = t_new;
+  st->flow.time_s = t_new;
+  ++st->step;
+  *rec = std::move(r);
+  return true;
+}
+
+}  // namespace rowflow

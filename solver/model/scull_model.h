@@ -1,0 +1,108 @@
+// The coupled scull: the rigid body of eq. (17) with its crew
+// (body/planar_body.h, body/crew.h), the hull as the flow's unilateral
+// constraint (flow/hydrostatic_step.h) and the drag laws, as one stepper.
+// It owns the case's parts and advances a ScullState by one step; the time
+// loop (model/scull_run.h) is written once on top of Step().
+//
+// One step n -> n+1 (dynamics.coupling = "implicit", the default):
+//  1. crew poses at t^{n+1}; oar wrench and air drag at t^n (explicit);
+//  2. predictor q0 for q^{n+1} from eq. (17) with the flow wrench of t^n;
+//  3. hull sampled at q0; the constrained elevation step solves H^{n+1} and
+//     the body's correction delta together (contact/body_coupling.h), with
+//     the flow wrench weighted theta_b at t^{n+1} (average acceleration);
+//  4. q^{n+1} = q0 + delta; hull resampled there; flow wrench of t^{n+1}.
+// "explicit" is the paper's scheme (section 4): the body advanced with the
+// flow wrench of t^n, then the flow step with the new Psi.
+// mode = "surge_only" replaces the flow by linear hydrostatic restoring
+// about the static equilibrium and damping (no waves, no wave drag).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solver/body/crew.h"
+#include "solver/body/planar_body.h"
+#include "solver/flow/flow_state.h"
+#include "solver/hull/hull_hydrostatics.h"
+#include "solver/model/flow_case.h"
+
+namespace rowflow {
+
+struct ScullState {
+  int step = 0;
+  double time_s = 0.0;
+  Eigen::Vector3d q_old = Eigen::Vector3d::Zero();  // (S_x, S_z, phi) at t^{n-1}
+  Eigen::Vector3d q = Eigen::Vector3d::Zero();      // at t^n
+  // Flow wrench on the hull (pressure only) at t^n and t^{n-1}, world axes,
+  // moment about the reference point at that time.
+  Wrench flow_wrench, flow_wrench_old;
+  double wetted_area_m2 = 0.0;         // at t^n
+  double frame_velocity_m_s = 0.0;     // boat-fixed frame: V used at t^n
+  FlowState flow;                      // empty in surge-only mode
+  HullSamples hull;                    // at t^n (flow mode)
+};
+
+// What happened in one step, for outputs and progress.
+struct ScullStepRecord {
+  double time_s = 0.0;                // t^{n+1}
+  Eigen::Vector3d q = Eigen::Vector3d::Zero();  // q^{n+1}
+  double speed_m_s = 0.0;             // (S_x^{n+1} - S_x^n) / dt
+  double wave_drag_N = 0.0;           // -F_x of the hull pressure at t^{n+1}
+  double viscous_drag_N = 0.0;        // friction drag at t^n (central velocity)
+  double air_drag_N = 0.0;
+  double propulsive_force_N = 0.0;    // sum over rowers, at t^n
+  std::vector<double> power_W;        // per rower, at t^n
+  double wetted_area_m2 = 0.0;
+  double water_level_m = 0.0;         // mean eta away from the hull (flow mode)
+  int contact_iterations = 0, body_iterations = 0;
+};
+
+class ScullModel {
+ public:
+  // Throws std::invalid_argument / io::ConfigError on a case it cannot run.
+  explicit ScullModel(const CaseConfig& config);
+  ScullState InitialState() const;
+  // Advances *state by one step. On failure (solver failure or divergence)
+  // returns false with the step, time and likely cause in *message; the
+  // state is then not meaningful.
+  bool Step(ScullState* state, ScullStepRecord* record, std::string* message);
+
+  const CaseConfig& config() const { return config_; }
+  const ScullConfig& scull() const { return *config_.scull; }
+  const Crew& crew() const { return crew_; }
+  const PlanarBody& body() const { return body_; }
+  bool has_flow() const { return flow_case_ != nullptr; }
+  const FlowCase* flow_case() const { return flow_case_.get(); }
+  double dt_s() const { return config_.time.dt_s; }
+  double total_mass_kg() const;
+  // Hull pose (computational frame) for a body state q.
+  HullPose PoseOf(const Eigen::Vector3d& q) const;
+  // Static equilibrium (deck height, pitch) of boat plus crew at the catch.
+  const HydrostaticEquilibrium& equilibrium() const { return equilibrium_; }
+
+ private:
+  Wrench OarWrench(const CrewState& crew, double pitch_rad) const;
+  Wrench AirDrag(double speed_m_s) const;
+  double FrictionDragN(double wetted_area_m2, double speed_m_s) const;
+  // Flow wrench and wetted area from hull samples and head at pose q.
+  void FlowLoads(const HullSamples& hull, const FlowState& flow, const Eigen::Vector3d& q,
+                 Wrench* wrench, double* wetted_area_m2) const;
+  double SurroundingLevel(const FlowState& flow, const HullSamples& hull) const;
+  bool CheckState(const ScullState& s, const Eigen::Vector3d& q_new, std::string* message) const;
+
+  CaseConfig config_;
+  std::unique_ptr<FlowCase> flow_case_;  // null in surge-only mode
+  std::unique_ptr<HullShape> hull_shape_;
+  Crew crew_;
+  PlanarBody body_;
+  HydrostaticEquilibrium equilibrium_;
+  // Surge-only: stiffness about the equilibrium (rows/cols heave, pitch),
+  // damping coefficients and the equilibrium wetted area.
+  Eigen::Matrix2d stiffness_ = Eigen::Matrix2d::Zero();
+  double heave_damping_N_s_m_ = 0.0, pitch_damping_N_m_s_ = 0.0;
+  double hull_length_m_ = 0.0;
+  Eigen::Vector3d q_initial_ = Eigen::Vector3d::Zero();  // also the fixed DOFs' values
+};
+
+}  // namespace rowflow

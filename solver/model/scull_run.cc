@@ -1,0 +1,197 @@
+#include "solver/model/scull_run.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace rowflow {
+
+std::string ScullRunSummary::BriefReport() const {
+  static const char* names[] = {"not run", "periodic state", "max strokes reached",
+                                "fixed length", "completed", "FAILED"};
+  return fmt::format("{}: {} steps, {} strokes, t = {:.4g} s in {:.3g} s wall; constraint "
+                     "iterations mean {:.2f} max {}{}",
+                     names[static_cast<int>(termination)], steps, strokes, simulated_time_s,
+                     wall_time_s, mean_contact_iterations, max_contact_iterations,
+                     message.empty() ? "" : "; " + message);
+}
+
+double LogDecrement(const std::vector<double>& t, const std::vector<double>& x) {
+  (void)t;
+  if (x.size() < 5) return std::numeric_limits<double>::quiet_NaN();
+  const double end = x.back();
+  std::vector<double> peaks;
+  for (size_t k = 1; k + 1 < x.size(); ++k) {
+    const double a = x[k - 1] - end, b = x[k] - end, c = x[k + 1] - end;
+    if (b > 0 && b > a && b >= c) peaks.push_back(b);
+  }
+  double sum = 0;
+  int n = 0;
+  for (size_t k = 0; k + 1 < peaks.size(); ++k) {
+    if (peaks[k + 1] < 1e-3 * peaks.front()) break;  // into the noise
+    sum += std::log(peaks[k] / peaks[k + 1]);
+    ++n;
+  }
+  return n >= 2 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+namespace {
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / v.size();
+}
+double Rms(const std::vector<double>& v) {
+  const double m = Mean(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return v.empty() ? 0.0 : std::sqrt(s / v.size());
+}
+
+void ReduceCrewOutputs(const ScullModel& model, const ScullState& start, size_t first,
+                       ScullRunSummary* sum) {
+  auto& out = sum->outputs;
+  const auto& rec = sum->records;
+  const int nr = model.crew().num_rowers();
+  std::vector<double> speed, pitch, heave, wave, visc, air, prop, area, total_power;
+  std::vector<std::vector<double>> power(nr);
+  for (size_t k = first; k < rec.size(); ++k) {
+    const ScullStepRecord& r = rec[k];
+    speed.push_back(r.speed_m_s);
+    pitch.push_back(r.q[2] * 180 / M_PI);
+    heave.push_back(r.q[1]);
+    wave.push_back(r.wave_drag_N);
+    visc.push_back(r.viscous_drag_N);
+    air.push_back(r.air_drag_N);
+    prop.push_back(r.propulsive_force_N);
+    area.push_back(r.wetted_area_m2);
+    double p = 0;
+    for (int j = 0; j < nr; ++j) {
+      power[j].push_back(r.power_W[j]);
+      p += r.power_W[j];
+    }
+    total_power.push_back(p);
+  }
+  const double duration = (rec.size() - first) * model.dt_s();
+  const double distance = rec.back().q[0] - start.q[0];
+  out["mean_speed_m_s"] = distance / duration;
+  out["speed_min_m_s"] = *std::min_element(speed.begin(), speed.end());
+  out["speed_max_m_s"] = *std::max_element(speed.begin(), speed.end());
+  out["wave_drag_N"] = Mean(wave);
+  out["viscous_drag_N"] = Mean(visc);
+  out["air_drag_N"] = Mean(air);
+  out["mean_drag_N"] = Mean(wave) + Mean(visc) + Mean(air);
+  out["mean_propulsive_force_N"] = Mean(prop);
+  out["pitch_rms_deg"] = Rms(pitch);
+  out["pitch_peak_to_peak_deg"] = *std::max_element(pitch.begin(), pitch.end()) -
+                                  *std::min_element(pitch.begin(), pitch.end());
+  out["heave_rms_m"] = Rms(heave);
+  out["mean_power_W"] = Mean(total_power);
+  for (int j = 0; j < nr; ++j) out[fmt::format("mean_power_W_rower_{}", j + 1)] = Mean(power[j]);
+  out["energy_per_distance_J_m"] = Mean(total_power) * duration / distance;
+  out["wetted_area_m2"] = Mean(area);
+  out["strokes"] = sum->strokes;
+  out["stroke_rate_spm"] = model.crew().options().stroke.stroke_rate_spm;
+}
+
+void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
+  auto& out = sum->outputs;
+  const auto& rec = sum->records;
+  const double avg = model.scull().average_time_s;
+  std::vector<double> t, z, phi, deck;
+  for (const auto& r : rec) {
+    t.push_back(r.time_s);
+    z.push_back(r.q[1]);
+    phi.push_back(r.q[2]);
+    if (r.time_s >= rec.back().time_s - avg - 1e-12) deck.push_back(r.q[1] - r.water_level_m);
+  }
+  out["deck_height_m"] = Mean(deck);
+  out["final_heave_m"] = rec.back().q[1];
+  out["final_pitch_deg"] = rec.back().q[2] * 180 / M_PI;
+  out["surrounding_level_m"] = rec.back().water_level_m;
+  const auto& dyn = model.scull().dynamics;
+  if (dyn.heave_free) out["heave_log_decrement"] = LogDecrement(t, z);
+  if (dyn.pitch_free) out["pitch_log_decrement"] = LogDecrement(t, phi);
+  out["equilibrium_deck_height_hydrostatic_m"] = model.equilibrium().deck_height_m;
+}
+
+}  // namespace
+
+ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, ScullState* final_state) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  ScullRunSummary sum;
+  sum.message.clear();
+  const ScullConfig& sc = model.scull();
+  const bool rowing = model.crew().num_rowers() > 0;
+  const int steps_per_stroke = sc.steps_per_stroke;
+  const int max_steps =
+      static_cast<int>(std::llround(model.config().time.end_time_s / model.dt_s()));
+  ScullState st = model.InitialState();
+  std::vector<Eigen::Vector3d> q_at_stroke{st.q};
+  double contact_sum = 0;
+  std::string message;
+  while (sum.steps < max_steps) {
+    ScullStepRecord rec;
+    if (!model.Step(&st, &rec, &message)) {
+      sum.termination = ScullRunSummary::Termination::kFailed;
+      sum.message = message;
+      break;
+    }
+    ++sum.steps;
+    contact_sum += rec.contact_iterations;
+    sum.max_contact_iterations = std::max(sum.max_contact_iterations, rec.contact_iterations);
+    sum.records.push_back(std::move(rec));
+    if (observer) {
+      ScullProgress p;
+      p.step = sum.steps;
+      p.max_steps = max_steps;
+      p.strokes = sum.strokes;
+      p.time_s = st.time_s;
+      p.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+      p.speed_m_s = sum.records.back().speed_m_s;
+      p.contact_iterations = sum.records.back().contact_iterations;
+      observer(p, st);
+    }
+    if (rowing && sum.steps % steps_per_stroke == 0) {
+      ++sum.strokes;
+      q_at_stroke.push_back(st.q);
+      const double period = model.crew().period_s();
+      sum.stroke_mean_speed_m_s.push_back((st.q[0] - q_at_stroke[sum.strokes - 1][0]) / period);
+      const auto& v = sum.stroke_mean_speed_m_s;
+      if (sc.fixed_strokes == 0 && sum.strokes >= std::max(sc.min_strokes, 2) &&
+          std::abs(v[v.size() - 1] - v[v.size() - 2]) < sc.periodic_tolerance_m_s) {
+        sum.termination = ScullRunSummary::Termination::kPeriodic;
+        break;
+      }
+    }
+  }
+  if (sum.termination == ScullRunSummary::Termination::kNotRun)
+    sum.termination = !rowing ? ScullRunSummary::Termination::kCompleted
+                      : sc.fixed_strokes > 0 ? ScullRunSummary::Termination::kFixedLength
+                                             : ScullRunSummary::Termination::kMaxStrokes;
+  sum.simulated_time_s = st.time_s;
+  if (sum.steps > 0) sum.mean_contact_iterations = contact_sum / sum.steps;
+  if (sum.ok() && !sum.records.empty()) {
+    if (rowing) {
+      const int k = std::min(sc.average_strokes, sum.strokes);
+      if (k > 0) {
+        const size_t first = sum.records.size() - static_cast<size_t>(k) * steps_per_stroke;
+        ScullState at;
+        at.q = q_at_stroke[sum.strokes - k];
+        ReduceCrewOutputs(model, at, first, &sum);
+      }
+    } else {
+      ReduceFreeOutputs(model, &sum);
+    }
+  }
+  sum.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  if (final_state) *final_state = std::move(st);
+  return sum;
+}
+
+}  // namespace rowflow

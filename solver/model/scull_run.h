@@ -1,0 +1,61 @@
+// The time loop of a scull case, written once over ScullModel::Step: runs
+// to a periodic state (crew cases) or to time.end_time_s (no crew), keeps
+// the per-step records, and reduces them to the named outputs.
+//
+// Outputs (units in the names), crew cases averaged over the last
+// run.average_strokes strokes:
+//   mean_speed_m_s (distance / time), speed_min_m_s, speed_max_m_s,
+//   mean_drag_N = wave + viscous + air, wave_drag_N (hull pressure, -F_x),
+//   viscous_drag_N, air_drag_N, pitch_rms_deg and pitch_peak_to_peak_deg
+//   (about the mean), heave_rms_m, mean_power_W and mean_power_W_rower_k,
+//   energy_per_distance_J_m, mean_propulsive_force_N, strokes,
+//   wetted_area_m2.
+// Without a crew (the paper's sinking and pitching tests), over the last
+// run.average_time_s: deck_height_m (deck plane above the surrounding water
+// level, in the flow mode the mean eta outside the hull), heave and pitch
+// log decrements from successive peaks.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "solver/model/scull_model.h"
+
+namespace rowflow {
+
+struct ScullRunSummary {
+  enum class Termination { kNotRun, kPeriodic, kMaxStrokes, kFixedLength, kCompleted, kFailed };
+  Termination termination = Termination::kNotRun;
+  std::string message = "not run";
+  int steps = 0;
+  int strokes = 0;
+  double simulated_time_s = 0.0, wall_time_s = 0.0;
+  double mean_contact_iterations = 0.0;
+  int max_contact_iterations = 0;
+  std::vector<double> stroke_mean_speed_m_s;  // per completed stroke
+  std::map<std::string, double> outputs;
+  std::vector<ScullStepRecord> records;       // every step
+
+  bool ok() const { return termination != Termination::kFailed && termination != Termination::kNotRun; }
+  std::string BriefReport() const;
+};
+
+struct ScullProgress {
+  int step = 0, max_steps = 0, strokes = 0;
+  double time_s = 0.0, wall_time_s = 0.0, speed_m_s = 0.0;
+  int contact_iterations = 0;
+};
+using ScullObserver = std::function<void(const ScullProgress&, const ScullState&)>;
+
+// Never throws for a failed step: the summary says kFailed with the reason.
+ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer = nullptr,
+                         ScullState* final_state = nullptr);
+
+// Log decrement of a decaying oscillation about its final value: the mean of
+// ln(A_k / A_{k+1}) over successive maxima of |x - x_end| separated by half
+// periods; NaN with fewer than three peaks.
+double LogDecrement(const std::vector<double>& t, const std::vector<double>& x);
+
+}  // namespace rowflow
