@@ -8,3 +8,7 @@ target_link_libraries(elevation_step_benchmark PRIVATE rowflow_solver)
 # Oblique reflection at the radiation boundary (reported, not a test).
 add_executable(radiation_reflection radiation_reflection.cc)
 target_link_libraries(radiation_reflection PRIVATE rowflow_solver)
+
+# Wall time of 10 strokes of the default quad, flow and surge-only modes.
+add_executable(scull_benchmark scull_benchmark.cc)
+target_link_libraries(scull_benchmark PRIVATE rowflow_solver)

@@ -291,7 +291,7 @@ TEST(CaseConfig, OutOfRangeValuesInEverySectionNameKeyValueAndRange) {
        "test.toml: hull.subgrid_refinement = 17 is out of range [1, 16]"},
       {"[hull]\nenabled = 1\n", "test.toml: hull.enabled = 1 must be true or false"},
       {"[hull]\nshape = \"box\"\n",
-       "test.toml: hull.shape = \"box\" is not one of \"semi_ellipsoid\", \"offset_table\""},
+       "test.toml: hull.shape = \"box\" is not one of \"semi_ellipsoid\", \"offset_table\", \"racing_shell\""},
       {"[motion]\nspeed_m_s = 31\n", "test.toml: motion.speed_m_s = 31 is out of range [0, 30]"},
       {"[motion]\npitch_deg = -12\n",
        "test.toml: motion.pitch_deg = -12 is out of range [-10, 10]"},
