@@ -59,7 +59,8 @@ double Crew::OarAngle(int i, const RowerPose& pose) const {
 
 double Crew::PowerPerPeakNewton() const {
   // 2 shape(tau) inboard dtheta, integrated over a cycle by the midpoint rule
-  // (the force curve is zero at both ends of the drive).
+  // (the force curve is zero at both ends of the drive and drive_progress is
+  // 0 in the recovery).
   const int n = 4000;
   const double period = period_s();
   double work = 0;
@@ -68,8 +69,7 @@ double Crew::PowerPerPeakNewton() const {
     const double t = period * k / n;
     const RowerPose mid = cycles_[0].PoseAt(t - 0.5 * period / n);
     const double theta = OarAngle(0, cycles_[0].PoseAt(t));
-    work += 2 * curve_.Shape(mid.drive_progress) * options_.oars.inboard_m * (theta - theta_prev) *
-            (mid.drive ? 1.0 : 0.0);
+    work += 2 * curve_.Shape(mid.drive_progress) * options_.oars.inboard_m * (theta - theta_prev);
     theta_prev = theta;
   }
   return work / period;

@@ -85,7 +85,7 @@ TEST(PlanarBody, ImplicitSpringHasTheRightPeriodAndNoDamping) {
   const double k = 4e4, omega = std::sqrt(k / 100), dt = 0.02;  // omega dt = 0.4
   std::vector<PointMass> none;
   Eigen::Vector3d q_old(0, 0.1 * std::cos(-omega * dt), 0), q(0, 0.1, 0), q_new;
-  double t_last_peak = 0, amp = 0;
+  double amp = 0;
   std::vector<double> peaks;
   double prev2 = q_old[1], prev = q[1];
   for (int n = 0; n < 2000; ++n) {
@@ -109,7 +109,6 @@ TEST(PlanarBody, ImplicitSpringHasTheRightPeriodAndNoDamping) {
     q_old = q;
     q = q_new;
   }
-  (void)t_last_peak;
   ASSERT_GT(peaks.size(), 10u);
   const double period = (peaks.back() - peaks.front()) / (peaks.size() - 1);
   // Average-acceleration period error: omega_h dt = 2 atan(omega dt / 2).

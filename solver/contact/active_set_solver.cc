@@ -88,6 +88,15 @@ void MovePsi(const BodyCoupling& b, const std::vector<double>& psi0, const Eigen
     (*psi)[q] = v;
   }
 }
+
+// Contact status of every sample (Psi_q < H_i), HullSamples order.
+void PressedSamples(const HullSamples& hull, const Eigen::VectorXd& head,
+                    std::vector<char>* pressed) {
+  const int q = hull.samples_per_cell;
+  pressed->resize(hull.psi_m.size());
+  for (size_t s = 0; s < hull.cells.size(); ++s)
+    for (int k = 0; k < q; ++k) (*pressed)[s * q + k] = hull.psi_m[s * q + k] < head[hull.cells[s]];
+}
 }  // namespace
 
 bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
@@ -105,21 +114,16 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
   if (body) {
     moved = *p_in.hull;
     p.hull = &moved;
-    if (body->delta.size() == m) delta = body->delta;  // warm start
-    MovePsi(*body, p_in.hull->psi_m, delta, &moved.psi_m);
   }
   Eigen::VectorXd h = *head;
   Eigen::VectorXd diag, w, rhs, h_new;
   std::vector<int> free_k, free_new;
   NewtonDiagonal(p, h, &diag, &free_k);
-  Eigen::MatrixXd c_cols, y_cols;  // dR_H/d delta (n x m) and K^-1 of it
-  std::vector<char> pressed_k, pressed_new;  // per sample, with a body
-  if (body) {
-    const int q = moved.samples_per_cell;
-    pressed_k.resize(moved.psi_m.size());
-    for (size_t s = 0; s < moved.cells.size(); ++s)
-      for (int k = 0; k < q; ++k) pressed_k[s * q + k] = moved.psi_m[s * q + k] < h[moved.cells[s]];
-  }
+  // With a body: dR_H/d delta (n x m), K^-1 of it, d R_b / dH (m x n), and
+  // the status of each sample.
+  Eigen::MatrixXd c_cols, y_cols, e_rows;
+  std::vector<char> pressed_k, pressed_new;
+  if (body) PressedSamples(moved, h, &pressed_k);
 
   for (int it = 0; it < options_.max_newton_iterations; ++it) {
     EvaluateVolumeAboveDatum(p, h, &w);
@@ -135,7 +139,7 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
       // E dH + D d_delta = -R_b; eliminate H by Y = K^-1 C.
       const int q = moved.samples_per_cell;
       c_cols.setZero(n, m);
-      Eigen::MatrixXd e_rows = Eigen::MatrixXd::Zero(m, n);
+      e_rows.setZero(m, n);
       Eigen::MatrixXd d = body->jacobian;
       Eigen::VectorXd r_b = body->jacobian * delta + body->residual0;
       for (size_t s = 0; s < moved.cells.size(); ++s) {
@@ -171,24 +175,19 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
       MovePsi(*body, p_in.hull->psi_m, delta, &moved.psi_m);
     }
     NewtonDiagonal(p, h_new, &diag, &free_new);
-    if (body) {
-      // Samples of a cell move by different amounts under pitch: compare
-      // the status of each sample, not the count per cell.
-      pressed_new.resize(moved.psi_m.size());
-      const int q = moved.samples_per_cell;
-      for (size_t s = 0; s < moved.cells.size(); ++s)
-        for (int k = 0; k < q; ++k)
-          pressed_new[s * q + k] = moved.psi_m[s * q + k] < h_new[moved.cells[s]];
-      const bool same_samples = pressed_new == pressed_k;
-      pressed_k.swap(pressed_new);
-      if (!same_samples) free_k.clear();  // forces another iteration below
-    }
     h = h_new;
     // Unchanged status of every sample between H^k and H^{k+1}: exact. The
-    // free samples of a cell are those with Psi_q > H_i, so equal counts
-    // mean equal sets. (With a body the samples move with delta; the test is
-    // the same, on the moved samples.)
-    const bool same = free_new == free_k;
+    // free samples of a cell are those with Psi_q > H_i, so without a body
+    // equal counts mean equal sets; with one the samples of a cell move by
+    // different amounts under pitch, so the status of each sample is compared.
+    bool same;
+    if (body) {
+      PressedSamples(moved, h, &pressed_new);
+      same = pressed_new == pressed_k;
+      pressed_k.swap(pressed_new);
+    } else {
+      same = free_new == free_k;
+    }
     free_k = free_new;
     if (same) {
       summary->converged = true;

@@ -27,7 +27,7 @@ struct BodyCoupling {
   Eigen::MatrixXd jacobian;             // m x m
   Eigen::VectorXd residual0;            // m
   double pressure_scale = 0.0;          // multiplies (A_i/Q)(H - Psi)^+, metres of head -> rows
-  Eigen::VectorXd delta;                // out: the solved displacement, m
+  Eigen::VectorXd delta;                // out: the solved displacement (from 0), m
 };
 
 }  // namespace rowflow

@@ -1,5 +1,7 @@
 #include "solver/hull/hull_forces.h"
 
+#include <cmath>
+
 namespace rowflow {
 
 HullLoads ComputeHullLoads(const HullSamples& s, const Eigen::VectorXd& area,
@@ -20,6 +22,7 @@ HullLoads ComputeHullLoads(const HullSamples& s, const Eigen::VectorXd& area,
       loads.pitch_moment_Nm +=
           (s.points_m[idx].x() - ref.x()) * f.z() - (s.psi_m[idx] - ref.y()) * f.x();
       loads.wetted_plan_area_m2 += w;
+      loads.wetted_area_m2 += w * std::sqrt(1.0 + s.grad_psi[idx].squaredNorm());
       loads.displaced_volume_m3 += w * depth;
     }
   }

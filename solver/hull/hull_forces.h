@@ -20,6 +20,8 @@ struct HullLoads {
   // sum (x - x_ref) F_z - (z - z_ref) F_x.
   double pitch_moment_Nm = 0.0;
   double wetted_plan_area_m2 = 0.0;  // area of the samples in contact
+  // Skin area in contact: sum (A_i / Q) sqrt(1 + |grad Psi|^2) over them.
+  double wetted_area_m2 = 0.0;
   double displaced_volume_m3 = 0.0;  // sum (A_i / Q) (H_i - Psi_q)^+
 };
 

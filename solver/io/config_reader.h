@@ -20,6 +20,14 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Throws ConfigError "<source>: <message>" when an Options struct's
+// IsValid(std::string*) fails.
+template <typename Options>
+void CheckOptions(const Options& options, const std::string& source) {
+  std::string error;
+  if (!options.IsValid(&error)) throw ConfigError(source + ": " + error);
+}
+
 class ConfigTable {
  public:
   // Parses a file; throws ConfigError with the file, line and column on a

@@ -20,11 +20,6 @@ BoundaryKind ReadKind(io::ConfigTable& t, const std::string& key, BoundaryKind f
   return v == "open" ? BoundaryKind::kOpen : BoundaryKind::kWall;
 }
 
-template <typename Options>
-void Check(const Options& o, const std::string& source) {
-  std::string error;
-  if (!o.IsValid(&error)) throw io::ConfigError(source + ": " + error);
-}
 
 CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
   CaseConfig c;
@@ -59,9 +54,9 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
         c.mesh.gmsh.path = (std::filesystem::path(source_path).parent_path() / p).string();
       c.mesh.gmsh.scale_to_m = m.GetDouble("scale_to_m", 1.0, 1e-9, 1e9);
       c.mesh.gmsh.default_kind = ReadKind(m, "default_boundary", BoundaryKind::kWall);
-      Check(c.mesh.gmsh, src);
+      io::CheckOptions(c.mesh.gmsh, src);
     } else {
-      Check(r, src);
+      io::CheckOptions(r, src);
     }
   }
   {
@@ -81,7 +76,7 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.surface_iterations = f.GetInt("surface_iterations", o.surface_iterations, 1, 10);
     o.sponge_width_m = f.GetDouble("sponge_width_m", o.sponge_width_m, 0, 1e5);
     o.sponge_rate_per_s = f.GetDouble("sponge_rate_per_s", o.sponge_rate_per_s, 0, 1e3);
-    Check(o, src);
+    io::CheckOptions(o, src);
   }
   {
     io::ConfigTable k = root.Table("contact");
@@ -92,7 +87,7 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.uzawa_rho_m_s2 = k.GetDouble("uzawa_rho_m_s2", o.uzawa_rho_m_s2, 1e-6, 19.62);
     o.uzawa_epsilon = k.GetDouble("uzawa_epsilon", o.uzawa_epsilon, 1e-16, 1e3);
     o.max_uzawa_iterations = k.GetInt("max_uzawa_iterations", o.max_uzawa_iterations, 1, 1000000);
-    Check(o, src);
+    io::CheckOptions(o, src);
   }
   {
     io::ConfigTable h = root.Table("hull");
@@ -139,7 +134,7 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.pitch_deg = m.GetDouble("pitch_deg", o.pitch_deg, -10, 10);
     o.pitch_amplitude_deg = m.GetDouble("pitch_amplitude_deg", o.pitch_amplitude_deg, 0, 10);
     o.pitch_period_s = m.GetDouble("pitch_period_s", o.pitch_period_s, 1e-3, 1e4);
-    Check(o, src);
+    io::CheckOptions(o, src);
   }
   if (root.Has("boat")) {
     c.scull.emplace();

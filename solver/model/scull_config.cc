@@ -8,14 +8,6 @@
 
 namespace rowflow {
 
-namespace {
-template <typename Options>
-void Check(const Options& o, const std::string& source) {
-  std::string error;
-  if (!o.IsValid(&error)) throw io::ConfigError(source + ": " + error);
-}
-}  // namespace
-
 void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, double gravity,
                       ScullConfig* c) {
   const std::string& src = root.source();
@@ -31,7 +23,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     const double bx = b.GetDouble("ballast_x_m", 0.0, -100, 100);
     const double bz = b.GetDouble("ballast_z_m", 0.0, -100, 100);
     if (ballast > 0) c->ballast.push_back({ballast, {bx, bz}});
-    Check(c->boat, src);
+    io::CheckOptions(c->boat, src);
   }
   {
     io::ConfigTable k = root.Table("crew");
@@ -82,7 +74,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     o.trunk_angle_finish_deg = s.GetDouble("trunk_angle_finish_deg", o.trunk_angle_finish_deg, -60, 60);
     o.arm_reach_catch_m = s.GetDouble("arm_reach_catch_m", o.arm_reach_catch_m, 0, 1);
     o.arm_reach_finish_m = s.GetDouble("arm_reach_finish_m", o.arm_reach_finish_m, 0, 1);
-    Check(o, src);
+    io::CheckOptions(o, src);
   }
   {
     io::ConfigTable s = root.Table("oars");
@@ -95,7 +87,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
       o.force_curve = (std::filesystem::path(source_dir) / o.force_curve).string();
     o.peak_handle_force_N = s.GetDouble("peak_handle_force_N", o.peak_handle_force_N, 0, 3000);
     o.target_power_W = s.GetDouble("target_power_W", o.target_power_W, 0, 3000);
-    Check(o, src);
+    io::CheckOptions(o, src);
   }
   {
     io::ConfigTable d = root.Table("drag");
@@ -109,7 +101,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     c->air_drag_area_m2_per_rower =
         d.GetDouble("air_drag_area_m2_per_rower", c->air_drag_area_m2_per_rower, 0, 10);
     c->air_density_kg_m3 = d.GetDouble("air_density_kg_m3", c->air_density_kg_m3, 0, 10);
-    Check(o, src);
+    io::CheckOptions(o, src);
   }
   {
     io::ConfigTable d = root.Table("dynamics");
@@ -126,7 +118,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     c->initial_z_m = d.GetDouble("initial_z_m", c->initial_z_m, -10, 10);
     c->initial_pitch_deg = d.GetDouble("initial_pitch_deg", c->initial_pitch_deg, -10, 10);
     c->initial_speed_m_s = d.GetDouble("initial_speed_m_s", c->initial_speed_m_s, -30, 30);
-    Check(o, src);
+    io::CheckOptions(o, src);
   }
   {
     io::ConfigTable r = root.Table("run");

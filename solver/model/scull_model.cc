@@ -111,17 +111,7 @@ void ScullModel::FlowLoads(const HullSamples& hull, const FlowState& flow, const
                                            config_.flow.density_kg_m3, {pose.x_m, pose.z_m});
   w->force_N = {loads.force_N.x(), loads.force_N.z()};
   w->moment_Nm = loads.pitch_moment_Nm;
-  double s = 0;
-  const int nq = hull.samples_per_cell;
-  for (size_t slot = 0; slot < hull.cells.size(); ++slot) {
-    const int i = hull.cells[slot];
-    for (int k = 0; k < nq; ++k) {
-      const size_t idx = slot * nq + k;
-      if (flow.head_m[i] > hull.psi_m[idx])
-        s += area[i] / nq * std::sqrt(1.0 + hull.grad_psi[idx].squaredNorm());
-    }
-  }
-  *wetted = s;
+  *wetted = loads.wetted_area_m2;
 }
 
 double ScullModel::SurroundingLevel(const FlowState& flow, const HullSamples& hull) const {

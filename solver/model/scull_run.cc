@@ -19,8 +19,7 @@ std::string ScullRunSummary::BriefReport() const {
                      message.empty() ? "" : "; " + message);
 }
 
-double LogDecrement(const std::vector<double>& t, const std::vector<double>& x) {
-  (void)t;
+double LogDecrement(const std::vector<double>& x) {
   if (x.size() < 5) return std::numeric_limits<double>::quiet_NaN();
   const double end = x.back();
   std::vector<double> peaks;
@@ -52,7 +51,8 @@ double Rms(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::sqrt(s / v.size());
 }
 
-void ReduceCrewOutputs(const ScullModel& model, const ScullState& start, size_t first,
+// Outputs over the records from `first` on; x_start_m: S_x when they begin.
+void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
                        ScullRunSummary* sum) {
   auto& out = sum->outputs;
   const auto& rec = sum->records;
@@ -77,7 +77,7 @@ void ReduceCrewOutputs(const ScullModel& model, const ScullState& start, size_t 
     total_power.push_back(p);
   }
   const double duration = (rec.size() - first) * model.dt_s();
-  const double distance = rec.back().q[0] - start.q[0];
+  const double distance = rec.back().q[0] - x_start_m;
   out["mean_speed_m_s"] = distance / duration;
   out["speed_min_m_s"] = *std::min_element(speed.begin(), speed.end());
   out["speed_max_m_s"] = *std::max_element(speed.begin(), speed.end());
@@ -102,9 +102,8 @@ void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
   auto& out = sum->outputs;
   const auto& rec = sum->records;
   const double avg = model.scull().average_time_s;
-  std::vector<double> t, z, phi, deck;
+  std::vector<double> z, phi, deck;
   for (const auto& r : rec) {
-    t.push_back(r.time_s);
     z.push_back(r.q[1]);
     phi.push_back(r.q[2]);
     if (r.time_s >= rec.back().time_s - avg - 1e-12) deck.push_back(r.q[1] - r.water_level_m);
@@ -114,8 +113,8 @@ void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
   out["final_pitch_deg"] = rec.back().q[2] * 180 / M_PI;
   out["surrounding_level_m"] = rec.back().water_level_m;
   const auto& dyn = model.scull().dynamics;
-  if (dyn.heave_free) out["heave_log_decrement"] = LogDecrement(t, z);
-  if (dyn.pitch_free) out["pitch_log_decrement"] = LogDecrement(t, phi);
+  if (dyn.heave_free) out["heave_log_decrement"] = LogDecrement(z);
+  if (dyn.pitch_free) out["pitch_log_decrement"] = LogDecrement(phi);
   out["equilibrium_deck_height_hydrostatic_m"] = model.equilibrium().deck_height_m;
 }
 
@@ -181,9 +180,7 @@ ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, Scull
       const int k = std::min(sc.average_strokes, sum.strokes);
       if (k > 0) {
         const size_t first = sum.records.size() - static_cast<size_t>(k) * steps_per_stroke;
-        ScullState at;
-        at.q = q_at_stroke[sum.strokes - k];
-        ReduceCrewOutputs(model, at, first, &sum);
+        ReduceCrewOutputs(model, q_at_stroke[sum.strokes - k][0], first, &sum);
       }
     } else {
       ReduceFreeOutputs(model, &sum);

@@ -53,9 +53,10 @@ using ScullObserver = std::function<void(const ScullProgress&, const ScullState&
 ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer = nullptr,
                          ScullState* final_state = nullptr);
 
-// Log decrement of a decaying oscillation about its final value: the mean of
-// ln(A_k / A_{k+1}) over successive maxima of |x - x_end| separated by half
-// periods; NaN with fewer than three peaks.
-double LogDecrement(const std::vector<double>& t, const std::vector<double>& x);
+// Log decrement of a decaying oscillation sampled at equal steps, about its
+// final value: the mean of ln(A_k / A_{k+1}) over successive maxima of
+// x - x_end until they fall below 1e-3 of the first; NaN with fewer than two
+// ratios.
+double LogDecrement(const std::vector<double>& x);
 
 }  // namespace rowflow
