@@ -3,6 +3,8 @@
 //
 // Sample runs:
 //   rowflow simulate experiments/wave_angle.toml --out out/wave_angle
+//   rowflow parameters experiments/quad_scull.toml
+//   rowflow simulate experiments/quad_scull.toml --set stroke.rate_spm=36 --out out/q36
 #include <CLI/CLI.hpp>
 
 #include "app/simulate_command.h"
@@ -16,6 +18,17 @@ int main(int argc, char** argv) {
   simulate->add_option("case", sim.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
   simulate->add_option("--out", sim.out_dir, "output directory")->required();
   simulate->add_flag("--quiet", sim.quiet, "no progress output");
+  simulate->add_option("--set", sim.sets, "scull cases: parameter NAME=VALUE (repeatable)");
+  simulate->add_option("--restart", sim.restart_path, "scull cases: start from this checkpoint")
+      ->check(CLI::ExistingFile);
+  simulate->add_option("--checkpoint-out", sim.checkpoint_out_path,
+                       "scull cases: write the final state to this checkpoint file");
+
+  rowflow::app::ParametersArgs par;
+  CLI::App* parameters =
+      app.add_subcommand("parameters", "list the forward-model parameters of a scull case");
+  parameters->add_option("case", par.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  parameters->add_flag("--json", par.json, "print JSON instead of a table");
 
   try {
     app.parse(argc, argv);
@@ -28,5 +41,6 @@ int main(int argc, char** argv) {
     return 2;  // bad input: nothing was written
   }
   if (simulate->parsed()) return rowflow::app::RunSimulate(sim);
+  if (parameters->parsed()) return rowflow::app::RunParameters(par);
   return 2;
 }

@@ -5,11 +5,15 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <optional>
 
 #include "solver/io/atomic_file.h"
 #include "solver/io/config_reader.h"
 #include "solver/model/case_outputs.h"
 #include "solver/model/flow_run.h"
+#include "solver/model/parameter_registry.h"
+#include "solver/model/scull_checkpoint.h"
 #include "solver/model/scull_outputs.h"
 
 namespace rowflow::app {
@@ -17,7 +21,8 @@ namespace rowflow::app {
 namespace {
 
 // A scull case: the hull is a free body with a crew (model/scull_run.h).
-int RunScullCase(const SimulateArgs& args, ScullModel& model, const std::string& case_text) {
+int RunScullCase(const SimulateArgs& args, ScullModel& model, const std::string& case_text,
+                 const ScullState* initial) {
   const CaseConfig& cfg = model.config();
   const ScullConfig& sc = model.scull();
   if (!args.quiet) {
@@ -29,12 +34,19 @@ int RunScullCase(const SimulateArgs& args, ScullModel& model, const std::string&
                sc.boat.mass_kg, model.crew().total_mass_kg(), model.crew().num_rowers(),
                model.total_mass_kg(), cfg.hull.shape, model.equilibrium().deck_height_m,
                model.equilibrium().pitch_rad * 180 / M_PI);
-    if (model.crew().num_rowers() > 0)
+    if (model.crew().num_rowers() > 0 && sc.crew.oars.model == "blade")
+      fmt::print("  stroke {} spm, blade model ({} m^2 per blade)\n", sc.crew.stroke.stroke_rate_spm,
+                 sc.crew.oars.blade.area_m2);
+    else if (model.crew().num_rowers() > 0)
       fmt::print("  stroke {} spm, peak handle force {:.1f} N per oar\n",
                  sc.crew.stroke.stroke_rate_spm, model.crew().peak_handle_force_N());
     if (model.has_flow())
       fmt::print("  mesh: {} triangles, depth {} m\n", model.flow_case()->mesh().num_cells(),
                  cfg.flow.depth_m);
+    for (const std::string& set : args.sets) fmt::print("  parameter {}\n", set);
+    if (initial)
+      fmt::print("  restart from {} (step {}, t = {:.6g} s)\n", args.restart_path, initial->step,
+                 initial->time_s);
     fmt::print("  output: {}\n", args.out_dir);
     std::fflush(stdout);
   }
@@ -51,8 +63,15 @@ int RunScullCase(const SimulateArgs& args, ScullModel& model, const std::string&
     std::fflush(stdout);
     next_report_s = p.wall_time_s + 2.0;
   };
-  const ScullRunSummary summary = RunScull(model, observer);
+  ScullState final_state;
+  const ScullRunSummary summary = RunScull(model, observer, &final_state, initial);
   WriteScullOutputs(dir, model, summary);
+  if (!args.checkpoint_out_path.empty() && summary.ok()) {
+    WriteScullCheckpoint(args.checkpoint_out_path, model, final_state);
+    if (!args.quiet)
+      fmt::print("wrote checkpoint {} (step {}, t = {:.6g} s)\n", args.checkpoint_out_path,
+                 final_state.step, final_state.time_s);
+  }
   if (!args.quiet) {
     fmt::print("{}\n", summary.BriefReport());
     for (const auto& [k, v] : summary.outputs) fmt::print("  outputs.{} = {:.6g}\n", k, v);
@@ -68,16 +87,35 @@ int RunSimulate(const SimulateArgs& args) {
   std::unique_ptr<FlowCase> fc;
   std::unique_ptr<ScullModel> scull;
   std::string case_text;
+  std::optional<ScullState> initial;
   try {
-    const CaseConfig config = ReadCaseConfig(args.case_path, &case_text);
+    CaseConfig config = ReadCaseConfig(args.case_path, &case_text);
+    const bool scull_only = !args.sets.empty() || !args.restart_path.empty() ||
+                            !args.checkpoint_out_path.empty();
+    if (scull_only && !config.scull)
+      throw std::invalid_argument(
+          "--set, --restart and --checkpoint-out need a scull case (a case with [boat])");
+    if (!args.sets.empty()) {
+      const ParameterRegistry registry(config);
+      std::map<std::string, double> values;
+      std::vector<std::string> names;
+      for (const std::string& set : args.sets) {
+        const auto [name, value] = ParseParameterAssignment(set);
+        values[name] = value;
+        names.push_back(name);
+      }
+      config = registry.Apply(config, values);
+      case_text = CaseTomlWithParameters(case_text, args.case_path, registry, config, names);
+    }
     if (config.scull) scull = std::make_unique<ScullModel>(config);
     else fc = std::make_unique<FlowCase>(config);
+    if (!args.restart_path.empty()) initial = ReadScullCheckpoint(args.restart_path, *scull);
   } catch (const std::exception& e) {
     fmt::print(stderr, "rowflow simulate: {}\n", e.what());
     fmt::print(stderr, "rowflow simulate: nothing was written\n");
     return 2;
   }
-  if (scull) return RunScullCase(args, *scull, case_text);
+  if (scull) return RunScullCase(args, *scull, case_text, initial ? &*initial : nullptr);
   const CaseConfig& cfg = fc->config();
   const Mesh& mesh = fc->mesh();
   if (!args.quiet) {
@@ -120,6 +158,30 @@ int RunSimulate(const SimulateArgs& args) {
     fmt::print("wrote {}\n", (dir / "summary.json").string());
   }
   return summary.termination == FlowRunSummary::Termination::kCompleted ? 0 : 1;
+}
+
+int RunParameters(const ParametersArgs& args) {
+  try {
+    const CaseConfig config = ReadCaseConfig(args.case_path);
+    const ParameterRegistry registry(config);
+    if (args.json) {
+      nlohmann::json j = nlohmann::json::array();
+      for (const ParameterInfo& p : registry.entries())
+        j.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.get(config)},
+                     {"lower", p.lower}, {"upper", p.upper}, {"description", p.description}});
+      fmt::print("{}\n", j.dump(2));
+      return 0;
+    }
+    fmt::print("{:<32} {:>8} {:>12} {:>12} {:>12}  {}\n", "parameter", "unit", "value", "lower",
+               "upper", "meaning");
+    for (const ParameterInfo& p : registry.entries())
+      fmt::print("{:<32} {:>8} {:>12.6g} {:>12.6g} {:>12.6g}  {}\n", p.name, p.unit, p.get(config),
+                 p.lower, p.upper, p.description);
+    return 0;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rowflow parameters: {}\n", e.what());
+    return 2;
+  }
 }
 
 }  // namespace rowflow::app

@@ -95,23 +95,7 @@ TEST(ScullFreeBody, PitchDecaysMoreSlowlyThanHeave) {
 // percent, drag balancing propulsion at the periodic state, pitch once per
 // stroke.
 TEST(ScullFreeBody, SurgeOnlyQuadIsRealistic) {
-  const ScullRunSummary s = RunCase(R"(
-frame = "boat_fixed"
-[hull]
-shape = "racing_shell"
-preset = "quad"
-[boat]
-mode = "surge_only"
-mass_kg = 52.0
-pitch_inertia_kg_m2 = 700.0
-[crew]
-masses_kg = [90.0, 90.0, 90.0, 90.0]
-seat_x_m = [2.6, 1.2, -0.2, -1.6]
-[oars]
-target_power_W = 500.0
-[dynamics]
-initial_speed_m_s = 5.5
-)");
+  const ScullRunSummary s = RunCase(testing::QuadCrewTables("surge_only", 5.5));
   ASSERT_TRUE(s.ok()) << s.message;
   EXPECT_EQ(s.termination, ScullRunSummary::Termination::kPeriodic);
   const auto& o = s.outputs;

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/test_support.h"
+
 #ifndef ROWFLOW_BINARY
 #error "ROWFLOW_BINARY (path of the rowflow executable) must be defined by CMake"
 #endif
@@ -280,6 +282,80 @@ end_time_s = 0.2
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(nlohmann::json::parse(ReadText(out2 / "summary.json")).at("steps"),
             nlohmann::json::parse(ReadText(out / "summary.json")).at("steps"));
+}
+
+// A surge-only quad (no flow field): a stroke takes milliseconds.
+const std::string kSurgeOnlyQuad = "name = \"quad_surge_only\"\n" +
+                                   testing::QuadCrewTables("surge_only", 5.8) + R"(
+[run]
+steps_per_stroke = 60
+fixed_strokes = 2
+average_strokes = 1
+)";
+
+TEST_F(SimulateCli, ParametersSetCheckpointAndRestart) {
+  const fs::path case_path = dir_ / "quad.toml";
+  WriteText(case_path, kSurgeOnlyQuad);
+  // The registry, as a table and as JSON.
+  const RunResult list = Run({"parameters", case_path.string(), "--json"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  const nlohmann::json reg = nlohmann::json::parse(list.out);
+  bool found = false;
+  for (const auto& p : reg)
+    if (p.at("name") == "crew.rower_2.mass_kg") {
+      found = true;
+      EXPECT_EQ(p.at("unit"), "kg");
+      EXPECT_EQ(p.at("value").get<double>(), 90.0);
+    }
+  EXPECT_TRUE(found) << list.out;
+
+  // --set: out of bounds is bad input, nothing written.
+  const fs::path bad = dir_ / "bad";
+  const RunResult r_bad = Run({"simulate", case_path.string(), "--out", bad.string(), "--quiet",
+                               "--set", "crew.rower_2.mass_kg=300"});
+  EXPECT_EQ(r_bad.exit_code, 2);
+  EXPECT_TRUE(Contains(r_bad.err, "crew.rower_2.mass_kg = 300 kg: allowed [45, 120]")) << r_bad.err;
+  EXPECT_FALSE(fs::exists(bad));
+
+  // --set with a checkpoint of the final state; case.toml carries the values.
+  const fs::path a = dir_ / "a", ckpt = dir_ / "a.ckpt";
+  const RunResult r_a =
+      Run({"simulate", case_path.string(), "--out", a.string(), "--quiet", "--set",
+           "crew.rower_2.mass_kg=80", "--set", "stroke.rate_spm=36", "--checkpoint-out",
+           ckpt.string()});
+  ASSERT_EQ(r_a.exit_code, 0) << r_a.err;
+  ASSERT_TRUE(fs::exists(ckpt));
+  const nlohmann::json ja = nlohmann::json::parse(ReadText(a / "summary.json"));
+  EXPECT_EQ(ja.at("parameters").at("crew.rower_2.mass_kg").at("value").get<double>(), 80.0);
+  EXPECT_EQ(ja.at("parameters").at("stroke.rate_spm").at("value").get<double>(), 36.0);
+  EXPECT_DOUBLE_EQ(ja.at("dt_s").get<double>(), 60.0 / 36 / 60);
+  const fs::path a2 = dir_ / "a2";
+  ASSERT_EQ(Simulate(a / "case.toml", a2).exit_code, 0);
+  const nlohmann::json ja2 = nlohmann::json::parse(ReadText(a2 / "summary.json"));
+  EXPECT_EQ(ja2.at("outputs"), ja.at("outputs"));
+  EXPECT_EQ(ja2.at("parameters"), ja.at("parameters"));
+
+  // --restart continues from the checkpoint: 2 + 2 strokes from the start
+  // equal 2 strokes restarted (the last stroke's outputs, bit for bit).
+  const fs::path b = dir_ / "b", c = dir_ / "c";
+  const RunResult r_b = Run({"simulate", (a / "case.toml").string(), "--out", b.string(),
+                             "--quiet", "--restart", ckpt.string()});
+  ASSERT_EQ(r_b.exit_code, 0) << r_b.err;
+  std::string four = ReadText(a / "case.toml");
+  four.replace(four.find("fixed_strokes = 2"), 17, "fixed_strokes = 4");
+  WriteText(dir_ / "four.toml", four);
+  ASSERT_EQ(Simulate(dir_ / "four.toml", c).exit_code, 0);
+  const nlohmann::json jb = nlohmann::json::parse(ReadText(b / "summary.json"));
+  const nlohmann::json jc = nlohmann::json::parse(ReadText(c / "summary.json"));
+  EXPECT_EQ(jb.at("outputs").at("mean_speed_m_s"), jc.at("outputs").at("mean_speed_m_s"));
+  EXPECT_EQ(jb.at("outputs").at("pitch_rms_deg"), jc.at("outputs").at("pitch_rms_deg"));
+
+  // A checkpoint of another time step is refused, naming it.
+  const RunResult r_mismatch = Run({"simulate", case_path.string(), "--out", (dir_ / "d").string(),
+                                    "--quiet", "--restart", ckpt.string()});
+  EXPECT_EQ(r_mismatch.exit_code, 2);
+  EXPECT_TRUE(Contains(r_mismatch.err, "time step")) << r_mismatch.err;
+  EXPECT_FALSE(fs::exists(dir_ / "d"));
 }
 
 }  // namespace

@@ -93,4 +93,31 @@ inline void SetPlanePulse(FlowCase& fc, FlowState* s, const Eigen::Vector2d& cen
   }
 }
 
+// The case tables of a coxless quad on the racing-shell preset (52 kg boat,
+// 4 x 90 kg, 500 W each, boat-fixed frame) in `mode` ("flow" or
+// "surge_only"), starting at `initial_speed_m_s`; mesh, flow and run tables
+// are the caller's; `hull_extra` goes into [hull].
+inline std::string QuadCrewTables(const std::string& mode, double initial_speed_m_s,
+                                  const std::string& hull_extra = "") {
+  return fmt::format(R"(
+frame = "boat_fixed"
+[hull]
+shape = "racing_shell"
+preset = "quad"
+{}
+[boat]
+mode = "{}"
+mass_kg = 52.0
+pitch_inertia_kg_m2 = 700.0
+[crew]
+masses_kg = [90.0, 90.0, 90.0, 90.0]
+seat_x_m = [2.6, 1.2, -0.2, -1.6]
+[oars]
+target_power_W = 500.0
+[dynamics]
+initial_speed_m_s = {}
+)",
+                     hull_extra, mode, initial_speed_m_s);
+}
+
 }  // namespace rowflow::testing

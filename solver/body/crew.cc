@@ -42,7 +42,7 @@ Crew::Crew(const CrewOptions& o) : options_(o), curve_(o.oars.force_curve) {
             i, pose.hands_m.x() - pin_x_m_[i], o.oars.inboard_m));
     }
   }
-  peak_force_N_ = o.oars.peak_handle_force_N;
+  peak_force_N_ = o.oars.model == "blade" ? 0.0 : o.oars.peak_handle_force_N;
   if (o.oars.target_power_W > 0 && !cycles_.empty())
     peak_force_N_ = o.oars.target_power_W / PowerPerPeakNewton();
 }
@@ -75,7 +75,7 @@ double Crew::PowerPerPeakNewton() const {
   return work / period;
 }
 
-CrewState Crew::StateAt(double t) const {
+CrewState Crew::StateAt(double t, double boat_speed_m_s) const {
   CrewState st;
   const OarOptions& oar = options_.oars;
   const double h = 1e-5;  // s, for dtheta/dt
@@ -85,15 +85,32 @@ CrewState Crew::StateAt(double t) const {
     for (int k = 0; k < kNumSegments; ++k) st.masses.push_back({m[k], pose.segment_m[k]});
     RowerOarState os;
     os.oar_angle_rad = OarAngle(static_cast<int>(i), pose);
-    os.handle_force_N = pose.drive ? peak_force_N_ * curve_.Shape(pose.drive_progress) : 0.0;
     const double theta_dot = (OarAngle(static_cast<int>(i), cycles_[i].PoseAt(t + h)) -
                               OarAngle(static_cast<int>(i), cycles_[i].PoseAt(t - h))) /
                              (2 * h);
+    const double c = std::cos(os.oar_angle_rad), sn = std::sin(os.oar_angle_rad);
+    double blade_fx = 0;  // water's force on one blade along x_b
+    if (oar.model == "blade") {
+      double immersion = 0;
+      if (pose.drive) {
+        const double e = oar.blade_entry_fraction;
+        immersion = SmoothStep5(pose.drive_progress / e) * SmoothStep5((1 - pose.drive_progress) / e);
+      }
+      const Eigen::Vector2d v(boat_speed_m_s - oar.outboard_m * c * theta_dot,
+                              -oar.outboard_m * sn * theta_dot);
+      const BladeForce f = ComputeBladeForce(oar.blade, os.oar_angle_rad, v, immersion);
+      os.handle_force_N = f.normal_force_N * oar.outboard_m / oar.inboard_m;
+      blade_fx = f.force_N.x();
+      os.blade_slip_m_s = immersion > 0 ? v.norm() : 0.0;
+      os.blade_loss_W = -2 * f.force_N.dot(v);
+      os.angle_of_attack_deg = f.angle_of_attack_rad * 180 / M_PI;
+    } else {
+      os.handle_force_N = pose.drive ? peak_force_N_ * curve_.Shape(pose.drive_progress) : 0.0;
+      blade_fx = os.handle_force_N * oar.inboard_m / oar.outboard_m * c;
+    }
     os.power_W = 2 * os.handle_force_N * oar.inboard_m * theta_dot;
-    const double c = std::cos(os.oar_angle_rad);
-    const double blade = os.handle_force_N * oar.inboard_m / oar.outboard_m;
-    os.propulsive_force_N = 2 * blade * c;
-    const double pin_fx = 2 * (os.handle_force_N + blade) * c;
+    os.propulsive_force_N = 2 * blade_fx;
+    const double pin_fx = 2 * (blade_fx + os.handle_force_N * c);
     const double hands_fx = -2 * os.handle_force_N * c;
     const Eigen::Vector2d pin(pin_x_m_[i], options_.mounting.handle_height_m);
     st.oar_wrench_body.force_N.x() += pin_fx + hands_fx;

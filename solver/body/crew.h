@@ -26,7 +26,13 @@ struct RowerOarState {
   double oar_angle_rad = 0.0;     // theta, negative toward the catch
   double handle_force_N = 0.0;    // per oar, normal to the shaft
   double power_W = 0.0;           // 2 F_h inboard dtheta/dt
-  double propulsive_force_N = 0.0;// 2 F_b cos(theta), on boat + crew along x_b
+  double propulsive_force_N = 0.0;// net oar force on boat + crew along x_b
+  double blade_slip_m_s = 0.0;    // blade mode: |v| of the blade in the water
+  // Blade mode: power dissipated in the water at both blades, -2 F . v >= 0
+  // (the lift does no work). The oar is massless, so
+  //   power_W = propulsive_force_N * U + blade_loss_W.
+  double blade_loss_W = 0.0;
+  double angle_of_attack_deg = 0.0;  // blade mode
 };
 
 struct CrewState {
@@ -42,11 +48,13 @@ class Crew {
   // Throws std::invalid_argument naming the option (or rower index) on bad
   // input, or when the hands leave the oar's reach.
   explicit Crew(const CrewOptions& options);
-  CrewState StateAt(double t_s) const;
+  // At time t_s; boat_speed_m_s (surge velocity through the water) matters
+  // only in the blade mode.
+  CrewState StateAt(double t_s, double boat_speed_m_s = 0.0) const;
   int num_rowers() const { return static_cast<int>(cycles_.size()); }
   double total_mass_kg() const;
   double period_s() const { return options_.stroke.period_s(); }
-  // Peak handle force per oar (N) after any power scaling.
+  // Peak handle force per oar (N) after any power scaling (prescribed mode).
   double peak_handle_force_N() const { return peak_force_N_; }
   const std::vector<double>& pin_x_m() const { return pin_x_m_; }
   const CrewOptions& options() const { return options_; }

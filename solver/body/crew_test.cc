@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 namespace rowflow {
 namespace {
@@ -87,6 +92,66 @@ TEST(Crew, HandsBeyondTheInboardAreRejected) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("inboard"), std::string::npos);
+  }
+}
+
+// The parametric cycle of one rower (seat reference 0) sampled into the
+// measured-kinematics CSV format at `samples` phases.
+std::string WriteSampledCycle(const CrewOptions& o, int samples) {
+  RowerBody body = o.rowers[0];
+  body.seat_x_m = 0.0;
+  body.phase_offset = 0.0;
+  const StrokeCycle c(o.stroke, o.mounting, body);
+  const auto path = std::filesystem::temp_directory_path() /
+                    fmt::format("rowflow_crew_test_kinematics_{}.csv", ::getpid());
+  std::ofstream f(path);
+  f << "phase";
+  for (int k = 0; k < kNumSegments; ++k)
+    f << "," << SegmentName(static_cast<Segment>(k)) << "_x_m,"
+      << SegmentName(static_cast<Segment>(k)) << "_z_m";
+  f << "\n";
+  for (int i = 0; i < samples; ++i) {
+    const double phase = double(i) / samples;
+    const RowerPose p = c.PoseAt(phase * o.stroke.period_s());
+    f << fmt::format("{:.17g}", phase);
+    for (const auto& s : p.segment_m) f << fmt::format(",{:.17g},{:.17g}", s.x(), s.y());
+    f << "\n";
+  }
+  return path.string();
+}
+
+TEST(Crew, MeasuredKinematicsReproduceTheParametricCycle) {
+  const CrewOptions parametric = Quad();
+  CrewOptions measured = parametric;
+  measured.stroke.kinematics_csv = WriteSampledCycle(parametric, 400);
+  const Crew a(parametric), b(measured);
+  std::filesystem::remove(measured.stroke.kinematics_csv);
+  double max_gap = 0;
+  for (int i = 0; i < 300; ++i) {
+    const double t = i * parametric.stroke.period_s() / 300 + 1e-3;
+    const CrewState sa = a.StateAt(t), sb = b.StateAt(t);
+    ASSERT_EQ(sa.masses.size(), sb.masses.size());
+    for (size_t k = 0; k < sa.masses.size(); ++k) {
+      EXPECT_DOUBLE_EQ(sa.masses[k].mass_kg, sb.masses[k].mass_kg);
+      max_gap = std::max(max_gap, (sa.masses[k].position_m - sb.masses[k].position_m).norm());
+    }
+  }
+  // Measured 3.4e-8 m with 400 samples (the quintic windows are only C2 at
+  // their ends, which limits the spline's order there).
+  EXPECT_LT(max_gap, 1e-6) << max_gap;
+  // Same pins (catch at phase 0), and the power scaling to the same target.
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(a.pin_x_m()[i], b.pin_x_m()[i], 1e-4);
+  EXPECT_NEAR(b.peak_handle_force_N(), a.peak_handle_force_N(), 0.01 * a.peak_handle_force_N());
+}
+
+TEST(Crew, UnreadableKinematicsNameTheFile) {
+  CrewOptions o = Quad();
+  o.stroke.kinematics_csv = "/nonexistent/rower.csv";
+  try {
+    const Crew c(o);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/rower.csv"), std::string::npos) << e.what();
   }
 }
 

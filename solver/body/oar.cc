@@ -26,6 +26,24 @@ bool OarOptions::IsValid(std::string* error) const {
   if (!(target_power_W >= 0 && target_power_W <= 3000))
     return fail(fmt::format("oars.target_power_W = {}: allowed [0, 3000] (0: use the peak force)",
                             target_power_W));
+  if (model != "prescribed" && model != "blade")
+    return fail(fmt::format("oars.model = \"{}\": allowed \"prescribed\", \"blade\"", model));
+  if (model == "blade") {
+    if (target_power_W > 0)
+      return fail("oars.target_power_W needs oars.model = \"prescribed\": with the blade model "
+                  "the power follows from the kinematics and the boat speed");
+    if (!(blade.area_m2 > 0 && blade.area_m2 <= 0.3))
+      return fail(fmt::format("oars.blade_area_m2 = {}: allowed (0, 0.3]", blade.area_m2));
+    if (!(blade.lift_coefficient >= 0 && blade.lift_coefficient <= 3))
+      return fail(fmt::format("oars.blade_lift_coefficient = {}: allowed [0, 3]",
+                              blade.lift_coefficient));
+    if (!(blade.drag_coefficient > 0 && blade.drag_coefficient <= 4))
+      return fail(fmt::format("oars.blade_drag_coefficient = {}: allowed (0, 4]",
+                              blade.drag_coefficient));
+    if (!(blade_entry_fraction > 0 && blade_entry_fraction <= 0.4))
+      return fail(fmt::format("oars.blade_entry_fraction = {}: allowed (0, 0.4]",
+                              blade_entry_fraction));
+  }
   return true;
 }
 

@@ -1,7 +1,13 @@
-// Sculls in the prescribed-force mode (paper section 2.3: the oarlock
-// forces F_s and handle forces F_m of eq. 17 are given). Each rower pulls a
-// pair of sculls symmetrically; lateral components cancel between the two
-// sides and vertical components are neglected, so every force is along x_b.
+// Sculls, in two modes (oars.model):
+//  - "prescribed" (paper section 2.3: the oarlock forces F_s and handle
+//    forces F_m of eq. 17 are given): the handle force follows a force curve
+//    against drive progress;
+//  - "blade": the blade force follows from the blade's velocity relative to
+//    the water (body/oar_blade.h), the handle force from the oar's moment
+//    balance, and the rower's power from both.
+// Each rower pulls a pair of sculls symmetrically; lateral components cancel
+// between the two sides and vertical components are neglected, so every
+// force on boat and crew is along x_b.
 //
 // The oar is a rigid, massless lever pivoting at the pin. With F_h the
 // handle force per oar (normal to the shaft, from a force curve against
@@ -15,14 +21,27 @@
 //                        oarlocks report it: pin moment times angular speed)
 // The oar angle follows the hands: sin(theta) = (x_hands - x_pin) / inboard,
 // with the pin placed so that theta = catch_angle at the catch.
+// In the blade mode the blade (at outboard_m from the pin) moves relative to
+// the water at v = (U - outboard cos(theta) dtheta/dt, -outboard sin(theta)
+// dtheta/dt) for boat speed U, the water's force F on it (both components,
+// body/oar_blade.h) gives F_h = (F . n) outboard / inboard, and
+//   on the rower's hands F_m = -2 F_h cos(theta) e_x
+//   on the pins          F_s = 2 (F_x + F_h cos(theta)) e_x
+//   net on boat + crew   2 F_x e_x,   power 2 F_h inboard dtheta/dt.
+// The blade is in the water during the drive only, with the immersion
+// rising and falling as quintic smooth steps over blade_entry_fraction of
+// the drive at each end.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "solver/body/oar_blade.h"
+
 namespace rowflow {
 
 struct OarOptions {
+  std::string model = "prescribed";  // or "blade"
   double inboard_m = 0.88;         // hands to pin along the shaft
   double outboard_m = 1.75;        // pin to the blade's centre of pressure
   double catch_angle_deg = -60.0;  // oar angle at the catch (blade toward the bow)
@@ -36,6 +55,9 @@ struct OarOptions {
   // cycle is this (W); the power depends only on the kinematics here, so the
   // scale is exact before the run.
   double target_power_W = 0.0;
+  // Blade mode: the blade's law and its entry/exit, fraction of the drive.
+  BladeLaw blade;
+  double blade_entry_fraction = 0.08;
   bool IsValid(std::string* error) const;
 };
 

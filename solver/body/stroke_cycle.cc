@@ -67,6 +67,10 @@ StrokeCycle::StrokeCycle(const StrokeCycleOptions& o, const RowerMounting& mount
         fmt::format("rower stature_m = {}: allowed [1.4, 2.2]", body.stature_m));
   const auto fractions = SegmentMassFractions(body.sex);
   for (int k = 0; k < kNumSegments; ++k) masses_kg_[k] = fractions[k] * body.mass_kg;
+  if (!o.kinematics_csv.empty()) {
+    measured_ = std::make_shared<const MeasuredKinematics>(o.kinematics_csv);
+    return;
+  }
   // Winter (2009) Fig. 4.1: thigh 0.245 H, shank 0.246 H, hip to shoulder
   // 0.288 H (0.818 H - 0.530 H), shoulder to head centre 0.118 H.
   const double h = body.stature_m;
@@ -113,6 +117,14 @@ RowerPose StrokeCycle::PoseAt(double t_s) const {
   double phase = t_s / o.period_s() - body_.phase_offset;
   phase -= std::floor(phase);
   pose.cycle_phase = phase;
+  if (measured_) {
+    pose.segment_m = measured_->SegmentsAt(phase);
+    for (auto& s : pose.segment_m) s.x() += body_.seat_x_m;
+    pose.hands_m = pose.segment_m[static_cast<int>(Segment::kHands)];
+    pose.drive = phase < measured_->finish_phase();
+    pose.drive_progress = pose.drive ? phase / measured_->finish_phase() : 0.0;
+    return pose;
+  }
   const Eigen::Vector3d e = Extension(phase, &pose.drive, &pose.drive_progress);
   // Hip on the seat; knee from the two-link leg, bent upward.
   const Eigen::Vector2d hip(body_.seat_x_m + o.seat_travel_m * (e[0] - 0.5),

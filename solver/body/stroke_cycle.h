@@ -11,10 +11,12 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "solver/body/anthropometry.h"
+#include "solver/body/measured_kinematics.h"
 
 namespace rowflow {
 
@@ -37,6 +39,14 @@ struct StrokeCycleOptions {
   double trunk_angle_catch_deg = -28.0, trunk_angle_finish_deg = 22.0;
   // Horizontal distance of the hands sternward of the shoulders.
   double arm_reach_catch_m = 0.62, arm_reach_finish_m = 0.22;
+  // Measured kinematics (body/measured_kinematics.h): a CSV path (absolute,
+  // or relative to the working directory; the case reader resolves it
+  // against the case file) replacing the parametric cycle above. Then the
+  // file sets the segment positions and the drive ([0, its finish phase));
+  // stroke_rate_spm and each rower's seat_x_m and phase_offset still apply,
+  // drive_fraction and the windows, travel and angles do not. Empty: the
+  // parametric cycle.
+  std::string kinematics_csv;
 
   double period_s() const { return 60.0 / stroke_rate_spm; }
   bool IsValid(std::string* error) const;
@@ -74,7 +84,8 @@ struct RowerPose {
 class StrokeCycle {
  public:
   // Throws std::invalid_argument naming the option when options or body are
-  // invalid or the legs cannot reach the stretcher.
+  // invalid, the legs cannot reach the stretcher, or the kinematics file is
+  // unreadable (body/measured_kinematics.h).
   StrokeCycle(const StrokeCycleOptions& options, const RowerMounting& mounting,
               const RowerBody& body);
   RowerPose PoseAt(double t_s) const;
@@ -90,6 +101,7 @@ class StrokeCycle {
   RowerMounting mounting_;
   RowerBody body_;
   std::array<double, kNumSegments> masses_kg_;
+  std::shared_ptr<const MeasuredKinematics> measured_;  // null: parametric
   double thigh_m_, shank_m_, trunk_m_, head_m_;
   Eigen::Vector2d ankle_m_;  // fixed on the stretcher
 };

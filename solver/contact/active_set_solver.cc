@@ -35,6 +35,21 @@ bool ActiveSetSolver::Refactorize(ContactStepSummary* summary) {
   return have_factor_;
 }
 
+std::vector<double> ActiveSetSolver::CarriedState() const {
+  if (!have_factor_) return {};
+  const double* v = k_ref_.values();
+  return {v, v + k_ref_.matrix().nonZeros()};
+}
+
+bool ActiveSetSolver::RestoreCarriedState(const std::vector<double>& values) {
+  have_factor_ = false;
+  if (values.empty()) return true;
+  if (static_cast<Eigen::Index>(values.size()) != k_ref_.matrix().nonZeros()) return false;
+  std::copy(values.begin(), values.end(), k_ref_.values());
+  have_factor_ = factor_.Factorize(k_ref_);
+  return have_factor_;
+}
+
 bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::VectorXd* x,
                                         ContactStepSummary* summary) {
   if (!have_factor_ && !Refactorize(summary)) return false;

@@ -26,6 +26,8 @@ class ActiveSetSolver final : public ConstrainedElevationSolver {
   ActiveSetSolver(const ContactSolverOptions& options, const Mesh& mesh);
   bool Solve(const ElevationProblem& problem, Eigen::VectorXd* head_m, Eigen::VectorXd* eta_m,
              Eigen::VectorXd* lambda_m2_s2, ContactStepSummary* summary) override;
+  std::vector<double> CarriedState() const override;
+  bool RestoreCarriedState(const std::vector<double>& values) override;
 
  private:
   // Diagonal dW/dH at `head`, and the number of free samples per hull slot.

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "solver/contact/body_coupling.h"
 #include "solver/contact/hull_samples.h"
@@ -80,6 +81,13 @@ class ConstrainedElevationSolver {
   virtual bool Solve(const ElevationProblem& problem, Eigen::VectorXd* head_m,
                      Eigen::VectorXd* eta_m, Eigen::VectorXd* lambda_m2_s2,
                      ContactStepSummary* summary) = 0;
+  // What the solver carries from step to step besides the flow state (the
+  // active set's preconditioner: the values of the matrix it last
+  // factorized), so that a checkpoint restart continues bit for bit; empty
+  // when it carries nothing. Restore refactorizes from those values (an
+  // empty vector: start without a factor); false if they do not fit.
+  virtual std::vector<double> CarriedState() const { return {}; }
+  virtual bool RestoreCarriedState(const std::vector<double>& values) { return values.empty(); }
 };
 
 // W(H) and the residual of the head form, shared by both solvers and tests.

@@ -86,6 +86,8 @@ class HydrostaticStep {
   const Eigen::VectorXd& cell_area_m2() const { return area_; }
   const PointLocator& locator() const { return locator_; }
   const VelocityReconstruction& reconstruction() const { return reconstruction_; }
+  ConstrainedElevationSolver& contact_solver() { return *contact_; }
+  const ConstrainedElevationSolver& contact_solver() const { return *contact_; }
   // Depth-averaged velocity vector per cell (frame-relative), m/s.
   std::vector<Eigen::Vector2d> DepthAveragedVelocity(const FlowState& state) const;
   // Total water volume in omega, m^3: sum_i A_i (h + eta_i).

@@ -29,10 +29,11 @@ class DualGraphMatrix {
 
   const Eigen::SparseMatrix<double>& matrix() const { return a_; }
   int rows() const { return static_cast<int>(a_.rows()); }
-
- private:
+  // The matrix().nonZeros() stored values, in the fixed pattern's order.
   double* values() { return a_.valuePtr(); }
   const double* values() const { return a_.valuePtr(); }
+
+ private:
   Eigen::SparseMatrix<double> a_;  // column-major, compressed, full symmetric storage
   std::vector<int> diag_index_;                  // per cell
   std::vector<std::array<int, 2>> offdiag_index_; // per edge: (l, r) and (r, l); -1 on boundary

@@ -140,15 +140,13 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     c.scull.emplace();
     ParseScullConfig(root, std::filesystem::path(source_path).parent_path().string(),
                      c.flow.gravity_m_s2, &*c.scull);
+    c.scull->crew.oars.blade.density_kg_m3 = c.flow.density_kg_m3;
     if (!c.hull.enabled)
       throw io::ConfigError(src + ": a scull case ([boat]) needs hull.enabled = true");
   }
   if (c.scull && !c.scull->crew.rowers.empty()) {
     // Rowing: dt is an integer fraction of the stroke period.
-    const ScullConfig& s = *c.scull;
-    const double period = s.crew.stroke.period_s();
-    c.time.dt_s = period / s.steps_per_stroke;
-    c.time.end_time_s = period * (s.fixed_strokes > 0 ? s.fixed_strokes : s.max_strokes);
+    DeriveRowingTime(&c);
     if (root.Has("time"))
       throw io::ConfigError(src + ": [time] is set by [run] (steps_per_stroke, max_strokes or "
                                   "fixed_strokes) in a case with a crew; remove it");
@@ -208,6 +206,13 @@ CaseConfig ReadCaseConfig(const std::string& path, std::string* case_text) {
   const std::string text = ss.str();
   if (case_text) *case_text = text;
   return Parse(io::ConfigTable::FromString(text, path), path);
+}
+
+void DeriveRowingTime(CaseConfig* c) {
+  const ScullConfig& s = *c->scull;
+  const double period = s.crew.stroke.period_s();
+  c->time.dt_s = period / s.steps_per_stroke;
+  c->time.end_time_s = period * (s.fixed_strokes > 0 ? s.fixed_strokes : s.max_strokes);
 }
 
 std::unique_ptr<HullShape> MakeHullShape(const HullConfig& c) {

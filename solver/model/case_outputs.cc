@@ -86,6 +86,10 @@ std::string RerunnableCaseToml(const std::string& text, const CaseConfig& c,
   std::vector<std::pair<std::string, std::string>> files;  // (table.key, path)
   if (c.hull.enabled && c.hull.shape == "offset_table") files.push_back({"hull.offsets_csv", c.hull.offsets_csv});
   if (c.mesh.source == "gmsh") files.push_back({"mesh.file", c.mesh.gmsh.path});
+  if (c.scull && !c.scull->crew.stroke.kinematics_csv.empty())
+    files.push_back({"stroke.kinematics_csv", c.scull->crew.stroke.kinematics_csv});
+  if (c.scull && c.scull->crew.oars.force_curve != "builtin")
+    files.push_back({"oars.force_curve", c.scull->crew.oars.force_curve});
   if (files.empty()) return text;
   toml::table t = toml::parse(text, c.source_path);
   for (const auto& [key, path] : files) {

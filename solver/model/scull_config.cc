@@ -22,7 +22,9 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     const double ballast = b.GetDouble("ballast_mass_kg", 0.0, 0, 1e4);
     const double bx = b.GetDouble("ballast_x_m", 0.0, -100, 100);
     const double bz = b.GetDouble("ballast_z_m", 0.0, -100, 100);
-    if (ballast > 0) c->ballast.push_back({ballast, {bx, bz}});
+    // Always one ballast entry (possibly 0 kg), so that the parameter
+    // registry can move and weigh it.
+    c->ballast.push_back({ballast, {bx, bz}});
     io::CheckOptions(c->boat, src);
   }
   {
@@ -74,6 +76,9 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     o.trunk_angle_finish_deg = s.GetDouble("trunk_angle_finish_deg", o.trunk_angle_finish_deg, -60, 60);
     o.arm_reach_catch_m = s.GetDouble("arm_reach_catch_m", o.arm_reach_catch_m, 0, 1);
     o.arm_reach_finish_m = s.GetDouble("arm_reach_finish_m", o.arm_reach_finish_m, 0, 1);
+    o.kinematics_csv = s.GetString("kinematics_csv", o.kinematics_csv);
+    if (!o.kinematics_csv.empty() && std::filesystem::path(o.kinematics_csv).is_relative())
+      o.kinematics_csv = (std::filesystem::path(source_dir) / o.kinematics_csv).string();
     io::CheckOptions(o, src);
   }
   {
@@ -87,6 +92,11 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
       o.force_curve = (std::filesystem::path(source_dir) / o.force_curve).string();
     o.peak_handle_force_N = s.GetDouble("peak_handle_force_N", o.peak_handle_force_N, 0, 3000);
     o.target_power_W = s.GetDouble("target_power_W", o.target_power_W, 0, 3000);
+    o.model = s.GetString("model", o.model, {"prescribed", "blade"});
+    o.blade.area_m2 = s.GetDouble("blade_area_m2", o.blade.area_m2, 1e-3, 0.3);
+    o.blade.lift_coefficient = s.GetDouble("blade_lift_coefficient", o.blade.lift_coefficient, 0, 3);
+    o.blade.drag_coefficient = s.GetDouble("blade_drag_coefficient", o.blade.drag_coefficient, 1e-3, 4);
+    o.blade_entry_fraction = s.GetDouble("blade_entry_fraction", o.blade_entry_fraction, 1e-3, 0.4);
     io::CheckOptions(o, src);
   }
   {

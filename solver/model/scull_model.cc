@@ -145,6 +145,20 @@ ScullState ScullModel::InitialState() const {
   return st;
 }
 
+void ScullModel::CaptureSolverState(ScullState* state) const {
+  state->contact_carried.clear();
+  if (flow_case_) state->contact_carried = flow_case_->step().contact_solver().CarriedState();
+}
+
+void ScullModel::RestoreSolverState(const ScullState& state) {
+  if (!flow_case_) return;
+  if (!flow_case_->step().contact_solver().RestoreCarriedState(state.contact_carried))
+    throw std::invalid_argument(fmt::format(
+        "stored constraint-solver state ({} values) does not fit this mesh or is not positive "
+        "definite",
+        state.contact_carried.size()));
+}
+
 bool ScullModel::CheckState(const ScullState& s, const Eigen::Vector3d& q, std::string* msg) const {
   const double t = s.time_s + dt_s();
   const double speed = (q[0] - s.q[0]) / dt_s();
@@ -174,9 +188,10 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   const ScullConfig& sc = *config_.scull;
   const double dt = dt_s(), t = st->time_s, t_new = t + dt;
   const double theta_b = sc.dynamics.implicit_weight;
-  const CrewState crew_old = crew_.StateAt(t - dt), crew = crew_.StateAt(t),
-                  crew_new = crew_.StateAt(t_new);
   const double u = (st->q[0] - st->q_old[0]) / dt;  // v^{n-1/2}
+  // The oar forces at t^n (blade mode: with the boat speed v^{n-1/2}).
+  const CrewState crew_old = crew_.StateAt(t - dt), crew = crew_.StateAt(t, u),
+                  crew_new = crew_.StateAt(t_new);
   const Eigen::Vector2d o = Xz(st->q);
 
   BodyStepInput in;

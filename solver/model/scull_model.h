@@ -41,6 +41,10 @@ struct ScullState {
   double frame_velocity_m_s = 0.0;     // boat-fixed frame: V used at t^n
   FlowState flow;                      // empty in surge-only mode
   HullSamples hull;                    // at t^n (flow mode)
+  // The constraint solver's carried state (its preconditioner's matrix
+  // values), filled only by ScullModel::CaptureSolverState for a checkpoint
+  // or a final state; empty otherwise.
+  std::vector<double> contact_carried;
 };
 
 // What happened in one step, for outputs and progress.
@@ -67,6 +71,12 @@ class ScullModel {
   // returns false with the step, time and likely cause in *message; the
   // state is then not meaningful.
   bool Step(ScullState* state, ScullStepRecord* record, std::string* message);
+  // What the model carries between steps outside ScullState (the
+  // constraint solver's preconditioner) into / out of a state, so that a run
+  // restarted from a stored state continues bit for bit. Restore throws
+  // std::invalid_argument when the stored values do not fit this mesh.
+  void CaptureSolverState(ScullState* state) const;
+  void RestoreSolverState(const ScullState& state);
 
   const CaseConfig& config() const { return config_; }
   const ScullConfig& scull() const { return *config_.scull; }

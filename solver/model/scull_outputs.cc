@@ -5,6 +5,7 @@
 #include "solver/io/atomic_file.h"
 #include "solver/io/csv_writer.h"
 #include "solver/model/case_outputs.h"
+#include "solver/model/parameter_registry.h"
 
 namespace rowflow {
 
@@ -44,9 +45,15 @@ nlohmann::json ScullConfigToJson(const ScullConfig& c) {
                  {"trunk_angle_catch_deg", s.trunk_angle_catch_deg},
                  {"trunk_angle_finish_deg", s.trunk_angle_finish_deg},
                  {"arm_reach_catch_m", s.arm_reach_catch_m},
-                 {"arm_reach_finish_m", s.arm_reach_finish_m}};
+                 {"arm_reach_finish_m", s.arm_reach_finish_m},
+                 {"kinematics_csv", s.kinematics_csv}};
   const OarOptions& o = c.crew.oars;
-  j["oars"] = {{"inboard_m", o.inboard_m},
+  j["oars"] = {{"model", o.model},
+               {"blade_area_m2", o.blade.area_m2},
+               {"blade_lift_coefficient", o.blade.lift_coefficient},
+               {"blade_drag_coefficient", o.blade.drag_coefficient},
+               {"blade_entry_fraction", o.blade_entry_fraction},
+               {"inboard_m", o.inboard_m},
                {"outboard_m", o.outboard_m},
                {"catch_angle_deg", o.catch_angle_deg},
                {"force_curve", o.force_curve},
@@ -102,6 +109,13 @@ void WriteScullOutputs(const std::filesystem::path& dir, const ScullModel& model
   j["constraint"] = {{"mean_iterations", sum.mean_contact_iterations},
                      {"max_iterations", sum.max_contact_iterations}};
   j["stroke_mean_speed_m_s"] = sum.stroke_mean_speed_m_s;
+  // The forward model's parameters as run (model/parameter_registry.h).
+  const ParameterRegistry registry(model.config());
+  nlohmann::json params = nlohmann::json::object();
+  for (const ParameterInfo& p : registry.entries())
+    params[p.name] = {{"value", p.get(model.config())}, {"unit", p.unit}, {"lower", p.lower},
+                      {"upper", p.upper}};
+  j["parameters"] = params;
   nlohmann::json out = nlohmann::json::object();
   for (const auto& [k, v] : sum.outputs) out[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
   j["outputs"] = out;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace rowflow {
 
@@ -57,7 +58,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   auto& out = sum->outputs;
   const auto& rec = sum->records;
   const int nr = model.crew().num_rowers();
-  std::vector<double> speed, pitch, heave, wave, visc, air, prop, area, total_power;
+  std::vector<double> speed, pitch, heave, wave, visc, air, prop, area, total_power, prop_power;
   std::vector<std::vector<double>> power(nr);
   for (size_t k = first; k < rec.size(); ++k) {
     const ScullStepRecord& r = rec[k];
@@ -68,6 +69,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
     visc.push_back(r.viscous_drag_N);
     air.push_back(r.air_drag_N);
     prop.push_back(r.propulsive_force_N);
+    prop_power.push_back(r.propulsive_force_N * r.speed_m_s);
     area.push_back(r.wetted_area_m2);
     double p = 0;
     for (int j = 0; j < nr; ++j) {
@@ -93,6 +95,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["mean_power_W"] = Mean(total_power);
   for (int j = 0; j < nr; ++j) out[fmt::format("mean_power_W_rower_{}", j + 1)] = Mean(power[j]);
   out["energy_per_distance_J_m"] = Mean(total_power) * duration / distance;
+  out["propulsive_efficiency"] = Mean(prop_power) / Mean(total_power);
   out["wetted_area_m2"] = Mean(area);
   out["strokes"] = sum->strokes;
   out["stroke_rate_spm"] = model.crew().options().stroke.stroke_rate_spm;
@@ -120,7 +123,8 @@ void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
 
 }  // namespace
 
-ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, ScullState* final_state) {
+ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, ScullState* final_state,
+                         const ScullState* initial) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   ScullRunSummary sum;
@@ -128,9 +132,18 @@ ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, Scull
   const ScullConfig& sc = model.scull();
   const bool rowing = model.crew().num_rowers() > 0;
   const int steps_per_stroke = sc.steps_per_stroke;
-  const int max_steps =
-      static_cast<int>(std::llround(model.config().time.end_time_s / model.dt_s()));
-  ScullState st = model.InitialState();
+  ScullState st = initial ? *initial : model.InitialState();
+  if (initial) {
+    try {
+      model.RestoreSolverState(*initial);
+    } catch (const std::invalid_argument& e) {
+      sum.termination = ScullRunSummary::Termination::kFailed;
+      sum.message = e.what();
+      return sum;
+    }
+  }
+  const int max_steps = static_cast<int>(
+      std::llround((model.config().time.end_time_s - (rowing ? 0.0 : st.time_s)) / model.dt_s()));
   std::vector<Eigen::Vector3d> q_at_stroke{st.q};
   double contact_sum = 0;
   std::string message;
@@ -187,7 +200,10 @@ ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, Scull
     }
   }
   sum.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
-  if (final_state) *final_state = std::move(st);
+  if (final_state) {
+    model.CaptureSolverState(&st);
+    *final_state = std::move(st);
+  }
   return sum;
 }
 

@@ -9,7 +9,8 @@
 //   viscous_drag_N, air_drag_N, pitch_rms_deg and pitch_peak_to_peak_deg
 //   (about the mean), heave_rms_m, mean_power_W and mean_power_W_rower_k,
 //   energy_per_distance_J_m, mean_propulsive_force_N, strokes,
-//   wetted_area_m2.
+//   wetted_area_m2, propulsive_efficiency (mean net oar force times boat
+//   speed over mean rowers' power; the rest is lost at the blades).
 // Without a crew (the paper's sinking and pitching tests), over the last
 // run.average_time_s: deck_height_m (deck plane above the surrounding water
 // level, in the flow mode the mean eta outside the hull), heave and pitch
@@ -50,8 +51,12 @@ struct ScullProgress {
 using ScullObserver = std::function<void(const ScullProgress&, const ScullState&)>;
 
 // Never throws for a failed step: the summary says kFailed with the reason.
+// With `initial` (a stored state, model/scull_checkpoint.h) the run starts
+// there instead of model.InitialState(): crew cases then run
+// run.fixed_strokes strokes (or up to run.max_strokes to a periodic state)
+// counted from it, crewless cases to time.end_time_s.
 ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer = nullptr,
-                         ScullState* final_state = nullptr);
+                         ScullState* final_state = nullptr, const ScullState* initial = nullptr);
 
 // Log decrement of a decaying oscillation sampled at equal steps, about its
 // final value: the mean of ln(A_k / A_{k+1}) over successive maxima of

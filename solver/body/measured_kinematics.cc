@@ -1,0 +1,183 @@
+#include "solver/body/measured_kinematics.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+#include <string_view>
+
+namespace rowflow {
+namespace {
+
+constexpr int kNumSeries = 2 * kNumSegments;
+constexpr int kMinSamples = 8;
+constexpr int kScanPointsPerInterval = 8;  // extremum search before bisection
+constexpr double kPhaseTolerance = 1e-12;  // bisection width, cycles
+constexpr double kCatchTolerance = 0.05;   // of the hands' travel
+constexpr int kHandsX = 2 * static_cast<int>(Segment::kHands);
+
+// Required column j: 0 is the phase, 1 + series the positions.
+std::string ColumnName(int j) {
+  if (j == 0) return "phase";
+  const int series = j - 1;
+  return fmt::format("{}_{}_m", SegmentName(static_cast<Segment>(series / 2)),
+                     series % 2 == 0 ? "x" : "z");
+}
+
+std::string_view Trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t\r");
+  if (first == std::string_view::npos) return {};
+  return s.substr(first, s.find_last_not_of(" \t\r") - first + 1);
+}
+
+std::vector<std::string_view> SplitFields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  for (size_t start = 0;;) {
+    const size_t comma = line.find(',', start);
+    fields.push_back(Trim(line.substr(start, comma - start)));
+    if (comma == std::string_view::npos) return fields;
+    start = comma + 1;
+  }
+}
+
+}  // namespace
+
+MeasuredKinematics::MeasuredKinematics(const std::string& path) : source_(path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(fmt::format("{}: cannot read the kinematics file", path));
+  std::vector<size_t> field_of_column;  // by required column, once the header is read
+  std::vector<double> values_m;         // row-major, samples x kNumSeries
+  std::string line;
+  for (int line_number = 1; std::getline(in, line); ++line_number) {
+    const std::string_view text = Trim(line);
+    if (text.empty() || text.front() == '#') continue;
+    const std::vector<std::string_view> fields = SplitFields(text);
+    const auto where = [&](int j) {
+      return fmt::format("{}:{}: column {}", path, line_number, ColumnName(j));
+    };
+    if (field_of_column.empty()) {
+      for (int j = 0; j <= kNumSeries; ++j) {
+        const auto found = std::find(fields.begin(), fields.end(), ColumnName(j));
+        if (found == fields.end())
+          throw std::invalid_argument(where(j) + ": missing in the header");
+        if (std::find(found + 1, fields.end(), ColumnName(j)) != fields.end())
+          throw std::invalid_argument(where(j) + ": repeated in the header");
+        field_of_column.push_back(found - fields.begin());
+      }
+      continue;
+    }
+    for (int j = 0; j <= kNumSeries; ++j) {
+      if (field_of_column[j] >= fields.size()) throw std::invalid_argument(where(j) + ": no value");
+      const std::string_view field = fields[field_of_column[j]];
+      double value = 0;
+      const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), value);
+      if (error != std::errc() || end != field.data() + field.size() || !std::isfinite(value))
+        throw std::invalid_argument(
+            fmt::format("{}: \"{}\" is not a finite number", where(j), field));
+      if (j > 0) {
+        values_m.push_back(value);
+      } else if (value < 0 || value >= 1) {
+        throw std::invalid_argument(fmt::format("{}: {} is outside [0, 1)", where(j), value));
+      } else if (!phase_.empty() && value <= phase_.back()) {
+        throw std::invalid_argument(fmt::format("{}: {} does not increase from the previous {}",
+                                                where(j), value, phase_.back()));
+      } else {
+        phase_.push_back(value);
+      }
+    }
+  }
+  if (field_of_column.empty()) throw std::invalid_argument(fmt::format("{}: no header row", path));
+  const int n = num_samples();
+  if (n < kMinSamples)
+    throw std::invalid_argument(
+        fmt::format("{}: {} data rows, at least {} needed", path, n, kMinSamples));
+  value_m_ = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kNumSeries, Eigen::RowMajor>>(
+      values_m.data(), n, kNumSeries);
+
+  // Periodic spline: continuity of the slope at every knot, the interval
+  // after knot n - 1 closing the cycle on knot 0.
+  const auto width = [&](int i) {
+    return i == n - 1 ? phase_[0] + 1 - phase_[i] : phase_[i + 1] - phase_[i];
+  };
+  Eigen::MatrixXd system = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXd rhs(n, kNumSeries);
+  for (int i = 0; i < n; ++i) {
+    const int prev = (i + n - 1) % n, next = (i + 1) % n;
+    const double h_prev = width(prev), h = width(i);
+    system(i, prev) += h_prev;
+    system(i, i) += 2 * (h_prev + h);
+    system(i, next) += h;
+    rhs.row(i) = 6 * ((value_m_.row(next) - value_m_.row(i)) / h -
+                      (value_m_.row(i) - value_m_.row(prev)) / h_prev);
+  }
+  curvature_m_ = system.partialPivLu().solve(rhs);
+
+  finish_phase_ = Extremum(kHandsX, +1);
+  const double catch_phase = Extremum(kHandsX, -1);
+  const double min_m = Spline(kHandsX, catch_phase, 0);
+  const double travel_m = Spline(kHandsX, finish_phase_, 0) - min_m;
+  const double above_catch_m = Spline(kHandsX, 0.0, 0) - min_m;
+  if (above_catch_m > kCatchTolerance * travel_m)
+    throw std::invalid_argument(
+        fmt::format("{}: phase 0 is not the catch: hands_x_m there is {:.3f} m above its minimum "
+                    "at phase {:.4f}",
+                    path, above_catch_m, catch_phase));
+}
+
+std::array<Eigen::Vector2d, kNumSegments> MeasuredKinematics::SegmentsAt(double phase) const {
+  std::array<Eigen::Vector2d, kNumSegments> segments_m;
+  for (int s = 0; s < kNumSegments; ++s)
+    segments_m[s] = {Spline(2 * s, phase, 0), Spline(2 * s + 1, phase, 0)};
+  return segments_m;
+}
+
+double MeasuredKinematics::Spline(int series, double phase, int derivative) const {
+  const int n = num_samples();
+  double p = phase - std::floor(phase);
+  if (p < phase_[0]) p += 1;
+  const int i =
+      static_cast<int>(std::upper_bound(phase_.begin(), phase_.end(), p) - phase_.begin()) - 1;
+  const int next = (i + 1) % n;
+  const double h = (i == n - 1 ? phase_[0] + 1 : phase_[next]) - phase_[i];
+  const double b = (p - phase_[i]) / h, a = 1 - b;
+  const double y0 = value_m_(i, series), y1 = value_m_(next, series);
+  const double m0 = curvature_m_(i, series), m1 = curvature_m_(next, series);
+  if (derivative == 0)
+    return a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6;
+  return (y1 - y0) / h + ((3 * b * b - 1) * m1 - (3 * a * a - 1) * m0) * h / 6;
+}
+
+double MeasuredKinematics::Extremum(int series, double sign) const {
+  // A local extremum is a sign change of the slope; the scan covers one
+  // period from knot 0 and bisects every change from rising to falling.
+  const int n = num_samples(), points = n * kScanPointsPerInterval;
+  const auto slope = [&](double p) { return sign * Spline(series, p, 1); };
+  const auto scan_phase = [&](int k) {
+    const int i = k / kScanPointsPerInterval;
+    const double start = i == n ? phase_[0] + 1 : phase_[i];
+    const double end = i >= n - 1 ? phase_[0] + 1 : phase_[i + 1];
+    return start + (end - start) * (k % kScanPointsPerInterval) / kScanPointsPerInterval;
+  };
+  double best_phase = NAN, best_value = -INFINITY;
+  for (int k = 0; k < points; ++k) {
+    double lo = scan_phase(k), hi = scan_phase(k + 1);
+    if (!(slope(lo) > 0 && slope(hi) <= 0)) continue;
+    while (hi - lo > kPhaseTolerance) {
+      const double mid = 0.5 * (lo + hi);
+      (slope(mid) > 0 ? lo : hi) = mid;
+    }
+    const double p = 0.5 * (lo + hi), value = sign * Spline(series, p, 0);
+    if (value > best_value) best_phase = p - std::floor(p), best_value = value;
+  }
+  if (std::isnan(best_phase))
+    throw std::invalid_argument(fmt::format("{}: column {} has no {} (constant over the cycle)",
+                                            source_, ColumnName(1 + series),
+                                            sign > 0 ? "maximum" : "minimum"));
+  return best_phase;
+}
+
+}  // namespace rowflow

@@ -1,0 +1,37 @@
+#include "solver/model/forward_model.h"
+
+#include <algorithm>
+#include <exception>
+
+namespace rowflow {
+
+ForwardModel::ForwardModel(CaseConfig base) : base_(std::move(base)), registry_(base_) {}
+
+CaseConfig ForwardModel::CaseAt(const Eigen::VectorXd& p) const {
+  return registry_.Apply(base_, p);
+}
+
+ForwardEvaluation ForwardModel::Evaluate(const Eigen::VectorXd& p,
+                                         const ForwardRunOptions& options) const {
+  ForwardEvaluation ev;
+  try {
+    CaseConfig c = CaseAt(p);
+    if (options.fixed_strokes > 0) {
+      c.scull->fixed_strokes = options.fixed_strokes;
+      c.scull->average_strokes = std::min(c.scull->average_strokes, options.fixed_strokes);
+      if (!c.scull->crew.rowers.empty()) DeriveRowingTime(&c);
+    }
+    ScullModel model(c);
+    ev.summary = RunScull(model, options.observer, options.final_state, options.start);
+  } catch (const std::exception& e) {
+    ev.message = e.what();
+    return ev;
+  }
+  ev.ok = ev.summary.ok();
+  ev.message = ev.summary.message;
+  ev.outputs = ev.summary.outputs;
+  if (!options.keep_records) ev.summary.records.clear();
+  return ev;
+}
+
+}  // namespace rowflow

@@ -1,0 +1,69 @@
+// The coupled simulator as a map from a named parameter vector to named
+// outputs (issue 3, "Forward model"): what the optimizer, the calibration
+// and the sensitivity reports call. Each evaluation builds its own
+// ScullModel from the base case with the parameters applied
+// (model/parameter_registry.h) and runs it with RunScull, either
+//  - to a periodic state (the case's [run] stopping rule), averaging the
+//    outputs over the last run.average_strokes strokes, or
+//  - for exactly run.fixed_strokes strokes from a stored state (a
+//    checkpoint of a run at the base parameters, model/scull_checkpoint.h),
+//    dt an integer fraction of the period: the smooth fixed-length map the
+//    gradients need.
+//
+// Ownership and threads: ForwardModel holds the base case and the registry
+// only; Evaluate is const and builds everything it runs, so evaluations of
+// built-in meshes can run on several threads at once (Gmsh import cannot: the
+// Gmsh API is process-global).
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <string>
+
+#include "solver/model/parameter_registry.h"
+#include "solver/model/scull_run.h"
+
+namespace rowflow {
+
+struct ForwardEvaluation {
+  bool ok = false;
+  // Why it failed: parameters out of bounds or inconsistent, or the run's
+  // own failure (divergence, solver), with step and time.
+  std::string message;
+  std::map<std::string, double> outputs;  // units in the names (scull_run.h)
+  ScullRunSummary summary;                // records dropped unless asked for
+};
+
+struct ForwardRunOptions {
+  // Start from this state instead of the case's initial state (fixed-length
+  // mode); it must come from the same mesh, layers, time step and crew.
+  const ScullState* start = nullptr;
+  // Force a fixed number of strokes (> 0), overriding run.fixed_strokes.
+  int fixed_strokes = 0;
+  ScullState* final_state = nullptr;  // receives the last state if not null
+  ScullObserver observer;
+  bool keep_records = false;          // keep summary.records (every step)
+};
+
+class ForwardModel {
+ public:
+  // Throws std::invalid_argument for a case that is not a scull.
+  explicit ForwardModel(CaseConfig base);
+
+  const CaseConfig& base() const { return base_; }
+  const ParameterRegistry& parameters() const { return registry_; }
+  // The base case's values, registry order.
+  Eigen::VectorXd defaults() const { return registry_.Values(base_); }
+  // The case at `p` (registry order); throws std::invalid_argument naming
+  // the parameter out of bounds.
+  CaseConfig CaseAt(const Eigen::VectorXd& p) const;
+
+  // Never throws for bad parameters or a failed run: ok = false and message.
+  ForwardEvaluation Evaluate(const Eigen::VectorXd& p, const ForwardRunOptions& options = {}) const;
+
+ private:
+  CaseConfig base_;
+  ParameterRegistry registry_;
+};
+
+}  // namespace rowflow

@@ -1,0 +1,198 @@
+// The forward model's parameter registry, evaluation and checkpoints:
+// bounds and names in errors, dependent fields re-derived, a parameter that
+// matters changes the outputs, and a restart from a checkpoint continues bit
+// for bit (surge-only and coupled to the flow).
+#include "solver/model/forward_model.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "solver/io/atomic_file.h"
+#include "solver/model/scull_checkpoint.h"
+#include "tests/test_support.h"
+
+namespace rowflow {
+namespace {
+
+using ::testing::HasSubstr;
+
+// The quad on a CI-size mesh (2.4k triangles), 60 steps per stroke.
+std::string QuadCase(const std::string& mode, const std::string& extra_run = "") {
+  return testing::QuadCrewTables(mode, 5.8, "subgrid_refinement = 2") + R"(
+[mesh]
+x_min_m = -12.0
+x_max_m = 8.0
+y_min_m = -3.0
+y_max_m = 3.0
+spacing_m = 0.6
+refine_spacing_m = 0.4
+refine_x_min_m = -7.0
+refine_x_max_m = 7.0
+refine_y_min_m = -0.5
+refine_y_max_m = 0.5
+grading_length_m = 1.0
+west = "open"
+east = "open"
+south = "open"
+north = "open"
+[flow]
+depth_m = 5.0
+sponge_width_m = 1.5
+[run]
+steps_per_stroke = 60
+)" + extra_run;
+}
+
+CaseConfig Case(const std::string& toml) { return ParseCaseConfig(toml, "test.toml"); }
+
+TEST(ParameterRegistry, NamesDefaultsAndBounds) {
+  const CaseConfig base = Case(QuadCase("surge_only"));
+  const ParameterRegistry reg(base);
+  for (const char* name :
+       {"stroke.rate_spm", "stroke.drive_fraction", "stroke.drive_legs_end",
+        "stroke.recovery_legs_start", "crew.rower_1.phase_offset", "crew.rower_4.mass_kg",
+        "crew.rower_3.seat_x_m", "boat.ballast_mass_kg", "boat.ballast_x_m",
+        "boat.center_of_mass_x_m", "oars.target_power_W", "drag.form_factor_k", "drag.ittc_a",
+        "drag.ittc_b"})
+    EXPECT_NO_THROW(reg.IndexOf(name)) << name;
+  // Surge-only: no flow, no Chezy; target power set, so no peak force.
+  EXPECT_THROW(reg.IndexOf("flow.chezy_m05_s"), std::invalid_argument);
+  EXPECT_THROW(reg.IndexOf("oars.peak_handle_force_N"), std::invalid_argument);
+  const Eigen::VectorXd v = reg.Values(base);
+  EXPECT_EQ(v[reg.IndexOf("stroke.rate_spm")], 40.0);
+  EXPECT_EQ(v[reg.IndexOf("crew.rower_3.seat_x_m")], -0.2);
+  EXPECT_EQ(v[reg.IndexOf("oars.target_power_W")], 500.0);
+  for (int i = 0; i < reg.size(); ++i) {
+    EXPECT_LE(reg[i].lower, v[i]) << reg[i].name;
+    EXPECT_GE(reg[i].upper, v[i]) << reg[i].name;
+    EXPECT_FALSE(reg[i].unit.empty()) << reg[i].name;
+  }
+  // Unchanged values give back the case; the rate re-derives the time step.
+  const CaseConfig same = reg.Apply(base, v);
+  EXPECT_EQ(same.time.dt_s, base.time.dt_s);
+  const CaseConfig slower = reg.Apply(base, {{"stroke.rate_spm", 30.0}});
+  EXPECT_DOUBLE_EQ(slower.time.dt_s, 2.0 / 60);
+  EXPECT_DOUBLE_EQ(slower.scull->crew.stroke.stroke_rate_spm, 30.0);
+  EXPECT_DOUBLE_EQ(base.scull->crew.stroke.stroke_rate_spm, 40.0);
+}
+
+TEST(ParameterRegistry, ErrorsNameTheParameterAndRange) {
+  const CaseConfig base = Case(QuadCase("surge_only"));
+  const ParameterRegistry reg(base);
+  try {
+    reg.Apply(base, {{"crew.rower_2.mass_kg", 200.0}});
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("crew.rower_2.mass_kg = 200 kg"));
+    EXPECT_THAT(e.what(), HasSubstr("[45, 120]"));
+  }
+  try {
+    reg.IndexOf("stroke.rate");
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("unknown parameter 'stroke.rate'"));
+    EXPECT_THAT(e.what(), HasSubstr("stroke.rate_spm"));
+  }
+  EXPECT_EQ(ParseParameterAssignment("stroke.rate_spm=36.5").second, 36.5);
+  EXPECT_THROW(ParseParameterAssignment("stroke.rate_spm=fast"), std::invalid_argument);
+  EXPECT_THROW(ParseParameterAssignment("=3"), std::invalid_argument);
+}
+
+TEST(ForwardModel, ParametersChangeOutputsAndFailuresAreReported) {
+  const ForwardModel fm(Case(QuadCase("surge_only")));
+  const Eigen::VectorXd p0 = fm.defaults();
+  const ForwardEvaluation base = fm.Evaluate(p0);
+  ASSERT_TRUE(base.ok) << base.message;
+  EXPECT_NEAR(base.outputs.at("mean_power_W"), 2000.0, 1.0);
+  Eigen::VectorXd p = p0;
+  p[fm.parameters().IndexOf("oars.target_power_W")] = 400.0;
+  const ForwardEvaluation weaker = fm.Evaluate(p);
+  ASSERT_TRUE(weaker.ok) << weaker.message;
+  EXPECT_LT(weaker.outputs.at("mean_speed_m_s"), base.outputs.at("mean_speed_m_s") - 0.1);
+  EXPECT_NEAR(weaker.outputs.at("mean_power_W"), 1600.0, 1.0);
+  EXPECT_TRUE(base.summary.records.empty());
+
+  p = p0;
+  p[fm.parameters().IndexOf("stroke.drive_legs_end")] = 0.01;  // in bounds, invalid window
+  const ForwardEvaluation bad = fm.Evaluate(p);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_THAT(bad.message, HasSubstr("drive legs"));
+  p[fm.parameters().IndexOf("stroke.drive_legs_end")] = -1;
+  EXPECT_THAT(fm.Evaluate(p).message, HasSubstr("stroke.drive_legs_end = -1"));
+}
+
+// Runs `first` strokes, checkpoints, restarts for `second` strokes; the
+// result must equal `first + second` strokes in one run, bit for bit.
+void ExpectBitExactRestart(const std::string& toml, int first, int second) {
+  const ForwardModel fm(Case(toml));
+  const Eigen::VectorXd p = fm.defaults();
+  ScullState mid, straight_end, restarted_end;
+  ForwardRunOptions o;
+  o.fixed_strokes = first;
+  o.final_state = &mid;
+  ASSERT_TRUE(fm.Evaluate(p, o).ok);
+
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("rowflow_checkpoint_test_" + std::to_string(::getpid()) + ".bin");
+  ScullModel model(fm.CaseAt(p));
+  WriteScullCheckpoint(path, model, mid);
+  const ScullState loaded = ReadScullCheckpoint(path, model);
+  std::filesystem::remove(path);
+  EXPECT_EQ(loaded.step, mid.step);
+  EXPECT_EQ(loaded.q, mid.q);
+  EXPECT_TRUE(loaded.flow.u_m_s == mid.flow.u_m_s);
+
+  ForwardRunOptions a;
+  a.fixed_strokes = first + second;
+  a.final_state = &straight_end;
+  const ForwardEvaluation straight = fm.Evaluate(p, a);
+  ForwardRunOptions b;
+  b.fixed_strokes = second;
+  b.start = &loaded;
+  b.final_state = &restarted_end;
+  const ForwardEvaluation restarted = fm.Evaluate(p, b);
+  ASSERT_TRUE(straight.ok && restarted.ok) << straight.message << restarted.message;
+  EXPECT_EQ(restarted_end.step, straight_end.step);
+  EXPECT_EQ(restarted_end.time_s, straight_end.time_s);
+  EXPECT_EQ(restarted_end.q, straight_end.q);
+  EXPECT_EQ(restarted_end.q_old, straight_end.q_old);
+  // Whole fields compared bit for bit; the message gives the largest gap.
+  EXPECT_TRUE(restarted_end.flow.eta_m == straight_end.flow.eta_m)
+      << (restarted_end.flow.eta_m - straight_end.flow.eta_m).cwiseAbs().maxCoeff();
+  EXPECT_TRUE(restarted_end.flow.u_m_s == straight_end.flow.u_m_s)
+      << (restarted_end.flow.u_m_s - straight_end.flow.u_m_s).cwiseAbs().maxCoeff();
+  // The last stroke's averages agree too.
+  EXPECT_EQ(restarted.outputs.at("mean_speed_m_s"), straight.outputs.at("mean_speed_m_s"))
+      << straight.summary.BriefReport() << "\n" << restarted.summary.BriefReport();
+}
+
+TEST(ScullCheckpoint, SurgeOnlyRestartIsBitExact) {
+  ExpectBitExactRestart(QuadCase("surge_only", "average_strokes = 1\n"), 2, 1);
+}
+
+TEST(ScullCheckpoint, FlowRestartIsBitExact) { ExpectBitExactRestart(QuadCase("flow", "average_strokes = 1\n"), 1, 1); }
+
+TEST(ScullCheckpoint, MismatchIsNamed) {
+  const ForwardModel fm(Case(QuadCase("surge_only")));
+  ScullModel model(fm.CaseAt(fm.defaults()));
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("rowflow_checkpoint_mismatch_" + std::to_string(::getpid()) + ".bin");
+  WriteScullCheckpoint(path, model, model.InitialState());
+  ScullModel other(fm.parameters().Apply(fm.base(), {{"stroke.rate_spm", 30.0}}));
+  try {
+    ReadScullCheckpoint(path, other);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("time step"));
+  }
+  io::WriteFileAtomically(path, "rowflow scull checkpoint v1\n1234");
+  EXPECT_THROW(ReadScullCheckpoint(path, model), std::runtime_error);
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace rowflow
