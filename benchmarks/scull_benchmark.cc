@@ -43,6 +43,19 @@ int main(int argc, char** argv) {
                s.wall_time_s, 1e3 * s.wall_time_s / std::max(s.steps, 1),
                s.outputs.count("mean_speed_m_s") ? s.outputs.at("mean_speed_m_s") : 0.0,
                s.ok() ? "" : "FAILED: " + s.message);
+    if (mode == "flow" && !s.records.empty()) {
+      double tri = 0, fac = 0, pcg = 0, newton = 0;
+      for (const auto& r : s.records) {
+        tri += r.triangular_solves;
+        fac += r.factorizations;
+        pcg += r.pcg_iterations;
+        newton += r.contact_iterations;
+      }
+      const double n = s.records.size();
+      fmt::print("             per step: Newton {:.2f}, triangular solves {:.1f}, PCG iterations "
+                 "{:.1f}, factorizations {:.3f}\n",
+                 newton / n, tri / n, pcg / n, fac / n);
+    }
   }
   return 0;
 }

@@ -1,5 +1,6 @@
 #include "solver/contact/active_set_solver.h"
 
+#include <algorithm>
 #include <fmt/format.h>
 
 #include <Eigen/LU>
@@ -31,6 +32,7 @@ bool ActiveSetSolver::Refactorize(ContactStepSummary* summary) {
   k_ref_.AssignValues(k_);
   ++summary->factorizations;
   have_factor_ = factor_.Factorize(k_ref_);
+  factor_is_current_ = have_factor_;
   if (!have_factor_) summary->message = "elevation matrix T + P is not positive definite";
   return have_factor_;
 }
@@ -42,7 +44,7 @@ std::vector<double> ActiveSetSolver::CarriedState() const {
 }
 
 bool ActiveSetSolver::RestoreCarriedState(const std::vector<double>& values) {
-  have_factor_ = false;
+  have_factor_ = factor_is_current_ = false;
   if (values.empty()) return true;
   if (static_cast<Eigen::Index>(values.size()) != k_ref_.matrix().nonZeros()) return false;
   std::copy(values.begin(), values.end(), k_ref_.values());
@@ -53,6 +55,13 @@ bool ActiveSetSolver::RestoreCarriedState(const std::vector<double>& values) {
 bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::VectorXd* x,
                                         ContactStepSummary* summary) {
   if (!have_factor_ && !Refactorize(summary)) return false;
+  if (factor_is_current_) {
+    // The factor is of K itself (refactorized within this Newton iteration):
+    // a direct solve.
+    factor_.Solve(rhs, x);
+    ++summary->triangular_solves;
+    return true;
+  }
   // CG on K x = rhs preconditioned by the kept factor of K_ref (an earlier
   // step's or iteration's matrix). K differs from K_ref by the change of the
   // flux areas since then and the diagonal of cells whose contact changed,
@@ -67,7 +76,7 @@ bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::Vecto
     ++summary->triangular_solves;
     d = z;
     double rz = r.dot(z);
-    while (it < options_.max_pcg_iterations) {
+    while (it < pcg_budget_) {
       kd = k * d;
       const double alpha = rz / d.dot(kd);
       *x += alpha * d;
@@ -140,11 +149,16 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
   std::vector<char> pressed_k, pressed_new;
   if (body) PressedSamples(moved, h, &pressed_k);
 
+  // A Newton matrix serves 1 + m solves (the head and, with a body, its m
+  // columns); one refactorization, about max_pcg_iterations PCG iterations'
+  // worth of work, is shared by all of them, so PCG gets its share of that.
+  pcg_budget_ = std::max(1, options_.max_pcg_iterations / (1 + (body ? body->num_dofs : 0)));
   for (int it = 0; it < options_.max_newton_iterations; ++it) {
     EvaluateVolumeAboveDatum(p, h, &w);
     rhs = p.rhs_m3 - w + diag.cwiseProduct(h);
     k_.AssignValues(*p.wave_operator);
     for (int i = 0; i < n; ++i) k_.AddDiagonal(i, diag[i]);
+    factor_is_current_ = false;
     h_new = h;
     if (!SolveNewtonSystem(rhs, &h_new, summary)) return false;
     ++summary->linear_solves;

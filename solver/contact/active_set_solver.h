@@ -12,8 +12,10 @@
 // one). Between steps the matrix changes only through the flux areas (eta
 // moves by millimetres against metres of depth) and, between iterations,
 // on the diagonal of cells whose contact changed, so CG converges in a few
-// iterations; when it needs more than max_pcg_iterations the matrix is
-// refactorized (numeric only: the pattern was analysed once). The summary
+// iterations; when it needs more than max_pcg_iterations / (1 + m) (m body
+// unknowns: each Newton matrix then serves 1 + m solves, which share one
+// refactorization) the matrix is refactorized (numeric only: the pattern
+// was analysed once) and the remaining solves with it are direct. The summary
 // counts factorizations, triangular solves and CG iterations.
 #pragma once
 
@@ -45,6 +47,8 @@ class ActiveSetSolver final : public ConstrainedElevationSolver {
   DualGraphMatrix k_ref_;   // the matrix whose factor is kept
   SpdFactorization factor_; // Cholesky factor of k_ref_, kept across steps
   bool have_factor_ = false;
+  bool factor_is_current_ = false;  // k_ref_ == k_ (no K change since Refactorize)
+  int pcg_budget_ = 0;              // PCG iterations before refactorizing, this step
 };
 
 }  // namespace rowflow::internal

@@ -339,6 +339,9 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
       return false;
     }
     r.contact_iterations = diag.contact.iterations;
+    r.triangular_solves = diag.contact.triangular_solves;
+    r.factorizations = diag.contact.factorizations;
+    r.pcg_iterations = diag.contact.inner_iterations;
     if (coupling_ptr) {
       int a = 0;
       for (int d = 0; d < 3; ++d)

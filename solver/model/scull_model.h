@@ -60,6 +60,8 @@ struct ScullStepRecord {
   double wetted_area_m2 = 0.0;
   double water_level_m = 0.0;         // mean eta away from the hull (flow mode)
   int contact_iterations = 0, body_iterations = 0;
+  // Cost of the constrained elevation solve (contact/constrained_elevation_solver.h).
+  int triangular_solves = 0, factorizations = 0, pcg_iterations = 0;
 };
 
 class ScullModel {
