@@ -120,4 +120,30 @@ initial_speed_m_s = {}
                      hull_extra, mode, initial_speed_m_s);
 }
 
+// [mesh] and [flow] of a CI-size open basin for the quad (2.4k triangles,
+// 0.4 m along the hull, 5 m deep, sponge layers).
+inline std::string QuadCiMeshTables() {
+  return R"(
+[mesh]
+x_min_m = -12.0
+x_max_m = 8.0
+y_min_m = -3.0
+y_max_m = 3.0
+spacing_m = 0.6
+refine_spacing_m = 0.4
+refine_x_min_m = -7.0
+refine_x_max_m = 7.0
+refine_y_min_m = -0.5
+refine_y_max_m = 0.5
+grading_length_m = 1.0
+west = "open"
+east = "open"
+south = "open"
+north = "open"
+[flow]
+depth_m = 5.0
+sponge_width_m = 1.5
+)";
+}
+
 }  // namespace rowflow::testing

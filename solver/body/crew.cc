@@ -112,6 +112,7 @@ CrewState Crew::StateAt(double t, double boat_speed_m_s) const {
     os.propulsive_force_N = 2 * blade_fx;
     const double pin_fx = 2 * (blade_fx + os.handle_force_N * c);
     const double hands_fx = -2 * os.handle_force_N * c;
+    os.hands_force_x_N = hands_fx;
     const Eigen::Vector2d pin(pin_x_m_[i], options_.mounting.handle_height_m);
     st.oar_wrench_body.force_N.x() += pin_fx + hands_fx;
     st.oar_wrench_body.moment_Nm += Cross2(pin, {pin_fx, 0.0}) + Cross2(pose.hands_m, {hands_fx, 0.0});

@@ -32,6 +32,8 @@ struct RowerOarState {
   // (the lift does no work). The oar is massless, so
   //   power_W = propulsive_force_N * U + blade_loss_W.
   double blade_loss_W = 0.0;
+  // Force of both oars on the rower's hands along x_b (body axes), N.
+  double hands_force_x_N = 0.0;
   double angle_of_attack_deg = 0.0;  // blade mode
 };
 

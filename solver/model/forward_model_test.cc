@@ -22,26 +22,8 @@ using ::testing::HasSubstr;
 
 // The quad on a CI-size mesh (2.4k triangles), 60 steps per stroke.
 std::string QuadCase(const std::string& mode, const std::string& extra_run = "") {
-  return testing::QuadCrewTables(mode, 5.8, "subgrid_refinement = 2") + R"(
-[mesh]
-x_min_m = -12.0
-x_max_m = 8.0
-y_min_m = -3.0
-y_max_m = 3.0
-spacing_m = 0.6
-refine_spacing_m = 0.4
-refine_x_min_m = -7.0
-refine_x_max_m = 7.0
-refine_y_min_m = -0.5
-refine_y_max_m = 0.5
-grading_length_m = 1.0
-west = "open"
-east = "open"
-south = "open"
-north = "open"
-[flow]
-depth_m = 5.0
-sponge_width_m = 1.5
+  return testing::QuadCrewTables(mode, 5.8, "subgrid_refinement = 2") +
+         testing::QuadCiMeshTables() + R"(
 [run]
 steps_per_stroke = 60
 )" + extra_run;

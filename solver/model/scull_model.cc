@@ -159,6 +159,76 @@ void ScullModel::RestoreSolverState(const ScullState& state) {
         state.contact_carried.size()));
 }
 
+double ScullModel::MechanicalEnergyJ(const Eigen::Vector3d& qa, const CrewState& ca,
+                                     const Eigen::Vector3d& qb, const CrewState& cb) const {
+  const ScullConfig& s = *config_.scull;
+  const double dt = dt_s(), g = config_.flow.gravity_m_s2;
+  double e = 0;
+  auto point = [&](double m, const Eigen::Vector2d& pa_body, const Eigen::Vector2d& pb_body) {
+    const Eigen::Vector2d pa = BodyToWorld(qa, pa_body), pb = BodyToWorld(qb, pb_body);
+    e += 0.5 * m * ((pb - pa) / dt).squaredNorm() + m * g * 0.5 * (pa.y() + pb.y());
+  };
+  point(s.boat.mass_kg, s.boat.center_of_mass_m, s.boat.center_of_mass_m);
+  e += 0.5 * s.boat.pitch_inertia_kg_m2 * std::pow((qb[2] - qa[2]) / dt, 2);
+  for (const auto& b : s.ballast) point(b.mass_kg, b.position_m, b.position_m);
+  for (size_t k = 0; k < ca.masses.size(); ++k)
+    point(ca.masses[k].mass_kg, ca.masses[k].position_m, cb.masses[k].position_m);
+  return e;
+}
+
+void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new,
+                              const CrewState& crew_old, const CrewState& crew,
+                              const CrewState& crew_new, double area, ScullStepRecord* r) const {
+  const double dt = dt_s(), g = config_.flow.gravity_m_s2;
+  const Eigen::Vector3d& q = st.q;
+  const Eigen::Vector3d v = (q_new - st.q_old) / (2 * dt);  // central, at t^n
+  auto power = [&](const Wrench& w) { return w.force_N.dot(v.head<2>()) + w.moment_Nm * v[2]; };
+  r->energy_old_J = MechanicalEnergyJ(st.q_old, crew_old, q, crew);
+  r->energy_new_J = MechanicalEnergyJ(q, crew, q_new, crew_new);
+  // Muscles: on each segment the body's own force B_k = m_k A_k - m_k g -
+  // (oar force on the hands), times its velocity relative to the boat.
+  const double c = std::cos(q[2]), sn = std::sin(q[2]);
+  const int per_rower = kNumSegments;
+  for (size_t k = 0; k < crew.masses.size(); ++k) {
+    const double m = crew.masses[k].mass_kg;
+    const Eigen::Vector2d p_old = BodyToWorld(st.q_old, crew_old.masses[k].position_m),
+                          p = BodyToWorld(q, crew.masses[k].position_m),
+                          p_new = BodyToWorld(q_new, crew_new.masses[k].position_m);
+    Eigen::Vector2d b = m * (p_new - 2 * p + p_old) / (dt * dt) + Eigen::Vector2d(0, m * g);
+    const Eigen::Vector2d rel_body =
+        (crew_new.masses[k].position_m - crew_old.masses[k].position_m) / (2 * dt);
+    if (static_cast<int>(k % per_rower) == static_cast<int>(Segment::kHands)) {
+      const RowerOarState& os = crew.oars[k / per_rower];
+      const double fx = os.hands_force_x_N;
+      b -= Eigen::Vector2d(c * fx, sn * fx);
+      // The hands also sweep sideways with the handles (out of the plane):
+      // the part of the handle power not done along x_b.
+      r->power_rowers_W += os.power_W + fx * rel_body.x();
+    }
+    r->power_rowers_W += b.dot(Eigen::Vector2d(c * rel_body.x() - sn * rel_body.y(),
+                                               sn * rel_body.x() + c * rel_body.y()));
+  }
+  for (const auto& os : crew.oars) r->power_handle_W += os.power_W;
+  r->power_oar_loss_W = r->power_handle_W - power(OarWrench(crew, q[2]));
+  Wrench friction;
+  friction.force_N.x() = -FrictionDragN(area, v[0]);
+  const Eigen::Vector2d drag_point(0.0, -0.6 * hull_shape_->max_depth_m());
+  friction.moment_Nm = Cross2(BodyToWorld(q, drag_point) - Xz(q), friction.force_N);
+  r->power_viscous_W = -power(friction);
+  r->power_air_W = -power(AirDrag((q[0] - st.q_old[0]) / dt));
+  Wrench hull;
+  if (flow_case_) {
+    hull = st.flow_wrench;
+  } else {
+    const HydrostaticState& hs = equilibrium_.state;
+    const Eigen::Vector2d dq(q[1] - equilibrium_.deck_height_m, q[2] - equilibrium_.pitch_rad);
+    const Eigen::Vector2d f = Eigen::Vector2d(hs.heave_force_N, hs.pitch_moment_Nm) - stiffness_ * dq;
+    hull.force_N.y() = f[0] - heave_damping_N_s_m_ * v[1];
+    hull.moment_Nm = f[1] - pitch_damping_N_m_s_ * v[2];
+  }
+  r->power_to_water_W = -power(hull);
+}
+
 bool ScullModel::CheckState(const ScullState& s, const Eigen::Vector3d& q, std::string* msg) const {
   const double t = s.time_s + dt_s();
   const double speed = (q[0] - s.q[0]) / dt_s();
@@ -352,6 +422,7 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   if (!CheckState(*st, q_new, message)) return false;
 
   // Record the step (forces at t^n unless stated), then shift the levels.
+  RecordEnergy(*st, q_new, crew_old, crew, crew_new, area, &r);
   r.time_s = t_new;
   r.q = q_new;
   r.speed_m_s = (q_new[0] - st->q[0]) / dt;

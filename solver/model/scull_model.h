@@ -60,6 +60,18 @@ struct ScullStepRecord {
   double wetted_area_m2 = 0.0;
   double water_level_m = 0.0;         // mean eta away from the hull (flow mode)
   int contact_iterations = 0, body_iterations = 0;
+  // Energy bookkeeping of boat + crew (model/scull_run.h, "energy"): the
+  // mechanical energy (kinetic + potential, J) between t^{n-1}, t^n and
+  // between t^n, t^{n+1}, and powers at t^n (W) from the discrete motion:
+  // the rowers' muscles (segments moved relative to the boat, handles
+  // included, with the handles' sideways sweep that the planar motion
+  // leaves out), the instrumented-oarlock handle power, the oar loss (handle
+  // power minus the oar wrench's power on the rigid motion: the blades'
+  // slip), viscous and air drag, and the power the hull gives the water
+  // (flow mode: the pressure wrench; surge-only: restoring and damping).
+  double energy_old_J = 0.0, energy_new_J = 0.0;
+  double power_rowers_W = 0.0, power_handle_W = 0.0, power_oar_loss_W = 0.0;
+  double power_viscous_W = 0.0, power_air_W = 0.0, power_to_water_W = 0.0;
   // Cost of the constrained elevation solve (contact/constrained_elevation_solver.h).
   int triangular_solves = 0, factorizations = 0, pcg_iterations = 0;
 };
@@ -102,6 +114,16 @@ class ScullModel {
                  Wrench* wrench, double* wetted_area_m2) const;
   double SurroundingLevel(const FlowState& flow, const HullSamples& hull) const;
   bool CheckState(const ScullState& s, const Eigen::Vector3d& q_new, std::string* message) const;
+  // Kinetic + potential energy of boat, ballast and crew between levels a
+  // and b (t^n and t^{n+1}): kinetic from (P_b - P_a) / dt, potential at the
+  // mean height, so that with forces at t^n the discrete momentum scheme
+  // changes it by force times (P^{n+1} - P^{n-1}) / 2.
+  double MechanicalEnergyJ(const Eigen::Vector3d& q_a, const CrewState& crew_a,
+                           const Eigen::Vector3d& q_b, const CrewState& crew_b) const;
+  // Fills the record's energy fields for the step q_old, q -> q_new.
+  void RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new, const CrewState& crew_old,
+                    const CrewState& crew, const CrewState& crew_new, double wetted_area_m2,
+                    ScullStepRecord* r) const;
 
   CaseConfig config_;
   std::unique_ptr<FlowCase> flow_case_;  // null in surge-only mode

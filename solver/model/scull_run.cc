@@ -96,6 +96,29 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   for (int j = 0; j < nr; ++j) out[fmt::format("mean_power_W_rower_{}", j + 1)] = Mean(power[j]);
   out["energy_per_distance_J_m"] = Mean(total_power) * duration / distance;
   out["propulsive_efficiency"] = Mean(prop_power) / Mean(total_power);
+  // Energy balance of boat + crew over the window (scull_model.h records).
+  double rowers = 0, handle = 0, loss = 0, viscous = 0, air_e = 0, water = 0;
+  for (size_t k = first; k < rec.size(); ++k) {
+    const double dt = model.dt_s();
+    rowers += rec[k].power_rowers_W * dt;
+    handle += rec[k].power_handle_W * dt;
+    loss += rec[k].power_oar_loss_W * dt;
+    viscous += rec[k].power_viscous_W * dt;
+    air_e += rec[k].power_air_W * dt;
+    water += rec[k].power_to_water_W * dt;
+  }
+  const double delta_e = rec.back().energy_new_J - rec[first].energy_old_J;
+  out["energy_rowers_J"] = rowers;
+  out["energy_handle_J"] = handle;
+  out["energy_oar_loss_J"] = loss;
+  out["energy_viscous_J"] = viscous;
+  out["energy_air_J"] = air_e;
+  out["energy_to_water_J"] = water;
+  out["delta_energy_boat_crew_J"] = delta_e;
+  const double remainder = rowers - (loss + viscous + air_e + water + delta_e);
+  out["energy_balance_remainder_J"] = remainder;
+  out["energy_balance_relative"] = remainder / rowers;
+  out["mean_muscle_power_W"] = rowers / duration;
   out["wetted_area_m2"] = Mean(area);
   out["strokes"] = sum->strokes;
   out["stroke_rate_spm"] = model.crew().options().stroke.stroke_rate_spm;

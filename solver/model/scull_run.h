@@ -11,6 +11,17 @@
 //   energy_per_distance_J_m, mean_propulsive_force_N, strokes,
 //   wetted_area_m2, propulsive_efficiency (mean net oar force times boat
 //   speed over mean rowers' power; the rest is lost at the blades).
+// Energy over the same strokes (J), boat + crew (scull_model.h records):
+//   energy_rowers_J = energy_oar_loss_J + energy_viscous_J + energy_air_J
+//                     + energy_to_water_J + delta_energy_boat_crew_J
+//                     + energy_balance_remainder_J,
+// rowers' muscle work (segments driven relative to the boat; handle work
+// energy_handle_J included) against the blades' slip, the drags, the work
+// the hull does on the water (waves; surge-only: the damping) and the change
+// of kinetic + potential energy; the remainder is the body scheme's own
+// error (energy_balance_relative = remainder / rowers' work), O(dt^2).
+// mean_muscle_power_W = energy_rowers_J / duration (mean_power_W is the
+// handle power, as instrumented oarlocks report it).
 // Without a crew (the paper's sinking and pitching tests), over the last
 // run.average_time_s: deck_height_m (deck plane above the surrounding water
 // level, in the flow mode the mean eta outside the hull), heave and pitch
