@@ -12,3 +12,7 @@ target_link_libraries(radiation_reflection PRIVATE rowflow_solver)
 # Wall time of 10 strokes of the default quad, flow and surge-only modes.
 add_executable(scull_benchmark scull_benchmark.cc)
 target_link_libraries(scull_benchmark PRIVATE rowflow_solver)
+
+# Sinking case at a sequence of mesh sizes: deck-height error and its order.
+add_executable(sinking_refinement sinking_refinement.cc)
+target_link_libraries(sinking_refinement PRIVATE rowflow_solver)

@@ -58,7 +58,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   auto& out = sum->outputs;
   const auto& rec = sum->records;
   const int nr = model.crew().num_rowers();
-  std::vector<double> speed, pitch, heave, wave, visc, air, prop, area, total_power, prop_power;
+  std::vector<double> speed, pitch, heave, wave, visc, air, prop, area, total_power;
   std::vector<std::vector<double>> power(nr);
   for (size_t k = first; k < rec.size(); ++k) {
     const ScullStepRecord& r = rec[k];
@@ -69,7 +69,6 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
     visc.push_back(r.viscous_drag_N);
     air.push_back(r.air_drag_N);
     prop.push_back(r.propulsive_force_N);
-    prop_power.push_back(r.propulsive_force_N * r.speed_m_s);
     area.push_back(r.wetted_area_m2);
     double p = 0;
     for (int j = 0; j < nr; ++j) {
@@ -95,7 +94,6 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["mean_power_W"] = Mean(total_power);
   for (int j = 0; j < nr; ++j) out[fmt::format("mean_power_W_rower_{}", j + 1)] = Mean(power[j]);
   out["energy_per_distance_J_m"] = Mean(total_power) * duration / distance;
-  out["propulsive_efficiency"] = Mean(prop_power) / Mean(total_power);
   // Energy balance of boat + crew over the window (scull_model.h records).
   double rowers = 0, handle = 0, loss = 0, viscous = 0, air_e = 0, water = 0;
   for (size_t k = first; k < rec.size(); ++k) {
@@ -119,6 +117,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["energy_balance_remainder_J"] = remainder;
   out["energy_balance_relative"] = remainder / rowers;
   out["mean_muscle_power_W"] = rowers / duration;
+  out["propulsive_efficiency"] = out["mean_drag_N"] * out["mean_speed_m_s"] * duration / rowers;
   out["wetted_area_m2"] = Mean(area);
   out["strokes"] = sum->strokes;
   out["stroke_rate_spm"] = model.crew().options().stroke.stroke_rate_spm;

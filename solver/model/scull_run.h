@@ -9,8 +9,9 @@
 //   viscous_drag_N, air_drag_N, pitch_rms_deg and pitch_peak_to_peak_deg
 //   (about the mean), heave_rms_m, mean_power_W and mean_power_W_rower_k,
 //   energy_per_distance_J_m, mean_propulsive_force_N, strokes,
-//   wetted_area_m2, propulsive_efficiency (mean net oar force times boat
-//   speed over mean rowers' power; the rest is lost at the blades).
+//   wetted_area_m2, propulsive_efficiency (mean drag times mean speed, the
+//   useful power, over the rowers' mean muscle power: the rest goes into
+//   the blades' slip and the speed's fluctuation).
 // Energy over the same strokes (J), boat + crew (scull_model.h records):
 //   energy_rowers_J = energy_oar_loss_J + energy_viscous_J + energy_air_J
 //                     + energy_to_water_J + delta_energy_boat_crew_J
