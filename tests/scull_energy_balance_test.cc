@@ -7,6 +7,10 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
+#include <map>
+
 #include "solver/model/forward_model.h"
 #include "tests/test_support.h"
 
@@ -69,6 +73,108 @@ TEST(ScullEnergyBalance, CoupledToTheFlowClosesAtSecondOrder) {
   const std::string toml =
       testing::QuadCrewTables("flow", 5.8, "subgrid_refinement = 2") + testing::QuadCiMeshTables();
   ExpectSecondOrder(toml, 60, 1e-3);
+}
+
+// The water's energy (HydrostaticStep::WaterEnergy_J): in a seiche the
+// potential and kinetic parts trade places every quarter period; with
+// theta = 1/2 their sum only decays, through the semi-Lagrangian step's
+// damping of the velocity (measured: 7.9 % over the period at h = 0.25 m,
+// dt = 0.02 s, all of it while the water moves). A wrong kinetic weight
+// would make the sum swing up and down each quarter period instead.
+TEST(WaterEnergy, SeicheTradesPotentialForKineticEnergy) {
+  const double length_m = 20.0, depth_m = 3.0, dt_s = 0.02;
+  const auto channel = testing::ClosedChannel(length_m, 2.0, 0.25, depth_m, 0.5, dt_s);
+  FlowCase& fc = *channel;
+  HullSamples none;
+  FlowState s = fc.InitialState(&none);
+  testing::SetElevation(fc, &s, [&](double x, double) { return 1e-2 * std::cos(M_PI * x / length_m); });
+  const double e0 = fc.step().WaterEnergy_J(s, Eigen::Vector2d::Zero());
+  const double pe0 = 0.5 * 1000 * 9.81 * fc.step().cell_area_m2().dot(s.eta_m.cwiseAbs2());
+  ASSERT_NEAR(e0, pe0, 1e-12 * pe0);  // at rest: potential only
+  const double period_s = 2 * length_m / std::sqrt(9.81 * depth_m);
+  const int steps = static_cast<int>(period_s / dt_s);
+  double e_min = e0, e_max = e0, pe_min = pe0;
+  std::vector<double> energy;
+  ASSERT_TRUE(testing::Advance(fc, &s, steps, [&](const FlowState& st, const StepDiagnostics&) {
+    const double e = fc.step().WaterEnergy_J(st, Eigen::Vector2d::Zero());
+    pe_min = std::min(pe_min, 0.5 * 1000 * 9.81 * fc.step().cell_area_m2().dot(st.eta_m.cwiseAbs2()));
+    e_min = std::min(e_min, e);
+    e_max = std::max(e_max, e);
+    energy.push_back(e);
+  }));
+  // At a quarter period nearly all is kinetic ...
+  EXPECT_LT(pe_min, 0.02 * pe0);
+  // ... and the total only decays, by less than 10 % over the period.
+  EXPECT_LE(e_max, e0 * (1 + 1e-9));
+  for (size_t k = 1; k < energy.size(); ++k) EXPECT_LE(energy[k], energy[k - 1] * (1 + 1e-9)) << k;
+  EXPECT_GT(e_min, 0.90 * e0);
+  // A uniform stream's kinetic energy is exact on the C-grid.
+  FlowState rest = fc.InitialState(&none);
+  const double stream = fc.step().WaterEnergy_J(rest, Eigen::Vector2d(1.5, -0.5));
+  const double area = fc.step().cell_area_m2().sum();
+  EXPECT_NEAR(stream, 0.5 * 1000 * depth_m * area * (1.5 * 1.5 + 0.5 * 0.5), 1e-9 * stream);
+}
+
+// The water's side in a closed, frictionless basin without sponge: the
+// semi-ellipsoid dropped from keel-touching for 2 s. The hull's work on the
+// water either stays in it (delta_energy_water_J) or is the flow scheme's
+// numerical dissipation, which must fall under refinement (h and dt
+// together). Measured: 56 % of the 1088 J at h = 0.2 m, dt = 0.02 s, 50 % at
+// 0.14 m, 0.014 s and 44 % at 0.1 m, 0.01 s (the semi-Lagrangian step's
+// damping, about h^2/dt, takes most of it: theta = 0.5 instead of 0.55
+// only lowers 56 % to 50 %). The body's own balance closes at second order
+// (1.92, 0.94, 0.48 J).
+TEST(ScullEnergyBalance, ClosedBasinNumericalDissipationFallsUnderRefinement) {
+  auto run = [](double outer_m, double inner_m, double dt_s) {
+    const std::string toml = fmt::format(R"(
+[mesh]
+x_min_m = -7.5
+x_max_m = 7.5
+y_min_m = -7.5
+y_max_m = 7.5
+spacing_m = {}
+refine_spacing_m = {}
+refine_x_min_m = -3.3
+refine_x_max_m = 3.3
+refine_y_min_m = -0.6
+refine_y_max_m = 0.6
+grading_length_m = 2.0
+[flow]
+depth_m = 3.0
+[hull]
+shape = "semi_ellipsoid"
+[boat]
+mass_kg = 400.0
+pitch_inertia_kg_m2 = 930.0
+[dynamics]
+surge = false
+pitch = false
+initial_equilibrium = false
+initial_z_m = 0.6
+[drag]
+friction = false
+air_drag_area_m2_per_rower = 0.0
+[time]
+dt_s = {}
+end_time_s = 2.0
+)",
+                                         outer_m, inner_m, dt_s);
+    ScullModel model(ParseCaseConfig(toml, "closed_basin.toml"));
+    const ScullRunSummary s = RunScull(model);
+    EXPECT_TRUE(s.ok()) << s.message;
+    return s.outputs;
+  };
+  const auto coarse = run(0.34, 0.2, 0.02), fine = run(0.238, 0.14, 0.014);
+  auto dissipated = [](const std::map<std::string, double>& o) {
+    return o.at("energy_water_remainder_J") / o.at("energy_to_water_J");
+  };
+  auto body_error = [](const std::map<std::string, double>& o) {
+    return std::abs(o.at("delta_energy_body_J") + o.at("energy_to_water_J"));
+  };
+  EXPECT_GT(coarse.at("energy_to_water_J"), 1000.0);
+  EXPECT_GT(dissipated(coarse), 0.0);
+  EXPECT_LT(dissipated(fine), dissipated(coarse));
+  EXPECT_GT(std::log(body_error(coarse) / body_error(fine)) / std::log(0.02 / 0.014), 1.8);
 }
 
 }  // namespace

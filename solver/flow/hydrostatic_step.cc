@@ -451,6 +451,21 @@ std::vector<Eigen::Vector2d> HydrostaticStep::DepthAveragedVelocity(const FlowSt
   return out;
 }
 
+double HydrostaticStep::WaterEnergy_J(const FlowState& s, const Eigen::Vector2d& v_frame) const {
+  const double rho = options_.density_kg_m3, g = options_.gravity_m_s2;
+  double e = 0.5 * rho * g * area_.dot(s.eta_m.cwiseAbs2());
+  const int nl = options_.num_layers;
+  std::vector<double> dz(nl);
+  for (int j = 0; j < mesh_.num_edges(); ++j) {
+    LayerThickness(EdgeSurface(s.eta_m, j), dz.data());
+    const double vn = v_frame.dot(mesh_.edge_normal(j));
+    double ke = 0;
+    for (int k = 0; k < nl; ++k) ke += dz[k] * std::pow(s.u_m_s(k, j) + vn, 2);
+    e += 0.5 * rho * mesh_.edge_length_m(j) * mesh_.edge_delta_m(j) * ke;
+  }
+  return e;
+}
+
 double HydrostaticStep::WaterVolume_m3(const FlowState& s) const {
   return area_.dot((s.eta_m.array() + options_.depth_m).matrix());
 }

@@ -92,6 +92,12 @@ class HydrostaticStep {
   std::vector<Eigen::Vector2d> DepthAveragedVelocity(const FlowState& state) const;
   // Total water volume in omega, m^3: sum_i A_i (h + eta_i).
   double WaterVolume_m3(const FlowState& state) const;
+  // Mechanical energy of the water in omega, J: potential 1/2 rho g sum_i
+  // A_i eta_i^2 (about the datum) plus kinetic 1/2 rho sum_j l_j delta_j
+  // sum_k dz_kj (u_kj + V . n_j)^2 (the orthogonal C-grid's energy, exact
+  // for a uniform stream: sum_j l_j delta_j (n_j . a)^2 = |a|^2 sum_i A_i),
+  // with V the frame's velocity, so that the velocity is the earth's.
+  double WaterEnergy_J(const FlowState& state, const Eigen::Vector2d& frame_velocity_m_s) const;
 
  private:
   // Layer thicknesses of edge j for surface level eta_e (metres), into dz.

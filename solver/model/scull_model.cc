@@ -403,6 +403,9 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
       frame.velocity_old_m_s = {st->frame_velocity_m_s, 0.0};
       frame.velocity_new_m_s = {v_new, 0.0};
     }
+    const bool fixed_frame = config_.frame == "boat_fixed";
+    r.water_energy_old_J = flow_case_->step().WaterEnergy_J(
+        st->flow, {fixed_frame ? st->frame_velocity_m_s : 0.0, 0.0});
     Eigen::VectorXd guess = st->flow.head_m;
     if (!flow_case_->step().Advance(dt, &hull, frame, &st->flow, &diag, &guess, coupling_ptr)) {
       *message = fmt::format("step {} (t = {:.6g} s): flow: {}", st->step + 1, t_new, diag.message);
@@ -418,6 +421,8 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
         if (body_.dof_free(d)) q_new[d] += coupling.delta[a++];
     }
     st->frame_velocity_m_s = frame.velocity_new_m_s.x();
+    r.water_energy_new_J = flow_case_->step().WaterEnergy_J(
+        st->flow, {fixed_frame ? st->frame_velocity_m_s : 0.0, 0.0});
   }
   if (!CheckState(*st, q_new, message)) return false;
 

@@ -72,6 +72,9 @@ struct ScullStepRecord {
   double energy_old_J = 0.0, energy_new_J = 0.0;
   double power_rowers_W = 0.0, power_handle_W = 0.0, power_oar_loss_W = 0.0;
   double power_viscous_W = 0.0, power_air_W = 0.0, power_to_water_W = 0.0;
+  // Flow mode: the water's mechanical energy at t^n and t^{n+1}, earth-frame
+  // velocities (HydrostaticStep::WaterEnergy_J), J.
+  double water_energy_old_J = 0.0, water_energy_new_J = 0.0;
   // Cost of the constrained elevation solve (contact/constrained_elevation_solver.h).
   int triangular_solves = 0, factorizations = 0, pcg_iterations = 0;
 };

@@ -114,6 +114,11 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["energy_to_water_J"] = water;
   out["delta_energy_boat_crew_J"] = delta_e;
   const double remainder = rowers - (loss + viscous + air_e + water + delta_e);
+  if (model.has_flow()) {
+    const double delta_w = rec.back().water_energy_new_J - rec[first].water_energy_old_J;
+    out["delta_energy_water_J"] = delta_w;
+    out["energy_water_remainder_J"] = water - delta_w;
+  }
   out["energy_balance_remainder_J"] = remainder;
   out["energy_balance_relative"] = remainder / rowers;
   out["mean_muscle_power_W"] = rowers / duration;
@@ -141,6 +146,16 @@ void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
   if (dyn.heave_free) out["heave_log_decrement"] = LogDecrement(z);
   if (dyn.pitch_free) out["pitch_log_decrement"] = LogDecrement(phi);
   out["equilibrium_deck_height_hydrostatic_m"] = model.equilibrium().deck_height_m;
+  // Energy over the whole run (scull_model.h records).
+  double water = 0;
+  for (const auto& r : rec) water += r.power_to_water_W * model.dt_s();
+  out["energy_to_water_J"] = water;
+  out["delta_energy_body_J"] = rec.back().energy_new_J - rec.front().energy_old_J;
+  if (model.has_flow()) {
+    const double delta_w = rec.back().water_energy_new_J - rec.front().water_energy_old_J;
+    out["delta_energy_water_J"] = delta_w;
+    out["energy_water_remainder_J"] = water - delta_w;
+  }
 }
 
 }  // namespace
