@@ -125,20 +125,24 @@ TEST(WaterEnergy, SeicheTradesPotentialForKineticEnergy) {
 // only lowers 56 % to 50 %). The body's own balance closes at second order
 // (1.92, 0.94, 0.48 J).
 TEST(ScullEnergyBalance, ClosedBasinNumericalDissipationFallsUnderRefinement) {
-  auto run = [](double outer_m, double inner_m, double dt_s) {
+  auto run = [](double outer_m, double inner_m, double dt_s, const char* sides = "wall") {
     const std::string toml = fmt::format(R"(
 [mesh]
 x_min_m = -7.5
 x_max_m = 7.5
 y_min_m = -7.5
 y_max_m = 7.5
-spacing_m = {}
-refine_spacing_m = {}
+spacing_m = {0}
+refine_spacing_m = {1}
 refine_x_min_m = -3.3
 refine_x_max_m = 3.3
 refine_y_min_m = -0.6
 refine_y_max_m = 0.6
 grading_length_m = 2.0
+west = "{3}"
+east = "{3}"
+south = "{3}"
+north = "{3}"
 [flow]
 depth_m = 3.0
 [hull]
@@ -155,10 +159,10 @@ initial_z_m = 0.6
 friction = false
 air_drag_area_m2_per_rower = 0.0
 [time]
-dt_s = {}
+dt_s = {2}
 end_time_s = 2.0
 )",
-                                         outer_m, inner_m, dt_s);
+                                         outer_m, inner_m, dt_s, sides);
     ScullModel model(ParseCaseConfig(toml, "closed_basin.toml"));
     const ScullRunSummary s = RunScull(model);
     EXPECT_TRUE(s.ok()) << s.message;
@@ -175,6 +179,11 @@ end_time_s = 2.0
   EXPECT_GT(dissipated(coarse), 0.0);
   EXPECT_LT(dissipated(fine), dissipated(coarse));
   EXPECT_GT(std::log(body_error(coarse) / body_error(fine)) / std::log(0.02 / 0.014), 1.8);
+  // With radiating sides the same dissipation remains once the radiated
+  // energy is counted (measured: 53.9 % against 56.0 %, 9.2 % radiated).
+  const auto open = run(0.34, 0.2, 0.02, "open");
+  EXPECT_GT(open.at("energy_radiated_J") / open.at("energy_to_water_J"), 0.05);
+  EXPECT_NEAR(dissipated(open), dissipated(coarse), 0.05);
 }
 
 }  // namespace

@@ -466,6 +466,36 @@ double HydrostaticStep::WaterEnergy_J(const FlowState& s, const Eigen::Vector2d&
   return e;
 }
 
+HydrostaticStep::EnergySinks HydrostaticStep::WaterEnergySinks(const FlowState& s,
+                                                               const Eigen::Vector2d& v_frame) const {
+  const double rho = options_.density_kg_m3, g = options_.gravity_m_s2, h = options_.depth_m;
+  const int nl = options_.num_layers;
+  std::vector<double> dz(nl);
+  EnergySinks out;
+  for (int j = 0; j < mesh_.num_edges(); ++j) {
+    const bool boundary = mesh_.is_boundary_edge(j);
+    if (boundary && mesh_.edge_boundary_kind(j) == BoundaryKind::kWall) continue;
+    if (!boundary && sponge_rate_per_s_[j] == 0) continue;
+    LayerThickness(EdgeSurface(s.eta_m, j), dz.data());
+    const double vn = v_frame.dot(mesh_.edge_normal(j));
+    double q = 0, d = 0, ke = 0;
+    for (int k = 0; k < nl; ++k) {
+      q += dz[k] * s.u_m_s(k, j);
+      d += dz[k];
+      ke += dz[k] * std::pow(s.u_m_s(k, j) + vn, 2);
+    }
+    out.sponge_W += rho * sponge_rate_per_s_[j] * mesh_.edge_length_m(j) * mesh_.edge_delta_m(j) * ke;
+    if (!boundary) continue;
+    const double eta = s.eta_m[mesh_.edge_cells(j)[0]], un = d > 0 ? q / d : 0.0, uen = un + vn;
+    out.boundary_W += mesh_.edge_length_m(j) *
+                      (rho * g * (h + eta) * eta * uen +
+                       (0.5 * rho * g * eta * eta + 0.5 * rho * (h + eta) * uen * uen) * un);
+  }
+  for (int i = 0; i < mesh_.num_cells(); ++i)
+    out.sponge_W += rho * g * sponge_cell_rate_per_s_[i] * area_[i] * s.eta_m[i] * s.head_m[i];
+  return out;
+}
+
 double HydrostaticStep::WaterVolume_m3(const FlowState& s) const {
   return area_.dot((s.eta_m.array() + options_.depth_m).matrix());
 }

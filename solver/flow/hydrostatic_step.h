@@ -98,6 +98,21 @@ class HydrostaticStep {
   // for a uniform stream: sum_j l_j delta_j (n_j . a)^2 = |a|^2 sum_i A_i),
   // with V the frame's velocity, so that the velocity is the earth's.
   double WaterEnergy_J(const FlowState& state, const Eigen::Vector2d& frame_velocity_m_s) const;
+  // Rates at which the water's energy leaves through the open boundaries and
+  // into the sponge, W, at a state (earth-frame velocities u_e = u + V):
+  //   boundary: sum over open edges l_j [rho g (h + eta) eta u_e.n
+  //             + (1/2 rho g eta^2 + 1/2 rho (h + eta) (u_e.n)^2) u.n]
+  //             (pressure work, and the energy the frame-relative flow u
+  //             carries across; the tangential velocity's kinetic energy is
+  //             left out, second order for small waves);
+  //   sponge:   rho sum_j sigma_j l_j delta_j sum_k dz_k (u_e.n)^2
+  //             + rho g sum_i sigma_i A_i eta_i H_i (momentum and elevation
+  //             relaxation).
+  // Bottom friction and viscosity are not included.
+  struct EnergySinks {
+    double boundary_W = 0.0, sponge_W = 0.0;
+  };
+  EnergySinks WaterEnergySinks(const FlowState& state, const Eigen::Vector2d& frame_velocity_m_s) const;
 
  private:
   // Layer thicknesses of edge j for surface level eta_e (metres), into dz.

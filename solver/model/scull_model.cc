@@ -421,8 +421,11 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
         if (body_.dof_free(d)) q_new[d] += coupling.delta[a++];
     }
     st->frame_velocity_m_s = frame.velocity_new_m_s.x();
-    r.water_energy_new_J = flow_case_->step().WaterEnergy_J(
-        st->flow, {fixed_frame ? st->frame_velocity_m_s : 0.0, 0.0});
+    const Eigen::Vector2d v_frame(fixed_frame ? st->frame_velocity_m_s : 0.0, 0.0);
+    r.water_energy_new_J = flow_case_->step().WaterEnergy_J(st->flow, v_frame);
+    const HydrostaticStep::EnergySinks sinks = flow_case_->step().WaterEnergySinks(st->flow, v_frame);
+    r.water_radiated_J = sinks.boundary_W * dt;
+    r.water_sponge_J = sinks.sponge_W * dt;
   }
   if (!CheckState(*st, q_new, message)) return false;
 

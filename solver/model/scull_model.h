@@ -75,6 +75,9 @@ struct ScullStepRecord {
   // Flow mode: the water's mechanical energy at t^n and t^{n+1}, earth-frame
   // velocities (HydrostaticStep::WaterEnergy_J), J.
   double water_energy_old_J = 0.0, water_energy_new_J = 0.0;
+  // Flow mode: energy that left through the open boundaries and into the
+  // sponge during the step (rates at t^{n+1} times dt), J.
+  double water_radiated_J = 0.0, water_sponge_J = 0.0;
   // Cost of the constrained elevation solve (contact/constrained_elevation_solver.h).
   int triangular_solves = 0, factorizations = 0, pcg_iterations = 0;
 };

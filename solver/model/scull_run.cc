@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 
 namespace rowflow {
@@ -50,6 +51,22 @@ double Rms(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - m) * (x - m);
   return v.empty() ? 0.0 : std::sqrt(s / v.size());
+}
+
+// The water's energy over records[first..]: its change, what radiated out
+// and the sponge took, and the remainder of the hull's work `to_water_J`.
+void WaterOutputs(const std::vector<ScullStepRecord>& rec, size_t first, double to_water_J,
+                  std::map<std::string, double>* out) {
+  double radiated = 0, sponge = 0;
+  for (size_t k = first; k < rec.size(); ++k) {
+    radiated += rec[k].water_radiated_J;
+    sponge += rec[k].water_sponge_J;
+  }
+  const double delta_w = rec.back().water_energy_new_J - rec[first].water_energy_old_J;
+  (*out)["delta_energy_water_J"] = delta_w;
+  (*out)["energy_radiated_J"] = radiated;
+  (*out)["energy_sponge_J"] = sponge;
+  (*out)["energy_water_remainder_J"] = to_water_J - delta_w - radiated - sponge;
 }
 
 // Outputs over the records from `first` on; x_start_m: S_x when they begin.
@@ -114,11 +131,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["energy_to_water_J"] = water;
   out["delta_energy_boat_crew_J"] = delta_e;
   const double remainder = rowers - (loss + viscous + air_e + water + delta_e);
-  if (model.has_flow()) {
-    const double delta_w = rec.back().water_energy_new_J - rec[first].water_energy_old_J;
-    out["delta_energy_water_J"] = delta_w;
-    out["energy_water_remainder_J"] = water - delta_w;
-  }
+  if (model.has_flow()) WaterOutputs(rec, first, water, &out);
   out["energy_balance_remainder_J"] = remainder;
   out["energy_balance_relative"] = remainder / rowers;
   out["mean_muscle_power_W"] = rowers / duration;
@@ -151,11 +164,7 @@ void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
   for (const auto& r : rec) water += r.power_to_water_W * model.dt_s();
   out["energy_to_water_J"] = water;
   out["delta_energy_body_J"] = rec.back().energy_new_J - rec.front().energy_old_J;
-  if (model.has_flow()) {
-    const double delta_w = rec.back().water_energy_new_J - rec.front().water_energy_old_J;
-    out["delta_energy_water_J"] = delta_w;
-    out["energy_water_remainder_J"] = water - delta_w;
-  }
+  if (model.has_flow()) WaterOutputs(rec, 0, water, &out);
 }
 
 }  // namespace

@@ -22,12 +22,11 @@
 // of kinetic + potential energy; the remainder is the body scheme's own
 // error (energy_balance_relative = remainder / rowers' work), O(dt^2).
 // Flow mode, the water's side: delta_energy_water_J (its mechanical energy,
-// HydrostaticStep::WaterEnergy_J) and energy_water_remainder_J =
-// energy_to_water_J - delta_energy_water_J: what left the water's
-// mechanical energy, radiated through open boundaries, absorbed by sponges,
-// bottom friction and viscosity, and the flow scheme's numerical
-// dissipation (the last alone in a closed, frictionless basin without
-// sponge). Crewless cases report energy_to_water_J, delta_energy_body_J and
+// HydrostaticStep::WaterEnergy_J), energy_radiated_J (out through the open
+// boundaries), energy_sponge_J, and energy_water_remainder_J =
+// energy_to_water_J - delta_energy_water_J - energy_radiated_J -
+// energy_sponge_J: the flow scheme's numerical dissipation (plus bottom
+// friction and viscosity where the case has them). Crewless cases report energy_to_water_J, delta_energy_body_J and
 // the water's two over the whole run.
 // mean_muscle_power_W = energy_rowers_J / duration (mean_power_W is the
 // handle power, as instrumented oarlocks report it).
