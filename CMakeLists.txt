@@ -32,6 +32,7 @@ function(rowflow_add_test name source)
 endfunction()
 
 add_subdirectory(solver)
+add_subdirectory(adjoint)
 add_subdirectory(app)
 add_subdirectory(tests)
 add_subdirectory(benchmarks)

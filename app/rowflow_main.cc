@@ -4,9 +4,11 @@
 // Sample runs:
 //   rowflow simulate experiments/wave_angle.toml --out out/wave_angle
 //   rowflow parameters experiments/quad_scull.toml
+//   rowflow gradient experiments/quad_measured_kinematics.toml --objective mean_speed_m_s --out out/g
 //   rowflow simulate experiments/quad_scull.toml --set stroke.rate_spm=36 --out out/q36
 #include <CLI/CLI.hpp>
 
+#include "app/gradient_command.h"
 #include "app/simulate_command.h"
 
 int main(int argc, char** argv) {
@@ -30,6 +32,22 @@ int main(int argc, char** argv) {
   parameters->add_option("case", par.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
   parameters->add_flag("--json", par.json, "print JSON instead of a table");
 
+  rowflow::app::GradientArgs grad;
+  CLI::App* gradient = app.add_subcommand(
+      "gradient", "gradient of an objective over a scull case's outputs (finite differences)");
+  gradient->add_option("case", grad.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  gradient->add_option("--objective", grad.objective, "output name or weighted sum, e.g. mean_speed_m_s")
+      ->required();
+  gradient->add_option("--method", grad.method, "fd (tangent and adjoint: not yet)");
+  gradient->add_option("--out", grad.out_dir, "output directory")->required();
+  gradient->add_option("--parameters", grad.parameters, "registry names (default: all)")->delimiter(',');
+  gradient->add_option("--step", grad.relative_step, "step relative to each parameter's range");
+  gradient->add_option("--strokes", grad.strokes, "fixed run length in strokes");
+  gradient->add_option("--threads", grad.threads, "worker threads");
+  gradient->add_option("--set", grad.sets, "parameter NAME=VALUE at the point (repeatable)");
+  gradient->add_flag("--check", grad.check, "verify tangent and adjoint against fd (not yet)");
+  gradient->add_flag("--quiet", grad.quiet, "no progress output");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -42,5 +60,6 @@ int main(int argc, char** argv) {
   }
   if (simulate->parsed()) return rowflow::app::RunSimulate(sim);
   if (parameters->parsed()) return rowflow::app::RunParameters(par);
+  if (gradient->parsed()) return rowflow::app::RunGradient(grad);
   return 2;
 }

@@ -11,7 +11,11 @@
 // the error of one run fluctuate about its trend; --offsets N repeats each
 // mesh with the hull moved by N fractions of a cell (x by 0.37 k h / N,
 // y by 0.23 k h / N) and reports the mean error over the N positions, the
-// root-mean-square error, and the order of the rms error.
+// root-mean-square error, and the order of the rms error. The column
+// "static_m" is the deck-height error that the volume quadrature alone
+// implies (the Psi samples at the exact equilibrium pose, their displaced
+// volume against 0.4 m^3, over the waterplane area), rms over the same
+// positions: it separates the quadrature from the dynamics.
 //
 //   build/benchmarks/sinking_refinement [CASE.toml] [--subgrid R] [--end-time S]
 //                                       [--spacings h1,h2,...] [--offsets N]
@@ -23,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "solver/contact/hull_samples.h"
 #include "solver/model/case_config.h"
 #include "solver/model/scull_run.h"
 
@@ -54,11 +59,15 @@ int main(int argc, char** argv) {
              path, subgrid, subgrid, end_time_s, 2.0);
   fmt::print("exact deck height {:.6f} m\n", exact);
   fmt::print("{} hull position(s) per mesh\n", offsets);
-  fmt::print("{:>8} {:>8} {:>9} {:>12} {:>12} {:>11} {:>8} {:>10} {:>8}\n", "h_m", "dt_s", "cells",
-             "mean_deck_m", "rms_error_m", "mean_err_m", "order", "decrement", "wall_s");
+  fmt::print("{:>8} {:>8} {:>9} {:>12} {:>12} {:>11} {:>8} {:>11} {:>10} {:>8}\n", "h_m", "dt_s",
+             "cells", "mean_deck_m", "rms_error_m", "mean_err_m", "order", "static_m", "decrement",
+             "wall_s");
+  // Waterplane area at the exact draft (semi-axes scaled by sqrt(1 - (t/c)^2)).
+  const double t = exact, shrink = std::sqrt(1 - (t / c) * (t / c));
+  const double waterplane_m2 = M_PI * a * shrink * b * shrink;
   double prev_error = 0, prev_h = 0;
   for (double h : spacings) {
-    double sum = 0, sum2 = 0, decrement = 0, wall = 0;
+    double sum = 0, sum2 = 0, static2 = 0, decrement = 0, wall = 0;
     int cells = 0, done = 0;
     for (int k = 0; k < offsets; ++k) {
       rowflow::CaseConfig cfg = rowflow::ReadCaseConfig(path);
@@ -71,6 +80,19 @@ int main(int argc, char** argv) {
       cfg.motion.x0_m += 0.37 * k * h / offsets;
       cfg.motion.y_m += 0.23 * k * h / offsets;
       rowflow::ScullModel model(cfg);
+      {
+        rowflow::HullSamples samples;
+        const auto shape = rowflow::MakeHullShape(cfg.hull);
+        const rowflow::Mesh& mesh = model.flow_case()->mesh();
+        rowflow::SampleHull(mesh, *shape, model.PoseOf({cfg.motion.x0_m, exact, 0.0}), subgrid,
+                            &samples);
+        double v = 0;
+        const int q = samples.samples_per_cell;
+        for (size_t sl = 0; sl < samples.cells.size(); ++sl)
+          for (int k = 0; k < q; ++k)
+            v += mesh.cell_area_m2(samples.cells[sl]) / q * std::max(0.0, -samples.psi_m[sl * q + k]);
+        static2 += std::pow((v - volume) / waterplane_m2, 2);
+      }
       const rowflow::ScullRunSummary s = rowflow::RunScull(model);
       if (!s.ok()) {
         fmt::print("{:8.3f}  offset {}: FAILED: {}\n", h, k, s.message);
@@ -89,8 +111,9 @@ int main(int argc, char** argv) {
     const std::string order =
         prev_h > 0 ? fmt::format("{:8.2f}", std::log(std::abs(prev_error / error)) / std::log(prev_h / h))
                    : std::string(8, ' ');
-    fmt::print("{:8.3f} {:8.4f} {:9d} {:12.6f} {:12.3e} {:11.2e} {} {:10.3f} {:8.1f}\n", h, 0.1 * h,
-               cells, exact + sum / done, error, sum / done, order, decrement / done, wall);
+    fmt::print("{:8.3f} {:8.4f} {:9d} {:12.6f} {:12.3e} {:11.2e} {} {:11.2e} {:10.3f} {:8.1f}\n", h,
+               0.1 * h, cells, exact + sum / done, error, sum / done, order,
+               std::sqrt(static2 / offsets), decrement / done, wall);
     std::fflush(stdout);
     prev_error = error;
     prev_h = h;

@@ -358,5 +358,40 @@ TEST_F(SimulateCli, ParametersSetCheckpointAndRestart) {
   EXPECT_FALSE(fs::exists(dir_ / "d"));
 }
 
+TEST_F(SimulateCli, GradientByFiniteDifferences) {
+  const fs::path case_path = dir_ / "quad.toml";
+  WriteText(case_path, kSurgeOnlyQuad);
+  const fs::path out = dir_ / "g";
+  const RunResult r = Run({"gradient", case_path.string(), "--objective", "mean_power_W", "--out",
+                           out.string(), "--parameters", "oars.target_power_W,drag.form_factor_k",
+                           "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "gradient.json"));
+  EXPECT_EQ(j.at("method"), "fd");
+  EXPECT_EQ(j.at("objective_unit"), "W");
+  EXPECT_EQ(j.at("evaluations"), 5);
+  const auto& p = j.at("parameters").at("oars.target_power_W");
+  EXPECT_EQ(p.at("unit"), "W");
+  EXPECT_EQ(p.at("derivative_unit"), "W/W");
+  EXPECT_NEAR(p.at("elasticity").get<double>(), 1.0, 1e-9);
+  // Drag does not change the handle power (it is prescribed).
+  EXPECT_NEAR(j.at("parameters").at("drag.form_factor_k").at("derivative").get<double>(), 0.0, 1e-6);
+  EXPECT_TRUE(Temporaries(out).empty());
+
+  // An objective naming no output, an unknown parameter, a method that does
+  // not exist yet: bad input, nothing written.
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{"--objective", "speed"},
+        std::vector<std::string>{"--objective", "mean_speed_m_s", "--parameters", "stroke.rate"},
+        std::vector<std::string>{"--objective", "mean_speed_m_s", "--method", "adjoint"}}) {
+    const fs::path bad = dir_ / "bad";
+    std::vector<std::string> args = {"gradient", case_path.string(), "--out", bad.string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult rb = Run(args);
+    EXPECT_EQ(rb.exit_code, 2) << extra.back() << ": " << rb.err;
+    EXPECT_FALSE(fs::exists(bad)) << extra.back();
+  }
+}
+
 }  // namespace
 }  // namespace rowflow

@@ -1,0 +1,30 @@
+// `rowflow gradient CASE.toml --objective J --method fd --out DIR`: the
+// gradient of an objective over the forward model's outputs
+// (adjoint/objective.h) with respect to registry parameters, written to
+// DIR/gradient.json: the objective's value and unit, and per parameter its
+// value, unit, derivative (objective unit per parameter unit), elasticity
+// (p / J) dJ/dp and the finite-difference step. Options: --parameters
+// a,b,... (default all), --step (relative to each parameter's range), --strokes
+// (fixed length; default run.fixed_strokes or run.max_strokes), --threads,
+// --set NAME=VALUE (the point). The tangent and adjoint methods and --check
+// are issue 4's next steps and are refused with exit code 2 for now.
+// Exit codes: 0 written; 1 an evaluation failed (gradient.json says which);
+// 2 bad input (nothing written).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace rowflow::app {
+
+struct GradientArgs {
+  std::string case_path, out_dir, objective, method = "fd";
+  std::vector<std::string> parameters, sets;
+  double relative_step = 1e-4;
+  int strokes = 0, threads = 1;
+  bool check = false, quiet = false;
+};
+
+int RunGradient(const GradientArgs& args);
+
+}  // namespace rowflow::app
