@@ -37,27 +37,36 @@ TEST(FiniteDifferenceGradient, ExactForALinearOutput) {
   EXPECT_EQ(g.fixed_strokes, 4);
 }
 
+// Richardson check: successive differences of the estimates at steps s,
+// s/2, s/4 shrink by 4 (second order).
+void ExpectSecondOrder(const ForwardModel& fm, const Objective& j, const std::string& name,
+                       double step) {
+  const int k = fm.parameters().IndexOf(name);
+  std::vector<double> d;
+  for (double s : {step, step / 2, step / 4}) {
+    FiniteDifferenceOptions o;
+    o.relative_step = s;
+    const GradientResult g = FiniteDifferenceGradient(fm, j, {k}, o);
+    ASSERT_TRUE(g.ok) << g.message;
+    d.push_back(g.entries[0].derivative);
+  }
+  EXPECT_NEAR((d[0] - d[1]) / (d[1] - d[2]), 4.0, 0.4)
+      << name << ": " << d[0] << " " << d[1] << " " << d[2];
+}
+
 TEST(FiniteDifferenceGradient, SecondOrderInTheStepAndThreadIndependent) {
   const ForwardModel fm = SurgeOnlyQuad();
   const Objective j = Objective::Parse("mean_speed_m_s");
-  // Parameters the surge-only model is smooth in (see adjoint/README.md for
-  // the ones it is not yet: mass distribution and timing).
+  // Steps relative to each range. The mass distribution enters through the
+  // smoothed column hydrostatics, smooth but rippled on the scale of a
+  // column's transition (about 2 kg of crew mass): its steps stay below
+  // that (adjoint/README.md).
+  ExpectSecondOrder(fm, j, "drag.form_factor_k", 4e-2);
+  ExpectSecondOrder(fm, j, "oars.target_power_W", 4e-2);
+  ExpectSecondOrder(fm, j, "stroke.trunk_angle_finish_deg", 4e-2);
+  ExpectSecondOrder(fm, j, "crew.rower_2.mass_kg", 2e-3);
   const std::vector<int> ks = {fm.parameters().IndexOf("drag.form_factor_k"),
-                               fm.parameters().IndexOf("oars.target_power_W")};
-  std::vector<std::vector<double>> d;  // per step size, per parameter
-  for (double step : {4e-2, 2e-2, 1e-2}) {
-    FiniteDifferenceOptions o;
-    o.relative_step = step;
-    const GradientResult g = FiniteDifferenceGradient(fm, j, ks, o);
-    ASSERT_TRUE(g.ok) << g.message;
-    d.push_back({g.entries[0].derivative, g.entries[1].derivative});
-  }
-  for (int p = 0; p < 2; ++p) {
-    // Richardson: differences of successive estimates shrink by 4.
-    const double ratio = (d[0][p] - d[1][p]) / (d[1][p] - d[2][p]);
-    EXPECT_NEAR(ratio, 4.0, 0.4) << "parameter " << p << ": " << d[0][p] << " " << d[1][p] << " "
-                                 << d[2][p];
-  }
+                               fm.parameters().IndexOf("crew.rower_2.mass_kg")};
   FiniteDifferenceOptions one, two;
   two.threads = 2;
   const GradientResult a = FiniteDifferenceGradient(fm, j, ks, one);

@@ -12,8 +12,7 @@ namespace {
 constexpr int kMaxNewtonIterations = 50;
 constexpr int kMaxStepHalvings = 30;
 // On the residual scaled by the weight (force) and weight x footprint length
-// (moment). The column sums are piecewise linear, so Newton ends at
-// round-off once the set of wet columns settles.
+// (moment); the smoothed column sums make Newton converge quadratically.
 constexpr double kResidualTolerance = 1e-11;
 
 bool InRange(const char* key, int value, int lo, int hi, std::string* error) {
@@ -45,13 +44,33 @@ HullHydrostatics::HullHydrostatics(const HullShape& shape, const Options& option
   const double dx_m = (hi.x() - lo.x()) / options.columns_along_x;
   const double dy_m = (hi.y() - lo.y()) / options.columns_along_y;
   for (int i = 0; i < options.columns_along_x; ++i) {
+    const size_t strip_start = columns_.size();
     for (int k = 0; k < options.columns_along_y; ++k) {
       const double x = lo.x() + (i + 0.5) * dx_m, y = lo.y() + (k + 0.5) * dy_m;
       Eigen::Vector2d gradient;
       const double r = shape.Depth(x, y, &gradient);
-      if (r < 0.0)
-        columns_.push_back({x, y, r, dx_m * dy_m, std::sqrt(1.0 + gradient.squaredNorm())});
+      if (r < 0.0) {
+        // The skin's rise across the column from its corners (outside the
+        // footprint the depth is 0): a along x, b along y. The smoothing
+        // width is a quarter of what would match the spread of a linearly
+        // varying depth, sqrt(7 (a^2 + b^2) / 12): measured on the
+        // semi-ellipsoid, the full width adds a volume bias of 3e-4 at
+        // 800 x 64 columns, a quarter keeps it at the midpoint rule's level
+        // (3e-5), and either makes the sums C3 in the pose.
+        auto depth = [&](double xx, double yy) { return shape.Depth(xx, yy, nullptr); };
+        const double hx = 0.5 * dx_m, hy = 0.5 * dy_m;
+        const double pp = depth(x + hx, y + hy), mp = depth(x - hx, y + hy),
+                     pm = depth(x + hx, y - hy), mm = depth(x - hx, y - hy);
+        const double a = 0.5 * ((pp - mp) + (pm - mm)), b = 0.5 * ((pp - pm) + (mp - mm));
+        const double eps = 0.25 * std::sqrt(7.0 * (a * a + b * b) / 12.0);
+        columns_.push_back({x, y, r, dx_m * dy_m, std::sqrt(1.0 + gradient.squaredNorm()), eps,
+                            false, dx_m});
+      }
     }
+    size_t deepest = strip_start;
+    for (size_t c = strip_start; c < columns_.size(); ++c)
+      if (columns_[c].r_hat_m < columns_[deepest].r_hat_m) deepest = c;
+    if (deepest < columns_.size()) columns_[deepest].keel = true;
   }
   if (columns_.empty())
     throw std::invalid_argument(fmt::format(
@@ -61,19 +80,29 @@ HullHydrostatics::HullHydrostatics(const HullShape& shape, const Options& option
 
 HydrostaticState HullHydrostatics::Evaluate(const HullPose& pose, double density_kg_m3,
                                             double gravity_m_s2) const {
-  // Sums over wet columns: w depth, w depth x, w, w x, w x^2, w slope.
+  // Sums over the columns: w R, w R x, w f, w f x, w f x^2, w f slope, with
+  // R the smoothed water depth and f its slope (the wet fraction).
   double volume_m3 = 0, volume_moment_m4 = 0, area_m2 = 0, first_m3 = 0, second_m4 = 0,
-         wetted_m2 = 0;
+         wetted_m2 = 0, waterline_m = 0;
   for (const Column& c : columns_) {
-    const double depth_m = -(pose.z_m + c.x_b_m * pose.pitch_rad) - c.r_hat_m;
-    if (depth_m <= 0.0) continue;
+    const double d = -(pose.z_m + c.x_b_m * pose.pitch_rad) - c.r_hat_m;
+    const double eps = c.half_rise_m;
+    if (d <= -eps) continue;
+    double depth_m = d, f = 1.0;
+    if (d < eps) {
+      // rho(t) = 2 (5/2 u^4 - 3 u^5 + u^6), u = (t + 1) / 2; rho' = S5(u).
+      const double u = 0.5 * (d / eps + 1.0);
+      depth_m = 2.0 * eps * u * u * u * u * (2.5 + u * (-3.0 + u));
+      f = u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+    }
     const double w = c.plan_area_m2;
     volume_m3 += w * depth_m;
     volume_moment_m4 += w * depth_m * c.x_b_m;
-    area_m2 += w;
-    first_m3 += w * c.x_b_m;
-    second_m4 += w * c.x_b_m * c.x_b_m;
-    wetted_m2 += w * c.slope_factor;
+    area_m2 += w * f;
+    first_m3 += w * f * c.x_b_m;
+    second_m4 += w * f * c.x_b_m * c.x_b_m;
+    wetted_m2 += w * f * c.slope_factor;
+    if (c.keel) waterline_m += c.strip_dx_m * f;
   }
   const double rho_g = density_kg_m3 * gravity_m_s2;
   HydrostaticState s;
@@ -86,6 +115,7 @@ HydrostaticState HullHydrostatics::Evaluate(const HullPose& pose, double density
   s.dmoment_dz_N = -rho_g * first_m3;
   s.dmoment_dpitch_Nm_per_rad = -rho_g * second_m4;
   s.wetted_area_m2 = wetted_m2;
+  s.waterline_length_m = waterline_m;
   if (volume_m3 > 0.0) s.center_of_buoyancy_x_m = volume_moment_m4 / volume_m3;
   return s;
 }

@@ -11,7 +11,16 @@
 // i.e. sin(phi) ~ phi, cos(phi) ~ 1 and columns stay vertical in the body
 // frame (the skin's fore-aft shift -r_hat phi is dropped). The errors are
 // O(phi^2) in volume and O(phi T / L) in lever arms: negligible for rowing
-// shells, whose trim stays well below a degree. Columns outside the
+// shells, whose trim stays well below a degree.
+//
+// A column along the waterline is partly wet. Its water depth d enters
+// through the smoothed ramp R(d) = eps rho(d/eps)
+// for |d| < eps (R = d above, 0 below), rho' the quintic smooth step from 0
+// at -eps to 1 at +eps: R is C3 in d, its slope f = R'(d) is the column's
+// wet fraction, so volume, waterplane, stiffness and wetted area are smooth
+// functions of the pose (the forward model's gradients need that). eps is a
+// quarter of sqrt(7 (a^2 + b^2) / 12), a and b the skin's rise across the
+// column along x and y from its corners. Columns outside the
 // footprint (r_hat = 0) are not kept, so water over an awash deck counts
 // only within the footprint, as in HullShape::DisplacedVolume_m3.
 #pragma once
@@ -25,22 +34,23 @@
 
 namespace rowflow {
 
-// Column sums at one pose. Derivatives are exact for the column sums
-// (piecewise linear in Z and phi; one-sided where a column just wets).
+// Column sums at one pose. The derivatives are exact for the smoothed sums.
 struct HydrostaticState {
   double displaced_volume_m3 = 0.0;  // V = sum w depth
   double heave_force_N = 0.0;        // rho g V, upward
   // About the reference point, bow-up positive: rho g sum w depth x_b
   // (buoyancy ahead of the reference point lifts the bow).
   double pitch_moment_Nm = 0.0;
-  double waterplane_area_m2 = 0.0;         // A_wp = sum of w over wet columns
+  double waterplane_area_m2 = 0.0;         // A_wp = sum of w f (wet fractions)
   double dforce_dz_N_per_m = 0.0;          // -rho g A_wp
   double dforce_dpitch_N_per_rad = 0.0;    // -rho g sum_wet w x_b
   double dmoment_dz_N = 0.0;               // -rho g sum_wet w x_b (N m per m)
   double dmoment_dpitch_Nm_per_rad = 0.0;  // -rho g sum_wet w x_b^2
-  // Skin area below the water: sum over wet columns of w sqrt(1 + |grad r|^2)
-  // (a wet column counts whole: O(column size) error along the waterline).
+  // Skin area below the water: sum of w f sqrt(1 + |grad r|^2).
   double wetted_area_m2 = 0.0;
+  // Waterline length: sum over the strips along x of dx times the wet
+  // fraction of the strip's deepest column, metres.
+  double waterline_length_m = 0.0;
   // Centre of buoyancy along x_b, metres; NaN when nothing is submerged.
   double center_of_buoyancy_x_m = std::numeric_limits<double>::quiet_NaN();
 };
@@ -74,6 +84,9 @@ class HullHydrostatics {
     double r_hat_m;       // skin below the deck plane (< 0)
     double plan_area_m2;  // quadrature weight w
     double slope_factor;  // sqrt(1 + |grad r_hat|^2): skin area per plan area
+    double half_rise_m;   // eps: half the skin depth's variation across the column
+    bool keel;            // the deepest column of its strip along x
+    double strip_dx_m;    // width of its strip along x
   };
 
   // Reads `shape` only here; throws std::invalid_argument on invalid options.

@@ -33,8 +33,10 @@ TEST(HullHydrostatics, SemiEllipsoidVolumeConvergesToTheExactCap) {
   EXPECT_NEAR(level.heave_force_N, kRho_kg_m3 * kG_m_s2 * level.displaced_volume_m3, 1e-9);
 
   // Observed order (least-squares slope of log error against log column
-  // size, 200 x 16 to 1600 x 128 columns): 2.9; the errors change sign, as
-  // the waterline kink cuts the columns at varying fractions.
+  // size, 200 x 16 to 1600 x 128 columns): 2.4 with the smoothed waterline
+  // columns (relative errors -5.1e-4, -3.9e-5, 2.7e-5, 2.4e-6; 2.9 before
+  // the smoothing); the errors change sign, as the waterline cuts the
+  // columns at varying fractions.
   std::vector<double> log_h, log_error;
   for (int k = 1; k <= 8; k *= 2) {
     HullHydrostatics::Options options;

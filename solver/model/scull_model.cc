@@ -35,16 +35,12 @@ ScullModel::ScullModel(const CaseConfig& config)
   if (need_eq && equilibrium_.termination != HydrostaticEquilibrium::Termination::kConverged)
     throw std::invalid_argument("hydrostatic equilibrium of boat plus crew: " +
                                 equilibrium_.message);
-  // Length of the wet hull at equilibrium (Reynolds number of the friction
-  // line) and the surge-only stiffness and damping.
-  double x_min = 1e300, x_max = -1e300;
-  for (const auto& c : hydro.columns())
-    if (-(equilibrium_.deck_height_m + c.x_b_m * equilibrium_.pitch_rad) - c.r_hat_m > 0) {
-      x_min = std::min(x_min, c.x_b_m);
-      x_max = std::max(x_max, c.x_b_m);
-    }
-  hull_length_m_ = x_max > x_min ? x_max - x_min
-                                 : hull_shape_->footprint_max_m().x() - hull_shape_->footprint_min_m().x();
+  // Waterline length at equilibrium (Reynolds number of the friction line;
+  // smooth in the crew's masses and positions) and the surge-only stiffness
+  // and damping.
+  hull_length_m_ = equilibrium_.state.waterline_length_m > 0
+                       ? equilibrium_.state.waterline_length_m
+                       : hull_shape_->footprint_max_m().x() - hull_shape_->footprint_min_m().x();
   const HydrostaticState& hs = equilibrium_.state;
   stiffness_ << -hs.dforce_dz_N_per_m, -hs.dforce_dpitch_N_per_rad, -hs.dmoment_dz_N,
       -hs.dmoment_dpitch_Nm_per_rad;
