@@ -91,13 +91,19 @@ CrewState Crew::StateAt(double t, double boat_speed_m_s) const {
     const double c = std::cos(os.oar_angle_rad), sn = std::sin(os.oar_angle_rad);
     double blade_fx = 0;  // water's force on one blade along x_b
     if (oar.model == "blade") {
+      const Eigen::Vector2d v(boat_speed_m_s - oar.outboard_m * c * theta_dot,
+                              -oar.outboard_m * sn * theta_dot);
       double immersion = 0;
       if (pose.drive) {
         const double e = oar.blade_entry_fraction;
         immersion = SmoothStep5(pose.drive_progress / e) * SmoothStep5((1 - pose.drive_progress) / e);
+        // The blade is buried only while its face moves sternward through
+        // the water (v . n < 0): no backwatering at the catch and finish.
+        if (oar.blade_gate_speed_m_s > 0) {
+          const double v_n = v.x() * c + v.y() * sn;
+          immersion *= SmoothStep5(-v_n / oar.blade_gate_speed_m_s);
+        }
       }
-      const Eigen::Vector2d v(boat_speed_m_s - oar.outboard_m * c * theta_dot,
-                              -oar.outboard_m * sn * theta_dot);
       const BladeForce f = ComputeBladeForce(oar.blade, os.oar_angle_rad, v, immersion);
       os.handle_force_N = f.normal_force_N * oar.outboard_m / oar.inboard_m;
       blade_fx = f.force_N.x();

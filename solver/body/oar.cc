@@ -40,6 +40,8 @@ bool OarOptions::IsValid(std::string* error) const {
     if (!(blade.drag_coefficient > 0 && blade.drag_coefficient <= 4))
       return fail(fmt::format("oars.blade_drag_coefficient = {}: allowed (0, 4]",
                               blade.drag_coefficient));
+    if (!(blade_gate_speed_m_s >= 0 && blade_gate_speed_m_s <= 5))
+      return fail(fmt::format("oars.blade_gate_speed_m_s = {}: allowed [0, 5]", blade_gate_speed_m_s));
     if (!(blade_entry_fraction > 0 && blade_entry_fraction <= 0.4))
       return fail(fmt::format("oars.blade_entry_fraction = {}: allowed (0, 0.4]",
                               blade_entry_fraction));

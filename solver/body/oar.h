@@ -30,7 +30,11 @@
 //   net on boat + crew   2 F_x e_x,   power 2 F_h inboard dtheta/dt.
 // The blade is in the water during the drive only, with the immersion
 // rising and falling as quintic smooth steps over blade_entry_fraction of
-// the drive at each end.
+// the drive at each end, and only while its face moves sternward through
+// the water: the immersion is further scaled by a quintic smooth step of
+// -(v . n) over blade_gate_speed_m_s (0: no gate), as a rower places the
+// blade once the oar's sweep has caught up with the water and lifts it when
+// it can no longer push.
 #pragma once
 
 #include <string>
@@ -58,6 +62,7 @@ struct OarOptions {
   // Blade mode: the blade's law and its entry/exit, fraction of the drive.
   BladeLaw blade;
   double blade_entry_fraction = 0.08;
+  double blade_gate_speed_m_s = 0.3;
   bool IsValid(std::string* error) const;
 };
 

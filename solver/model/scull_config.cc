@@ -97,6 +97,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     o.blade.lift_coefficient = s.GetDouble("blade_lift_coefficient", o.blade.lift_coefficient, 0, 3);
     o.blade.drag_coefficient = s.GetDouble("blade_drag_coefficient", o.blade.drag_coefficient, 1e-3, 4);
     o.blade_entry_fraction = s.GetDouble("blade_entry_fraction", o.blade_entry_fraction, 1e-3, 0.4);
+    o.blade_gate_speed_m_s = s.GetDouble("blade_gate_speed_m_s", o.blade_gate_speed_m_s, 0, 5);
     io::CheckOptions(o, src);
   }
   {

@@ -53,6 +53,7 @@ nlohmann::json ScullConfigToJson(const ScullConfig& c) {
                {"blade_lift_coefficient", o.blade.lift_coefficient},
                {"blade_drag_coefficient", o.blade.drag_coefficient},
                {"blade_entry_fraction", o.blade_entry_fraction},
+               {"blade_gate_speed_m_s", o.blade_gate_speed_m_s},
                {"inboard_m", o.inboard_m},
                {"outboard_m", o.outboard_m},
                {"catch_angle_deg", o.catch_angle_deg},
