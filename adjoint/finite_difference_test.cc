@@ -65,6 +65,9 @@ TEST(FiniteDifferenceGradient, SecondOrderInTheStepAndThreadIndependent) {
   ExpectSecondOrder(fm, j, "oars.target_power_W", 4e-2);
   ExpectSecondOrder(fm, j, "stroke.trunk_angle_finish_deg", 4e-2);
   ExpectSecondOrder(fm, j, "crew.rower_2.mass_kg", 2e-3);
+  // Timing: smooth since the builtin force curve is C2 at its ends.
+  ExpectSecondOrder(fm, j, "stroke.drive_fraction", 4e-3);
+  ExpectSecondOrder(fm, j, "crew.rower_3.phase_offset", 4e-3);
   const std::vector<int> ks = {fm.parameters().IndexOf("drag.form_factor_k"),
                                fm.parameters().IndexOf("crew.rower_2.mass_kg")};
   FiniteDifferenceOptions one, two;

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "solver/body/stroke_cycle.h"
+
 namespace rowflow {
 
 bool OarOptions::IsValid(std::string* error) const {
@@ -86,10 +88,14 @@ HandleForceCurve::HandleForceCurve(const std::string& source) : source_(source) 
 double HandleForceCurve::Shape(double tau) const {
   if (tau <= 0 || tau >= 1) return 0.0;
   if (progress_.empty()) {
-    // sin(pi tau^g)^1.5 with tau^g = 1/2 at tau = 0.4 (peak at 40 % of the
-    // drive, as in measured sculling curves); C1, zero at both ends.
+    // s^1.5 with s = sin(pi tau^g), tau^g = 1/2 at tau = 0.4 (peak at 40 %
+    // of the drive, as in measured sculling curves), its ends rounded by a
+    // quintic smooth step of s / 0.3 so that the curve is C2 at the catch
+    // and the finish (the gradients' time sums need that; s^1.5 alone is
+    // only C1 there).
     const double g = std::log(0.5) / std::log(0.4);
-    return std::pow(std::sin(M_PI * std::pow(tau, g)), 1.5);
+    const double s = std::sin(M_PI * std::pow(tau, g));
+    return std::pow(s, 1.5) * SmoothStep5(s / 0.3);
   }
   if (tau <= progress_.front() || tau >= progress_.back()) return 0.0;
   const auto it = std::upper_bound(progress_.begin(), progress_.end(), tau);

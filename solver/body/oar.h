@@ -50,7 +50,7 @@ struct OarOptions {
   double outboard_m = 1.75;        // pin to the blade's centre of pressure
   double catch_angle_deg = -60.0;  // oar angle at the catch (blade toward the bow)
   // Handle force per oar against drive progress: "builtin" (a typical
-  // sculling curve, peak at 40 % of the drive) or a CSV path with header
+  // sculling curve, peak at 40 % of the drive, C2 at both ends) or a CSV path with header
   // "drive_progress,handle_force_N" (the paper's measured input), scaled so
   // that its peak is peak_handle_force_N.
   std::string force_curve = "builtin";
