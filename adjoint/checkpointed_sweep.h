@@ -2,14 +2,17 @@
 // memory budget (issue 4, "Checkpointing"): the adjoint of step n needs the
 // state x^n, visited from the last step back to the first, while at most
 // `budget_states` states (checkpoints and the one being advanced) may be
-// held at once. Recursive bisection (a
-// multi-level schedule): to reverse steps [a, b) from x^a, recompute x^m at
-// the midpoint m without storing the states in between, reverse [m, b)
-// holding one state fewer, then [a, m). With a budget of at least the
-// number of steps every state is stored once; with about log2(N) + 2 states
-// the recomputation costs about log2(N) / 2 forward sweeps; with 2 (x^0 and
-// a working state) it is quadratic. The schedule is deterministic, so a budget
-// never changes the result, only the cost.
+// held at once. The binomial schedule of Griewank (1992, "Achieving
+// logarithmic growth of temporal and spatial complexity in reverse automatic
+// differentiation"; the `revolve` of Griewank & Walther 2000): to reverse
+// steps [a, b) from x^a with s snapshots, advance m steps to x^{a+m} (m
+// chosen to minimize the total), keep it, reverse [a+m, b) with s - 1
+// snapshots, then [a, a+m) with s. The number of forward steps is then the
+// least any schedule needs, t N - C(s + t, t - 1) with t the smallest
+// integer such that C(s + t, s) >= N (BinomialSweepSteps). With a budget of
+// at least N + 1 states every state is computed once; with 2 (x^0 and a
+// working state) it is quadratic. The schedule is deterministic, so a
+// budget never changes the result, only the cost.
 //
 // Ownership: the sweep holds the checkpointed states (value copies of
 // State); the caller's `step` advances one state, `reverse` does the

@@ -2,11 +2,46 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 namespace rowflow::adjoint {
 
 namespace internal {
+
+// Forward steps an optimal schedule needs to reverse l steps with s
+// snapshots (x^a among them, plus one working state): with t the smallest
+// integer such that C(s + t, s) >= l, T = t l - C(s + t, t - 1) (Griewank
+// 1992; T(l, 1) = l (l - 1) / 2, T(l, s >= l) = l - 1).
+inline long long BinomialSweepSteps(long long l, int s) {
+  if (l <= 1) return 0;
+  if (s <= 1) return l * (l - 1) / 2;
+  // beta(s, t) = C(s + t, s), grown in t until it reaches l.
+  int t = 0;
+  double beta = 1.0;
+  while (beta < static_cast<double>(l)) {
+    ++t;
+    beta = beta * (s + t) / t;
+  }
+  // C(s + t, t - 1) = beta(s, t) * t / (s + 1).
+  const double c = beta * t / (s + 1);
+  return t * l - static_cast<long long>(std::llround(c));
+}
+
+// The first checkpoint's offset m in [1, l) minimizing
+// m + T(l - m, s - 1) + T(m, s).
+inline int OptimalSplit(int l, int s) {
+  int best_m = 1;
+  long long best = -1;
+  for (int m = 1; m < l; ++m) {
+    const long long cost = m + BinomialSweepSteps(l - m, s - 1) + BinomialSweepSteps(m, s);
+    if (best < 0 || cost < best) {
+      best = cost;
+      best_m = m;
+    }
+  }
+  return best_m;
+}
 
 template <typename State>
 class Reverser {
@@ -52,7 +87,9 @@ class Reverser {
       steps_.reverse(a, x_a);
       return;
     }
-    const int m = a + (b - a) / 2;
+    // Binomial split (Griewank): advance m steps, keep x^{a+m}, reverse the
+    // tail with one snapshot fewer, then the head with as many.
+    const int m = a + OptimalSplit(b - a, free);
     State x_m = x_a;
     for (int k = a; k < m; ++k) {
       x_m = steps_.step(k, x_m);

@@ -79,7 +79,7 @@ TEST(CheckpointedSweep, SameGradientUnderEveryBudget) {
   const Gradient full = Adjoint(x0, c, n, n + 1);
   EXPECT_EQ(full.summary.forward_steps, n - 1);  // each state once
   double prev_factor = 1e300;
-  for (int budget : {2, 4, 8, 12, 32, 200}) {
+  for (int budget : {2, 4, 8, 12, 32, 200, 1001}) {
     const Gradient g = Adjoint(x0, c, n, budget);
     EXPECT_EQ(g.d_x0, full.d_x0) << budget;  // bit for bit
     EXPECT_EQ(g.d_c, full.d_c) << budget;
@@ -89,11 +89,17 @@ TEST(CheckpointedSweep, SameGradientUnderEveryBudget) {
     RecordProperty("recompute_factor_budget_" + std::to_string(budget),
                    std::to_string(g.summary.recompute_factor));
   }
-  // Measured recompute factors for 1000 steps: 499.5, 57.2, 5.01, 4.43,
-  // 3.83, 2.49 forward sweeps at budgets 2, 4, 8, 12, 32, 200 (bisection is
-  // not the optimal binomial schedule: that would need about 1.8 at 200).
-  // log2(1000) + 2 = 12 states: a handful of forward sweeps.
-  EXPECT_LT(Adjoint(x0, c, n, 12).summary.recompute_factor, 6.0);
+  // The schedule takes the least number of forward steps any schedule can
+  // (the binomial bound with budget - 1 snapshots besides the working state).
+  for (int budget : {2, 3, 5, 12, 40})
+    EXPECT_EQ(Adjoint(x0, c, n, budget).summary.forward_steps,
+              internal::BinomialSweepSteps(n, budget - 1))
+        << budget;
+  // Measured recompute factors for 1000 steps: 499.5, 12.2, 4.71, 3.55,
+  // 2.44, 1.80 and 0.999 forward sweeps at budgets 2, 4, 8, 12, 32, 200 and
+  // 1001 (recursive bisection needed 57.2, 5.01, 4.43, 3.83, 2.49 at 4 to
+  // 200).
+  EXPECT_LT(Adjoint(x0, c, n, 12).summary.recompute_factor, 3.6);
 }
 
 TEST(CheckpointedSweep, AdjointMatchesTheTangentAndTaylor) {
