@@ -18,6 +18,8 @@ find_package(fmt REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 find_package(GTest REQUIRED)
+# ceres::Jet (forward-mode derivatives, header-only) from libceres-dev.
+find_path(CERES_JET_INCLUDE_DIR ceres/jet.h REQUIRED)
 
 enable_testing()
 

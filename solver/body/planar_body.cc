@@ -1,10 +1,14 @@
 #include "solver/body/planar_body.h"
 
+#include <ceres/jet.h>
+
 #include <fmt/format.h>
 
 #include <Eigen/LU>
 #include <cmath>
 #include <stdexcept>
+
+#include "solver/body/momentum_residual.h"
 
 namespace rowflow {
 
@@ -37,17 +41,8 @@ bool PlanarBodyOptions::IsValid(std::string* error) const {
 }
 
 Eigen::Vector2d BodyToWorld(const Eigen::Vector3d& q, const Eigen::Vector2d& p) {
-  const double c = std::cos(q[2]), s = std::sin(q[2]);
-  return {q[0] + c * p.x() - s * p.y(), q[1] + s * p.x() + c * p.y()};
+  return BodyPointToWorld<double>(q, p);
 }
-
-namespace {
-// d/dphi of R(phi) p.
-Eigen::Vector2d RotatedDerivative(double phi, const Eigen::Vector2d& p) {
-  const double c = std::cos(phi), s = std::sin(phi);
-  return {-s * p.x() - c * p.y(), c * p.x() - s * p.y()};
-}
-}  // namespace
 
 PlanarBody::PlanarBody(const BoatMassProperties& boat, std::vector<PointMass> fixed,
                        const PlanarBodyOptions& options)
@@ -93,34 +88,7 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
   Gather(*in.crew, &a1);
   Gather(*in.crew_new, &a2);
   const Eigen::Vector2d o(in.q[0], in.q[1]);
-  const double g = options_.gravity_m_s2, dt2 = in.dt_s * in.dt_s;
-  Eigen::Vector2d lin = Eigen::Vector2d::Zero();
-  double ang = boat_.pitch_inertia_kg_m2 * (qn1[2] - 2 * in.q[2] + in.q_old[2]);
-  Eigen::Vector2d dlin_dphi = Eigen::Vector2d::Zero();
-  Eigen::Vector3d dang = Eigen::Vector3d(0, 0, boat_.pitch_inertia_kg_m2);
-  double mass = 0, gravity_moment = 0;
-  for (size_t k = 0; k < a1.size(); ++k) {
-    const double m = a1[k].mass_kg;
-    const Eigen::Vector2d p0 = BodyToWorld(in.q_old, a0[k].position_m) - o;
-    const Eigen::Vector2d p1 = BodyToWorld(in.q, a1[k].position_m) - o;
-    const Eigen::Vector2d p2 = BodyToWorld(qn1, a2[k].position_m) - o;
-    lin += m * (p2 - 2 * p1 + p0);
-    ang += m * (Cross2(p1, p2) - Cross2(p0, p1));
-    const Eigen::Vector2d dp2 = RotatedDerivative(qn1[2], a2[k].position_m);
-    dlin_dphi += m * dp2;
-    dang[0] += m * Cross2(p1, Eigen::Vector2d(1, 0));
-    dang[1] += m * Cross2(p1, Eigen::Vector2d(0, 1));
-    dang[2] += m * Cross2(p1, dp2);
-    mass += m;
-    gravity_moment -= g * m * p1.x();
-  }
-  Wrench w = in.explicit_wrench;
-  w.force_N.y() -= mass * g;
-  w.moment_Nm += gravity_moment;
-  lin -= dt2 * w.force_N;
-  ang -= dt2 * w.moment_Nm;
-  Eigen::Matrix3d j;
-  j << mass, 0, dlin_dphi.x(), 0, mass, dlin_dphi.y(), dang[0], dang[1], dang[2];
+  const double dt2 = in.dt_s * in.dt_s;
   // Implicit forces as (F_x, F_z, M_O) for a candidate q^{n+1}.
   const double tb = options_.implicit_weight;
   auto about_o = [&](const Wrench& wi, const Eigen::Vector3d& ref) {
@@ -138,11 +106,28 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
       f += about_o(in.velocity_wrench(in.q, (qq - in.q_old) / (2 * in.dt_s)), in.q);
     return f;
   };
-  if (in.position_wrench || in.velocity_wrench) {
-    const Eigen::Vector3d f = implicit(qn1);
-    lin -= dt2 * f.head<2>();
-    ang -= dt2 * f[2];
-    if (jac) {
+  const Eigen::Vector3d w_explicit(in.explicit_wrench.force_N.x(), in.explicit_wrench.force_N.y(),
+                                   in.explicit_wrench.moment_Nm);
+  const bool has_implicit = in.position_wrench || in.velocity_wrench;
+  const Eigen::Vector3d wrench = w_explicit + (has_implicit ? implicit(qn1) : Eigen::Vector3d::Zero());
+  *r = MomentumResidual<double>(boat_.pitch_inertia_kg_m2, in.dt_s, options_.gravity_m_s2, a0, a1,
+                                a2, in.q_old, in.q, qn1, wrench);
+  Eigen::Matrix3d j = Eigen::Matrix3d::Zero();
+  if (jac) {
+    // The inertial part exactly (forward-mode derivatives in q^{n+1}); the
+    // implicit callbacks by central differences.
+    using Jet = ceres::Jet<double, 3>;
+    Eigen::Matrix<Jet, 3, 1> qj, qo, qc, wj;
+    for (int c = 0; c < 3; ++c) {
+      qj[c] = Jet(qn1[c], c);
+      qo[c] = Jet(in.q_old[c]);
+      qc[c] = Jet(in.q[c]);
+      wj[c] = Jet(wrench[c]);
+    }
+    const Eigen::Matrix<Jet, 3, 1> rj = MomentumResidual<Jet>(
+        boat_.pitch_inertia_kg_m2, in.dt_s, options_.gravity_m_s2, a0, a1, a2, qo, qc, qj, wj);
+    for (int row = 0; row < 3; ++row) j.row(row) = rj[row].v.transpose();
+    if (has_implicit)
       for (int c = 0; c < 3; ++c) {
         const double h = 1e-7;
         Eigen::Vector3d qp = qn1, qm = qn1;
@@ -150,9 +135,7 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
         qm[c] -= h;
         j.col(c) -= dt2 * (implicit(qp) - implicit(qm)) / (2 * h);
       }
-    }
   }
-  *r << lin, ang;
   for (int d = 0; d < 3; ++d)
     if (!free_[d]) {
       (*r)[d] = qn1[d] - in.q_fixed[d];

@@ -117,12 +117,14 @@ class PlanarBody {
   // World centre of mass of boat, fixed masses and crew at pose q.
   Eigen::Vector2d CenterOfMass(const Eigen::Vector3d& q, const std::vector<PointMass>& crew) const;
   const PlanarBodyOptions& options() const { return options_; }
+  const BoatMassProperties& boat() const { return boat_; }
+  // All masses (boat centre of mass, fixed masses, then `crew`) as body-frame
+  // points, the order body/momentum_residual.h takes them in.
+  void Gather(const std::vector<PointMass>& crew, std::vector<PointMass>* all) const;
   bool dof_free(int j) const { return free_[j]; }
   int num_free_dofs() const { return free_[0] + free_[1] + free_[2]; }
 
  private:
-  // All masses (boat CoM, fixed masses, crew) as body-frame points.
-  void Gather(const std::vector<PointMass>& crew, std::vector<PointMass>* all) const;
 
   BoatMassProperties boat_;
   std::vector<PointMass> fixed_masses_;
