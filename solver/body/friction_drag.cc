@@ -2,7 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <ceres/jet.h>
+
 #include <cmath>
+
+#include "solver/body/friction_drag_law.h"
 
 namespace rowflow {
 
@@ -30,46 +34,44 @@ bool FrictionDragOptions::IsValid(std::string* error) const {
 }
 
 double FrictionCoefficient(const FrictionDragOptions& o, double re, double* d_cf_d_re) {
-  const double tiny = 1e-12;
-  re = std::max(re, tiny);
-  const double lam = o.laminar_coefficient / std::sqrt(re);
-  const double d_lam = -0.5 * lam / re;
-  const double x = std::log10(re) - o.ittc_b;  // decades above the singularity
-  const double s = (x - o.blend_start_decades) / (o.blend_end_decades - o.blend_start_decades);
-  if (s <= 0) {
-    if (d_cf_d_re) *d_cf_d_re = d_lam;
-    return lam;
-  }
-  const double turb = o.ittc_a / (x * x);
-  const double dx_dre = 1.0 / (re * std::log(10.0));
-  const double d_turb = -2.0 * o.ittc_a / (x * x * x) * dx_dre;
-  if (s >= 1) {
-    if (d_cf_d_re) *d_cf_d_re = d_turb;
-    return turb;
-  }
-  const double w = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
-  const double dw_ds = 30.0 * s * s * (1.0 - s) * (1.0 - s);
-  const double dw_dre = dw_ds * dx_dre / (o.blend_end_decades - o.blend_start_decades);
-  if (d_cf_d_re) *d_cf_d_re = w * d_turb + (1 - w) * d_lam + dw_dre * (turb - lam);
-  return w * turb + (1 - w) * lam;
+  using Jet = ceres::Jet<double, 1>;
+  const Jet cf = FrictionCoefficientLaw<Jet>(o, Jet(o.ittc_a), Jet(o.ittc_b), Jet(re, 0));
+  if (d_cf_d_re) *d_cf_d_re = re > 1e-12 ? cf.v[0] : 0.0;
+  return cf.a;
 }
 
 FrictionDrag ComputeFrictionDrag(const FrictionDragOptions& o, double rho, double length_m,
                                  double area_m2, double u) {
   FrictionDrag d;
-  const double speed = std::abs(u);
-  d.reynolds = speed * length_m / o.kinematic_viscosity_m2_s;
-  double dcf_dre = 0;
-  d.friction_coefficient = FrictionCoefficient(o, d.reynolds, &dcf_dre);
-  const double c = 0.5 * rho * (1.0 + o.form_factor_k) * area_m2;
-  // D = c C_f(Re) U|U|; near U = 0, C_f ~ Re^-1/2 so D ~ |U|^1.5 and dD/dU ~
-  // |U|^0.5: both vanish at rest.
-  if (speed == 0.0) return d;
-  d.drag_N = c * d.friction_coefficient * u * speed;
-  const double dre_du = length_m / o.kinematic_viscosity_m2_s;  // for |U|
-  d.d_drag_d_speed_N_s_m = c * (2.0 * speed * d.friction_coefficient +
-                                speed * speed * dcf_dre * dre_du);
+  d.reynolds = std::abs(u) * length_m / o.kinematic_viscosity_m2_s;
+  d.friction_coefficient = FrictionCoefficient(o, d.reynolds, nullptr);
+  // Near U = 0, C_f ~ Re^-1/2 so D ~ |U|^1.5 and dD/dU ~ |U|^0.5: both
+  // vanish at rest.
+  if (u == 0.0) return d;
+  using Jet = ceres::Jet<double, 1>;
+  const Jet drag = FrictionDragLaw<Jet>(o, Jet(o.ittc_a), Jet(o.ittc_b), Jet(o.form_factor_k), rho,
+                                        Jet(length_m), Jet(area_m2), Jet(u, 0));
+  d.drag_N = drag.a;
+  d.d_drag_d_speed_N_s_m = drag.v[0];
   return d;
+}
+
+FrictionDragDerivatives DifferentiateFrictionDrag(const FrictionDragOptions& o, double rho,
+                                                  double length_m, double area_m2, double u) {
+  FrictionDragDerivatives g;
+  if (u == 0.0) return g;
+  using Jet = ceres::Jet<double, 6>;
+  const Jet drag = FrictionDragLaw<Jet>(o, Jet(o.ittc_a, 3), Jet(o.ittc_b, 4),
+                                        Jet(o.form_factor_k, 5), rho, Jet(length_m, 2),
+                                        Jet(area_m2, 1), Jet(u, 0));
+  g.drag_N = drag.a;
+  g.d_speed_N_s_m = drag.v[0];
+  g.d_area_N_m2 = drag.v[1];
+  g.d_length_N_m = drag.v[2];
+  g.d_ittc_a_N = drag.v[3];
+  g.d_ittc_b_N = drag.v[4];
+  g.d_form_factor_k_N = drag.v[5];
+  return g;
 }
 
 }  // namespace rowflow

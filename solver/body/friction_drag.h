@@ -34,6 +34,14 @@ struct FrictionDrag {
   double d_drag_d_speed_N_s_m = 0.0;  // dD/dU
 };
 
+// All first derivatives of the drag at one point (units in the names: N
+// per unit of the variable), exact (forward-mode).
+struct FrictionDragDerivatives {
+  double drag_N = 0.0;
+  double d_speed_N_s_m = 0.0, d_area_N_m2 = 0.0, d_length_N_m = 0.0;
+  double d_ittc_a_N = 0.0, d_ittc_b_N = 0.0, d_form_factor_k_N = 0.0;
+};
+
 // C_f(Re) of the blended line (dimensionless), with dC_f/dRe.
 double FrictionCoefficient(const FrictionDragOptions& o, double reynolds, double* d_cf_d_re);
 
@@ -41,5 +49,11 @@ double FrictionCoefficient(const FrictionDragOptions& o, double reynolds, double
 // moving at speed_m_s (signed; the drag has the sign of the speed).
 FrictionDrag ComputeFrictionDrag(const FrictionDragOptions& o, double density_kg_m3,
                                  double length_m, double wetted_area_m2, double speed_m_s);
+
+// The drag of ComputeFrictionDrag and its derivatives in the speed, wetted
+// area, length and the constants a, b and k (calibration, gradients).
+FrictionDragDerivatives DifferentiateFrictionDrag(const FrictionDragOptions& o,
+                                                  double density_kg_m3, double length_m,
+                                                  double wetted_area_m2, double speed_m_s);
 
 }  // namespace rowflow

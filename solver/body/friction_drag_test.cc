@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace rowflow {
@@ -71,6 +72,44 @@ TEST(FrictionDrag, RejectsBlendReachingTheSingularity) {
   std::string e;
   EXPECT_FALSE(o.IsValid(&e));
   EXPECT_NE(e.find("blend_start_decades"), std::string::npos);
+}
+
+TEST(FrictionDrag, DerivativesAreExactAndShowWhatIsIdentifiable) {
+  FrictionDragOptions o;
+  const double rho = 1000, length = 12.5, area = 6.0;
+  for (double u : {-4.0, 1e-4, 0.02, 5.9}) {  // turbulent, laminar, blend, racing
+    const FrictionDragDerivatives g = DifferentiateFrictionDrag(o, rho, length, area, u);
+    EXPECT_DOUBLE_EQ(g.drag_N, ComputeFrictionDrag(o, rho, length, area, u).drag_N);
+    auto drag = [&](double du, double da, double dl, double dA, double dB, double dK) {
+      FrictionDragOptions p = o;
+      p.ittc_a += dA;
+      p.ittc_b += dB;
+      p.form_factor_k += dK;
+      return ComputeFrictionDrag(p, rho, length + dl, area + da, u + du).drag_N;
+    };
+    auto central = [&](int which) {
+      double h[6] = {0, 0, 0, 0, 0, 0};
+      const double scale[6] = {1e-6 * std::max(std::abs(u), 1e-3), 1e-6, 1e-6, 1e-7, 1e-6, 1e-6};
+      h[which] = scale[which];
+      const double plus = drag(h[0], h[1], h[2], h[3], h[4], h[5]);
+      const double minus = drag(-h[0], -h[1], -h[2], -h[3], -h[4], -h[5]);
+      return (plus - minus) / (2 * scale[which]);
+    };
+    const double exact[6] = {g.d_speed_N_s_m, g.d_area_N_m2, g.d_length_N_m,
+                             g.d_ittc_a_N,    g.d_ittc_b_N,  g.d_form_factor_k_N};
+    for (int w = 0; w < 6; ++w)
+      EXPECT_NEAR(exact[w], central(w), 1e-6 * (std::abs(exact[w]) + std::abs(g.drag_N) + 1e-9))
+          << "u " << u << " derivative " << w;
+  }
+  // Turbulent range: D is proportional to (1 + k) a, so a dD/da = (1 + k)
+  // dD/dk = D and only the product can be calibrated.
+  const FrictionDragDerivatives t = DifferentiateFrictionDrag(o, rho, length, area, 5.9);
+  EXPECT_NEAR(o.ittc_a * t.d_ittc_a_N, t.drag_N, 1e-12 * std::abs(t.drag_N));
+  EXPECT_NEAR((1 + o.form_factor_k) * t.d_form_factor_k_N, t.drag_N, 1e-12 * std::abs(t.drag_N));
+  // In the laminar range a and b do not matter.
+  const FrictionDragDerivatives l = DifferentiateFrictionDrag(o, rho, length, area, 1e-4);
+  EXPECT_EQ(l.d_ittc_a_N, 0.0);
+  EXPECT_EQ(l.d_ittc_b_N, 0.0);
 }
 
 }  // namespace
