@@ -41,4 +41,30 @@ struct BladeForce {
 BladeForce ComputeBladeForce(const BladeLaw& law, double oar_angle_rad,
                              const Eigen::Vector2d& velocity_m_s, double immersion);
 
+// The force (x, y) written once for any scalar (double, ceres::Jet for the
+// derivatives in the angle, the velocity, the immersion and the law's area
+// and coefficients).
+template <typename T>
+Eigen::Matrix<T, 2, 1> BladeForceLaw(const T& area_m2, const T& lift_coefficient,
+                                     const T& drag_coefficient, double density_kg_m3,
+                                     const T& theta, const Eigen::Matrix<T, 2, 1>& v,
+                                     const T& immersion) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  using V2 = Eigen::Matrix<T, 2, 1>;
+  const T speed2 = v.squaredNorm();
+  if (speed2 == T(0.0) || immersion <= T(0.0)) return V2::Zero();
+  const T speed = sqrt(speed2);
+  const V2 e_s(-sin(theta), cos(theta)), n(cos(theta), sin(theta));
+  const T v_s = v.dot(e_s), v_n = v.dot(n);
+  // With the signed angle alpha' of v from the chord, sin^2 = v_n^2 / |v|^2
+  // and sin(2 alpha') = 2 v_s v_n / |v|^2; the lift along -rot90(v)/|v|
+  // points away from the face's motion for every sign of v_s and v_n.
+  const V2 rot90 = (-v_n * e_s + v_s * n) / speed;
+  const T q = 0.5 * density_kg_m3 * area_m2 * immersion * speed2;
+  return q * (-drag_coefficient * (v_n * v_n / speed2) * (v / speed) -
+              lift_coefficient * (2.0 * v_s * v_n / speed2) * rot90);
+}
+
 }  // namespace rowflow

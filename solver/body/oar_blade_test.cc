@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+
+#include <ceres/jet.h>
 
 #include "solver/body/crew.h"
 
@@ -66,6 +69,34 @@ TEST(BladeForce, SmoothInTheVelocity) {
                             fm = ComputeBladeForce(law, theta, base - h * dir, 1).force_N;
       EXPECT_LT((fp - 2 * f0 + fm).norm(), 1e3 * h * h) << base.transpose();
     }
+}
+
+TEST(BladeForce, JetDerivativesMatchDifferences) {
+  // The law on ceres::Jet: derivatives in theta, v_x, v_y, immersion, area,
+  // c_L, c_D at once, against central differences of the double law.
+  const BladeLaw law;
+  using Jet = ceres::Jet<double, 7>;
+  const double x[7] = {0.35, 1.2, -2.1, 0.8, law.area_m2, law.lift_coefficient, law.drag_coefficient};
+  auto eval = [&](const double* p) {
+    return BladeForceLaw<double>(p[4], p[5], p[6], law.density_kg_m3, p[0],
+                                 Eigen::Vector2d(p[1], p[2]), p[3]);
+  };
+  Jet j[7];
+  for (int k = 0; k < 7; ++k) j[k] = Jet(x[k], k);
+  const Eigen::Matrix<Jet, 2, 1> f = BladeForceLaw<Jet>(
+      j[4], j[5], j[6], law.density_kg_m3, j[0], Eigen::Matrix<Jet, 2, 1>(j[1], j[2]), j[3]);
+  EXPECT_NEAR(f[0].a, eval(x).x(), 1e-12 * std::abs(f[0].a));
+  for (int k = 0; k < 7; ++k) {
+    double p[7], m[7];
+    std::copy(x, x + 7, p);
+    std::copy(x, x + 7, m);
+    const double h = 1e-6 * std::max(std::abs(x[k]), 1.0);
+    p[k] += h;
+    m[k] -= h;
+    const Eigen::Vector2d fd = (eval(p) - eval(m)) / (2 * h);
+    for (int c = 0; c < 2; ++c)
+      EXPECT_NEAR(f[c].v[k], fd[c], 1e-6 * (std::abs(fd[c]) + 1.0)) << "component " << c << " var " << k;
+  }
 }
 
 TEST(BladeMode, OarPowerBalanceAndPropulsion) {
