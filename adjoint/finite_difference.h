@@ -7,8 +7,8 @@
 // stopping would make the objective a discontinuous function of the
 // parameters). The step of parameter k is relative_step x (upper - lower)
 // of its registry bounds; near a bound the step is cut there, so the
-// difference is off-centre (first order) and says so. Runs are independent and go to `threads` worker
-// threads (cases on built-in meshes only: Gmsh import is process-global).
+// difference is off-centre (first order) and says so. Runs are independent
+// and go to `threads` worker threads.
 #pragma once
 
 #include <functional>

@@ -11,9 +11,9 @@
 //    gradients need.
 //
 // Ownership and threads: ForwardModel holds the base case and the registry
-// only; Evaluate is const and builds everything it runs, so evaluations of
-// built-in meshes can run on several threads at once (Gmsh import cannot: the
-// Gmsh API is process-global).
+// only; Evaluate is const and builds everything it runs, so evaluations can
+// run on several threads at once (Gmsh imports, whose API is
+// process-global, are serialized by mesh/gmsh_reader.cc's lock).
 #pragma once
 
 #include <Eigen/Core>
