@@ -144,7 +144,8 @@ double RacingShellHull::Depth(double x, double y, Eigen::Vector2d* gradient) con
   const double b0_m = parameters_.deck_half_breadth_m;
   const double t = 2.0 * x / parameters_.deck_length_m;
   if (std::abs(t) >= 1.0) return 0.0;
-  const double g = 1.0 - std::pow(std::abs(t), p);
+  const double at = std::abs(t), at_p = std::pow(at, p);  // |2x/L|^p, once per call
+  const double g = 1.0 - at_p;
   const double eta2 = (y / b0_m) * (y / b0_m) / g;  // (y / b(x))^2
   if (eta2 >= 1.0) return 0.0;
   const double root = std::sqrt(1.0 - eta2);
@@ -154,7 +155,7 @@ double RacingShellHull::Depth(double x, double y, Eigen::Vector2d* gradient) con
     // at the deck edge (above water in any floating pose).
     const double capped = std::max(root, 1e-3);
     const double dg_dx =
-        -p * std::pow(std::abs(t), p - 1.0) * ((t > 0) - (t < 0)) * 2.0 / parameters_.deck_length_m;
+        at > 0 ? -p * (at_p / at) * ((t > 0) - (t < 0)) * 2.0 / parameters_.deck_length_m : 0.0;
     *gradient << -keel_m * dg_dx * (root + 0.5 * eta2 / capped),
         keel_m * y / (b0_m * b0_m * capped);
   }
