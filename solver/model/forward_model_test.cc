@@ -176,5 +176,28 @@ TEST(ScullCheckpoint, MismatchIsNamed) {
   std::filesystem::remove(path);
 }
 
+TEST(ForwardModel, HannSquaredWindowKeepsPeriodicMeans) {
+  // The handle power is exactly periodic (prescribed kinematics and forces):
+  // over 4 strokes the Hann^2 window gives its plain mean to round-off;
+  // the speed, still settling, moves by about 1e-4 m/s.
+  auto run = [](const std::string& window) {
+    const ForwardModel fm(Case(QuadCase("surge_only", "fixed_strokes = 16\naverage_strokes = 4\n"
+                                                      "average_window = \"" + window + "\"\n")));
+    const ForwardEvaluation e = fm.Evaluate(fm.defaults());
+    EXPECT_TRUE(e.ok) << e.message;
+    return e.outputs;
+  };
+  const auto plain = run("plain"), hann = run("hann2");
+  EXPECT_NEAR(hann.at("mean_power_W"), plain.at("mean_power_W"), 1e-9 * plain.at("mean_power_W"));
+  EXPECT_NEAR(hann.at("mean_speed_m_s"), plain.at("mean_speed_m_s"), 1e-3);
+  EXPECT_NE(hann.at("mean_speed_m_s"), plain.at("mean_speed_m_s"));
+  try {
+    Case(QuadCase("surge_only", "average_window = \"hann2\"\n"));
+    FAIL() << "no error";
+  } catch (const std::exception& e) {
+    EXPECT_THAT(e.what(), HasSubstr("average_strokes >= 3"));
+  }
+}
+
 }  // namespace
 }  // namespace rowflow

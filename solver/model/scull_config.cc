@@ -141,6 +141,12 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     c->periodic_tolerance_m_s =
         r.GetDouble("periodic_tolerance_m_s", c->periodic_tolerance_m_s, 1e-9, 1);
     c->average_time_s = r.GetDouble("average_time_s", c->average_time_s, 0, 1e6);
+    c->average_window = r.GetString("average_window", c->average_window, {"plain", "hann2"});
+    if (c->average_window == "hann2" && c->average_strokes < 3)
+      throw io::ConfigError(fmt::format(
+          "{}: run.average_window = \"hann2\" needs run.average_strokes >= 3 (it is {}): over "
+          "fewer strokes the window's own harmonics alias with the stroke's",
+          src, c->average_strokes));
     if (c->max_strokes < c->min_strokes)
       throw io::ConfigError(fmt::format("{}: run.max_strokes = {} is below run.min_strokes = {}",
                                         src, c->max_strokes, c->min_strokes));

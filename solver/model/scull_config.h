@@ -50,6 +50,13 @@ struct ScullConfig {
   // average_strokes strokes. fixed_strokes > 0 runs exactly that many.
   int steps_per_stroke = 150;
   int min_strokes = 4, max_strokes = 30, average_strokes = 2, fixed_strokes = 0;
+  // Weights of the averaged outputs over the last average_strokes strokes:
+  // "plain" (equal) or "hann2" (sin^4 of the window's phase: smooth at both
+  // ends, so outputs of runs still settling are smooth functions of where the
+  // window falls; over K >= 3 strokes of an exactly periodic motion it gives
+  // the plain mean, since sin^4 has only the window's first two harmonics).
+  // Means and rms use it; minima, maxima and the energy balance stay plain.
+  std::string average_window = "plain";
   double periodic_tolerance_m_s = 2e-3;
   // Without a crew the run lasts time.end_time_s; outputs average the last
   // average_time_s.

@@ -81,6 +81,7 @@ nlohmann::json ScullConfigToJson(const ScullConfig& c) {
               {"min_strokes", c.min_strokes},
               {"max_strokes", c.max_strokes},
               {"average_strokes", c.average_strokes},
+              {"average_window", c.average_window},
               {"fixed_strokes", c.fixed_strokes},
               {"periodic_tolerance_m_s", c.periodic_tolerance_m_s},
               {"average_time_s", c.average_time_s}};

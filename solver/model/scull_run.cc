@@ -46,11 +46,31 @@ double Mean(const std::vector<double>& v) {
   for (double x : v) s += x;
   return v.empty() ? 0.0 : s / v.size();
 }
-double Rms(const std::vector<double>& v) {
-  const double m = Mean(v);
+
+// Averaging weights over n samples (summing to 1): equal, or Hann^2,
+// sin^4(pi (k + 1/2) / n).
+std::vector<double> WindowWeights(const std::string& window, size_t n) {
+  std::vector<double> w(n, n ? 1.0 / n : 0.0);
+  if (window != "hann2" || n == 0) return w;
+  double sum = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const double s = std::sin(M_PI * (k + 0.5) / n);
+    w[k] = s * s * s * s;
+    sum += w[k];
+  }
+  for (double& x : w) x /= sum;
+  return w;
+}
+double WeightedMean(const std::vector<double>& v, const std::vector<double>& w) {
   double s = 0;
-  for (double x : v) s += (x - m) * (x - m);
-  return v.empty() ? 0.0 : std::sqrt(s / v.size());
+  for (size_t k = 0; k < v.size(); ++k) s += w[k] * v[k];
+  return s;
+}
+double WeightedRms(const std::vector<double>& v, const std::vector<double>& w) {
+  const double m = WeightedMean(v, w);
+  double s = 0;
+  for (size_t k = 0; k < v.size(); ++k) s += w[k] * (v[k] - m) * (v[k] - m);
+  return std::sqrt(s);
 }
 
 // The water's energy over records[first..]: its change, what radiated out
@@ -96,7 +116,12 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   }
   const double duration = (rec.size() - first) * model.dt_s();
   const double distance = rec.back().q[0] - x_start_m;
-  out["mean_speed_m_s"] = distance / duration;
+  const std::vector<double> w = WindowWeights(model.scull().average_window, speed.size());
+  auto Mean = [&](const std::vector<double>& v) { return WeightedMean(v, w); };
+  auto Rms = [&](const std::vector<double>& v) { return WeightedRms(v, w); };
+  // Plain: distance over time (the step speeds' plain mean); Hann^2: their
+  // weighted mean.
+  out["mean_speed_m_s"] = model.scull().average_window == "hann2" ? Mean(speed) : distance / duration;
   out["speed_min_m_s"] = *std::min_element(speed.begin(), speed.end());
   out["speed_max_m_s"] = *std::max_element(speed.begin(), speed.end());
   out["wave_drag_N"] = Mean(wave);
@@ -110,7 +135,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["heave_rms_m"] = Rms(heave);
   out["mean_power_W"] = Mean(total_power);
   for (int j = 0; j < nr; ++j) out[fmt::format("mean_power_W_rower_{}", j + 1)] = Mean(power[j]);
-  out["energy_per_distance_J_m"] = Mean(total_power) * duration / distance;
+  out["energy_per_distance_J_m"] = Mean(total_power) / out["mean_speed_m_s"];
   // Energy balance of boat + crew over the window (scull_model.h records).
   double rowers = 0, handle = 0, loss = 0, viscous = 0, air_e = 0, water = 0;
   for (size_t k = first; k < rec.size(); ++k) {
