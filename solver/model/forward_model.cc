@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <exception>
+#include <optional>
 
 namespace rowflow {
 
@@ -22,7 +23,17 @@ ForwardEvaluation ForwardModel::Evaluate(const Eigen::VectorXd& p,
       if (!c.scull->crew.rowers.empty()) DeriveRowingTime(&c);
     }
     ScullModel model(c);
-    ev.summary = RunScull(model, options.observer, options.final_state, options.start);
+    // A stored state from another time step (the stroke rate or
+    // run.steps_per_stroke changed): moved to this one at the same phase.
+    std::optional<ScullState> retimed;
+    if (options.start && options.start->dt_s > 0 && options.start->dt_s != model.dt_s()) {
+      const double period_from = options.start_period_s > 0
+                                     ? options.start_period_s
+                                     : options.start->dt_s * c.scull->steps_per_stroke;
+      retimed = RetimeScullState(*options.start, period_from, model.dt_s(), model.crew().period_s());
+    }
+    ev.summary = RunScull(model, options.observer, options.final_state,
+                          retimed ? &*retimed : options.start);
   } catch (const std::exception& e) {
     ev.message = e.what();
     return ev;

@@ -36,8 +36,13 @@ struct ForwardEvaluation {
 
 struct ForwardRunOptions {
   // Start from this state instead of the case's initial state (fixed-length
-  // mode); it must come from the same mesh, layers, time step and crew.
+  // mode); it must come from the same mesh, layers and crew. From another
+  // time step (the stroke rate or steps per stroke differ from the state's)
+  // it is moved to this one at the same stroke phase (RetimeScullState),
+  // with start_period_s the stroke period of the run that stored it (0: the
+  // state's time step times this case's steps per stroke).
   const ScullState* start = nullptr;
+  double start_period_s = 0.0;
   // Force a fixed number of strokes (> 0), overriding run.fixed_strokes.
   int fixed_strokes = 0;
   ScullState* final_state = nullptr;  // receives the last state if not null

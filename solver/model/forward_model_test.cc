@@ -171,7 +171,7 @@ TEST(ScullCheckpoint, MismatchIsNamed) {
   } catch (const std::runtime_error& e) {
     EXPECT_THAT(e.what(), HasSubstr("time step"));
   }
-  io::WriteFileAtomically(path, "rowflow scull checkpoint v1\n1234");
+  io::WriteFileAtomically(path, "rowflow scull checkpoint v2\n1234");
   EXPECT_THROW(ReadScullCheckpoint(path, model), std::runtime_error);
   std::filesystem::remove(path);
 }
@@ -197,6 +197,46 @@ TEST(ForwardModel, HannSquaredWindowKeepsPeriodicMeans) {
   } catch (const std::exception& e) {
     EXPECT_THAT(e.what(), HasSubstr("average_strokes >= 3"));
   }
+}
+
+TEST(ForwardModel, StoredStateServesOtherStrokeRates) {
+  // Fixed-length runs from one stored state at neighbouring stroke rates
+  // (another time step): the state is moved to each rate at the same phase,
+  // and the mean speed is a smooth function of the rate (central
+  // differences converge at second order).
+  const ForwardModel fm(Case(QuadCase("surge_only", "average_strokes = 2\n")));
+  const Eigen::VectorXd p0 = fm.defaults();
+  ScullState stored;
+  ForwardRunOptions warm;
+  warm.fixed_strokes = 6;
+  warm.final_state = &stored;
+  ASSERT_TRUE(fm.Evaluate(p0, warm).ok);
+  EXPECT_DOUBLE_EQ(stored.dt_s, 1.5 / 60);
+  // Retiming keeps the body's velocity and the stroke phase.
+  const ScullState moved = RetimeScullState(stored, 1.5, 1.6 / 60, 1.6);
+  EXPECT_NEAR(((moved.q - moved.q_old) / moved.dt_s - (stored.q - stored.q_old) / stored.dt_s).norm(),
+              0.0, 1e-12);
+  EXPECT_NEAR(moved.time_s / 1.6, stored.time_s / 1.5, 1e-12);
+  const int k = fm.parameters().IndexOf("stroke.rate_spm");
+  auto speed = [&](double rate) {
+    Eigen::VectorXd p = p0;
+    p[k] = rate;
+    ForwardRunOptions o;
+    o.fixed_strokes = 3;
+    o.start = &stored;
+    o.start_period_s = 1.5;
+    const ForwardEvaluation e = fm.Evaluate(p, o);
+    EXPECT_TRUE(e.ok) << e.message;
+    return e.outputs.at("mean_speed_m_s");
+  };
+  std::vector<double> d;
+  for (double h : {0.4, 0.2, 0.1}) d.push_back((speed(40 + h) - speed(40 - h)) / (2 * h));
+  EXPECT_NEAR((d[0] - d[1]) / (d[1] - d[2]), 4.0, 0.4) << d[0] << " " << d[1] << " " << d[2];
+  // At the stored rate the start is used as stored.
+  ForwardRunOptions same;
+  same.fixed_strokes = 3;
+  same.start = &stored;
+  EXPECT_EQ(fm.Evaluate(p0, same).outputs.at("mean_speed_m_s"), speed(40.0));
 }
 
 }  // namespace

@@ -125,6 +125,7 @@ ScullState ScullModel::InitialState() const {
   const ScullConfig& s = *config_.scull;
   ScullState st;
   st.q = q_initial_;
+  st.dt_s = dt_s();
   st.q_old = st.q - Eigen::Vector3d(s.initial_speed_m_s * dt_s(), 0, 0);
   st.frame_velocity_m_s = s.initial_speed_m_s;
   if (flow_case_) {
@@ -223,6 +224,20 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
     hull.moment_Nm = f[1] - pitch_damping_N_m_s_ * v[2];
   }
   r->power_to_water_W = -power(hull);
+}
+
+ScullState RetimeScullState(const ScullState& s, double period_from_s, double dt_to_s,
+                            double period_to_s) {
+  ScullState r = s;
+  const double ratio = dt_to_s / s.dt_s;
+  r.dt_s = dt_to_s;
+  r.time_s = s.time_s * period_to_s / period_from_s;
+  r.flow.time_s = r.time_s;
+  r.q_old = s.q - (s.q - s.q_old) * ratio;
+  r.flow_wrench_old.force_N = s.flow_wrench.force_N - (s.flow_wrench.force_N - s.flow_wrench_old.force_N) * ratio;
+  r.flow_wrench_old.moment_Nm = s.flow_wrench.moment_Nm - (s.flow_wrench.moment_Nm - s.flow_wrench_old.moment_Nm) * ratio;
+  r.contact_carried.clear();
+  return r;
 }
 
 bool ScullModel::CheckState(const ScullState& s, const Eigen::Vector3d& q, std::string* msg) const {
@@ -451,6 +466,7 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   st->time_s = t_new;
   st->flow.time_s = t_new;
   ++st->step;
+  st->dt_s = dt;
   *rec = std::move(r);
   return true;
 }

@@ -45,7 +45,21 @@ struct ScullState {
   // values), filled only by ScullModel::CaptureSolverState for a checkpoint
   // or a final state; empty otherwise.
   std::vector<double> contact_carried;
+  // The time step that produced the state (s): the three-level body scheme
+  // holds q^{n-1} at t^n - dt_s.
+  double dt_s = 0.0;
 };
+
+// `state`, stored by a run with time step state.dt_s and stroke period
+// period_from_s, moved to time step dt_to_s and period period_to_s at the
+// same phase of the stroke and the same velocities: t' = t period_to /
+// period_from, q^{n-1}' = q^n - (q^n - q^{n-1}) dt_to / dt_from (and the
+// flow wrench history alike), the constraint solver's carried
+// preconditioner dropped (it belongs to the old step). The fixed-length runs
+// of the gradients start from one stored state whatever the stroke rate or
+// run.steps_per_stroke; unlike a same-step restart this is not bit-exact.
+ScullState RetimeScullState(const ScullState& state, double period_from_s, double dt_to_s,
+                            double period_to_s);
 
 // What happened in one step, for outputs and progress.
 struct ScullStepRecord {
