@@ -75,6 +75,16 @@ double Crew::PowerPerPeakNewton() const {
   return work / period;
 }
 
+std::vector<PointMass> Crew::MassesAt(double t) const {
+  std::vector<PointMass> masses;
+  for (const StrokeCycle& c : cycles_) {
+    const RowerPose pose = c.PoseAt(t);
+    for (int k = 0; k < kNumSegments; ++k)
+      masses.push_back({c.segment_masses_kg()[k], pose.segment_m[k]});
+  }
+  return masses;
+}
+
 CrewState Crew::StateAt(double t, double boat_speed_m_s) const {
   CrewState st;
   const OarOptions& oar = options_.oars;

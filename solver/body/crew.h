@@ -53,6 +53,8 @@ class Crew {
   // At time t_s; boat_speed_m_s (surge velocity through the water) matters
   // only in the blade mode.
   CrewState StateAt(double t_s, double boat_speed_m_s = 0.0) const;
+  // The segments alone (StateAt(t).masses without the oars' work).
+  std::vector<PointMass> MassesAt(double t_s) const;
   int num_rowers() const { return static_cast<int>(cycles_.size()); }
   double total_mass_kg() const;
   double period_s() const { return options_.stroke.period_s(); }

@@ -44,15 +44,19 @@ FrictionDrag ComputeFrictionDrag(const FrictionDragOptions& o, double rho, doubl
                                  double area_m2, double u) {
   FrictionDrag d;
   d.reynolds = std::abs(u) * length_m / o.kinematic_viscosity_m2_s;
-  d.friction_coefficient = FrictionCoefficient(o, d.reynolds, nullptr);
   // Near U = 0, C_f ~ Re^-1/2 so D ~ |U|^1.5 and dD/dU ~ |U|^0.5: both
   // vanish at rest.
-  if (u == 0.0) return d;
+  if (u == 0.0 || area_m2 == 0.0) {
+    d.friction_coefficient = FrictionCoefficient(o, d.reynolds, nullptr);
+    return d;
+  }
   using Jet = ceres::Jet<double, 1>;
   const Jet drag = FrictionDragLaw<Jet>(o, Jet(o.ittc_a), Jet(o.ittc_b), Jet(o.form_factor_k), rho,
                                         Jet(length_m), Jet(area_m2), Jet(u, 0));
   d.drag_N = drag.a;
   d.d_drag_d_speed_N_s_m = drag.v[0];
+  // C_f from the drag itself: D = 1/2 rho (1 + k) S C_f U |U|.
+  d.friction_coefficient = d.drag_N / (0.5 * rho * (1.0 + o.form_factor_k) * area_m2 * u * std::abs(u));
   return d;
 }
 

@@ -156,8 +156,40 @@ void ScullModel::RestoreSolverState(const ScullState& state) {
         state.contact_carried.size()));
 }
 
-double ScullModel::MechanicalEnergyJ(const Eigen::Vector3d& qa, const CrewState& ca,
-                                     const Eigen::Vector3d& qb, const CrewState& cb) const {
+double ScullModel::MechanicalEnergyBefore(const ScullState& s) const {
+  return MechanicalEnergyJ(s.q_old, crew_.MassesAt(s.time_s - dt_s()), s.q, crew_.MassesAt(s.time_s));
+}
+
+double ScullModel::WaterEnergyOf(const ScullState& s) const {
+  if (!flow_case_) return 0.0;
+  const bool boat_fixed = config_.frame == "boat_fixed";
+  return flow_case_->step().WaterEnergy_J(s.flow, {boat_fixed ? s.frame_velocity_m_s : 0.0, 0.0});
+}
+
+Wrench ScullModel::SurgeOnlyRestoring(const Eigen::Vector3d& q) const {
+  const HydrostaticState& hs = equilibrium_.state;
+  const Eigen::Vector2d dq(q[1] - equilibrium_.deck_height_m, q[2] - equilibrium_.pitch_rad);
+  const Eigen::Vector2d f = Eigen::Vector2d(hs.heave_force_N, hs.pitch_moment_Nm) - stiffness_ * dq;
+  Wrench w;
+  w.force_N.y() = f[0];
+  w.moment_Nm = f[1];
+  return w;
+}
+
+Wrench ScullModel::FrictionWrench(const Eigen::Vector3d& q, const Eigen::Vector3d& v,
+                                  double area) const {
+  // Applied at 0.6 hull depths below the deck plane (an estimate of the
+  // wetted surface's centre).
+  const Eigen::Vector2d drag_point(0.0, -0.6 * hull_shape_->max_depth_m());
+  Wrench w;
+  w.force_N.x() = -FrictionDragN(area, v[0]);
+  w.moment_Nm = Cross2(BodyToWorld(q, drag_point) - Xz(q), w.force_N);
+  return w;
+}
+
+double ScullModel::MechanicalEnergyJ(const Eigen::Vector3d& qa, const std::vector<PointMass>& ca,
+                                     const Eigen::Vector3d& qb,
+                                     const std::vector<PointMass>& cb) const {
   const ScullConfig& s = *config_.scull;
   const double dt = dt_s(), g = config_.flow.gravity_m_s2;
   double e = 0;
@@ -168,32 +200,31 @@ double ScullModel::MechanicalEnergyJ(const Eigen::Vector3d& qa, const CrewState&
   point(s.boat.mass_kg, s.boat.center_of_mass_m, s.boat.center_of_mass_m);
   e += 0.5 * s.boat.pitch_inertia_kg_m2 * std::pow((qb[2] - qa[2]) / dt, 2);
   for (const auto& b : s.ballast) point(b.mass_kg, b.position_m, b.position_m);
-  for (size_t k = 0; k < ca.masses.size(); ++k)
-    point(ca.masses[k].mass_kg, ca.masses[k].position_m, cb.masses[k].position_m);
+  for (size_t k = 0; k < ca.size(); ++k) point(ca[k].mass_kg, ca[k].position_m, cb[k].position_m);
   return e;
 }
 
 void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new,
-                              const CrewState& crew_old, const CrewState& crew,
-                              const CrewState& crew_new, double area, ScullStepRecord* r) const {
+                              const std::vector<PointMass>& crew_old, const CrewState& crew,
+                              const std::vector<PointMass>& crew_new, double area,
+                              ScullStepRecord* r) const {
   const double dt = dt_s(), g = config_.flow.gravity_m_s2;
   const Eigen::Vector3d& q = st.q;
   const Eigen::Vector3d v = (q_new - st.q_old) / (2 * dt);  // central, at t^n
   auto power = [&](const Wrench& w) { return w.force_N.dot(v.head<2>()) + w.moment_Nm * v[2]; };
-  r->energy_old_J = MechanicalEnergyJ(st.q_old, crew_old, q, crew);
-  r->energy_new_J = MechanicalEnergyJ(q, crew, q_new, crew_new);
+  r->energy_new_J = MechanicalEnergyJ(q, crew.masses, q_new, crew_new);
   // Muscles: on each segment the body's own force B_k = m_k A_k - m_k g -
   // (oar force on the hands), times its velocity relative to the boat.
   const double c = std::cos(q[2]), sn = std::sin(q[2]);
   const int per_rower = kNumSegments;
   for (size_t k = 0; k < crew.masses.size(); ++k) {
     const double m = crew.masses[k].mass_kg;
-    const Eigen::Vector2d p_old = BodyToWorld(st.q_old, crew_old.masses[k].position_m),
+    const Eigen::Vector2d p_old = BodyToWorld(st.q_old, crew_old[k].position_m),
                           p = BodyToWorld(q, crew.masses[k].position_m),
-                          p_new = BodyToWorld(q_new, crew_new.masses[k].position_m);
+                          p_new = BodyToWorld(q_new, crew_new[k].position_m);
     Eigen::Vector2d b = m * (p_new - 2 * p + p_old) / (dt * dt) + Eigen::Vector2d(0, m * g);
     const Eigen::Vector2d rel_body =
-        (crew_new.masses[k].position_m - crew_old.masses[k].position_m) / (2 * dt);
+        (crew_new[k].position_m - crew_old[k].position_m) / (2 * dt);
     if (static_cast<int>(k % per_rower) == static_cast<int>(Segment::kHands)) {
       const RowerOarState& os = crew.oars[k / per_rower];
       const double fx = os.hands_force_x_N;
@@ -207,21 +238,15 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
   }
   for (const auto& os : crew.oars) r->power_handle_W += os.power_W;
   r->power_oar_loss_W = r->power_handle_W - power(OarWrench(crew, q[2]));
-  Wrench friction;
-  friction.force_N.x() = -FrictionDragN(area, v[0]);
-  const Eigen::Vector2d drag_point(0.0, -0.6 * hull_shape_->max_depth_m());
-  friction.moment_Nm = Cross2(BodyToWorld(q, drag_point) - Xz(q), friction.force_N);
-  r->power_viscous_W = -power(friction);
+  r->power_viscous_W = -power(FrictionWrench(q, v, area));
   r->power_air_W = -power(AirDrag((q[0] - st.q_old[0]) / dt));
   Wrench hull;
   if (flow_case_) {
     hull = st.flow_wrench;
   } else {
-    const HydrostaticState& hs = equilibrium_.state;
-    const Eigen::Vector2d dq(q[1] - equilibrium_.deck_height_m, q[2] - equilibrium_.pitch_rad);
-    const Eigen::Vector2d f = Eigen::Vector2d(hs.heave_force_N, hs.pitch_moment_Nm) - stiffness_ * dq;
-    hull.force_N.y() = f[0] - heave_damping_N_s_m_ * v[1];
-    hull.moment_Nm = f[1] - pitch_damping_N_m_s_ * v[2];
+    hull = SurgeOnlyRestoring(q);
+    hull.force_N.y() -= heave_damping_N_s_m_ * v[1];
+    hull.moment_Nm -= pitch_damping_N_m_s_ * v[2];
   }
   r->power_to_water_W = -power(hull);
 }
@@ -270,9 +295,10 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   const double dt = dt_s(), t = st->time_s, t_new = t + dt;
   const double theta_b = sc.dynamics.implicit_weight;
   const double u = (st->q[0] - st->q_old[0]) / dt;  // v^{n-1/2}
-  // The oar forces at t^n (blade mode: with the boat speed v^{n-1/2}).
-  const CrewState crew_old = crew_.StateAt(t - dt), crew = crew_.StateAt(t, u),
-                  crew_new = crew_.StateAt(t_new);
+  // The oar forces at t^n (blade mode: with the boat speed v^{n-1/2}); the
+  // crew's segments at t^{n-1} and t^{n+1}.
+  const CrewState crew = crew_.StateAt(t, u);
+  const std::vector<PointMass> crew_old = crew_.MassesAt(t - dt), crew_new = crew_.MassesAt(t_new);
   const Eigen::Vector2d o = Xz(st->q);
 
   BodyStepInput in;
@@ -280,37 +306,23 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   in.q_old = st->q_old;
   in.q = st->q;
   in.q_fixed = q_initial_;
-  in.crew_old = &crew_old.masses;
+  in.crew_old = &crew_old;
   in.crew = &crew.masses;
-  in.crew_new = &crew_new.masses;
+  in.crew_new = &crew_new;
   in.explicit_wrench = OarWrench(crew, st->q[2]);
   in.explicit_wrench += AirDrag(u);
-  // Friction drag on the central velocity, applied at 0.6 hull depths below
-  // the deck plane (an estimate of the wetted surface's centre).
+  // Friction drag (and the surge-only damping) on the central velocity.
   const double area = st->wetted_area_m2;
-  const Eigen::Vector2d drag_point(0.0, -0.6 * hull_shape_->max_depth_m());
   in.velocity_wrench = [&](const Eigen::Vector3d& q, const Eigen::Vector3d& v) {
-    Wrench w;
-    w.force_N.x() = -FrictionDragN(area, v[0]);
-    w.moment_Nm = Cross2(BodyToWorld(q, drag_point) - Xz(q), w.force_N);
+    Wrench w = FrictionWrench(q, v, area);
     if (!flow_case_) {
       w.force_N.y() -= heave_damping_N_s_m_ * v[1];
       w.moment_Nm -= pitch_damping_N_m_s_ * v[2];
     }
     return w;
   };
-  if (!flow_case_) {
-    // Linear hydrostatic restoring about the static equilibrium.
-    const HydrostaticState& hs = equilibrium_.state;
-    in.position_wrench = [&](const Eigen::Vector3d& q) {
-      const Eigen::Vector2d dq(q[1] - equilibrium_.deck_height_m, q[2] - equilibrium_.pitch_rad);
-      const Eigen::Vector2d f = Eigen::Vector2d(hs.heave_force_N, hs.pitch_moment_Nm) - stiffness_ * dq;
-      Wrench w;
-      w.force_N.y() = f[0];
-      w.moment_Nm = f[1];
-      return w;
-    };
-  }
+  // Surge-only: linear hydrostatic restoring about the static equilibrium.
+  if (!flow_case_) in.position_wrench = [&](const Eigen::Vector3d& q) { return SurgeOnlyRestoring(q); };
 
   Eigen::Vector3d q_new;
   ScullStepRecord r;
@@ -414,9 +426,6 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
       frame.velocity_old_m_s = {st->frame_velocity_m_s, 0.0};
       frame.velocity_new_m_s = {v_new, 0.0};
     }
-    const bool fixed_frame = config_.frame == "boat_fixed";
-    r.water_energy_old_J = flow_case_->step().WaterEnergy_J(
-        st->flow, {fixed_frame ? st->frame_velocity_m_s : 0.0, 0.0});
     Eigen::VectorXd guess = st->flow.head_m;
     if (!flow_case_->step().Advance(dt, &hull, frame, &st->flow, &diag, &guess, coupling_ptr)) {
       *message = fmt::format("step {} (t = {:.6g} s): flow: {}", st->step + 1, t_new, diag.message);
@@ -432,7 +441,7 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
         if (body_.dof_free(d)) q_new[d] += coupling.delta[a++];
     }
     st->frame_velocity_m_s = frame.velocity_new_m_s.x();
-    const Eigen::Vector2d v_frame(fixed_frame ? st->frame_velocity_m_s : 0.0, 0.0);
+    const Eigen::Vector2d v_frame(config_.frame == "boat_fixed" ? st->frame_velocity_m_s : 0.0, 0.0);
     r.water_energy_new_J = flow_case_->step().WaterEnergy_J(st->flow, v_frame);
     const HydrostaticStep::EnergySinks sinks = flow_case_->step().WaterEnergySinks(st->flow, v_frame);
     r.water_radiated_J = sinks.boundary_W * dt;

@@ -75,20 +75,21 @@ struct ScullStepRecord {
   double water_level_m = 0.0;         // mean eta away from the hull (flow mode)
   int contact_iterations = 0, body_iterations = 0;
   // Energy bookkeeping of boat + crew (model/scull_run.h, "energy"): the
-  // mechanical energy (kinetic + potential, J) between t^{n-1}, t^n and
-  // between t^n, t^{n+1}, and powers at t^n (W) from the discrete motion:
+  // mechanical energy (kinetic + potential, J) between t^n and t^{n+1}
+  // (ScullModel::MechanicalEnergyBefore gives it for the start of a run), and
+  // powers at t^n (W) from the discrete motion:
   // the rowers' muscles (segments moved relative to the boat, handles
   // included, with the handles' sideways sweep that the planar motion
   // leaves out), the instrumented-oarlock handle power, the oar loss (handle
   // power minus the oar wrench's power on the rigid motion: the blades'
   // slip), viscous and air drag, and the power the hull gives the water
   // (flow mode: the pressure wrench; surge-only: restoring and damping).
-  double energy_old_J = 0.0, energy_new_J = 0.0;
+  double energy_new_J = 0.0;
   double power_rowers_W = 0.0, power_handle_W = 0.0, power_oar_loss_W = 0.0;
   double power_viscous_W = 0.0, power_air_W = 0.0, power_to_water_W = 0.0;
-  // Flow mode: the water's mechanical energy at t^n and t^{n+1}, earth-frame
+  // Flow mode: the water's mechanical energy at t^{n+1}, earth-frame
   // velocities (HydrostaticStep::WaterEnergy_J), J.
-  double water_energy_old_J = 0.0, water_energy_new_J = 0.0;
+  double water_energy_new_J = 0.0;
   // Flow mode: energy that left through the open boundaries and into the
   // sponge during the step (rates at t^{n+1} times dt), J.
   double water_radiated_J = 0.0, water_sponge_J = 0.0;
@@ -111,6 +112,11 @@ class ScullModel {
   // std::invalid_argument when the stored values do not fit this mesh.
   void CaptureSolverState(ScullState* state) const;
   void RestoreSolverState(const ScullState& state);
+  // Energies at the start of a run from `state` (what the step records give
+  // for the steps after): boat + crew between t^{n-1} and t^n, and the
+  // water's at t^n (0 in surge-only mode), J.
+  double MechanicalEnergyBefore(const ScullState& state) const;
+  double WaterEnergyOf(const ScullState& state) const;
 
   const CaseConfig& config() const { return config_; }
   const ScullConfig& scull() const { return *config_.scull; }
@@ -138,12 +144,18 @@ class ScullModel {
   // and b (t^n and t^{n+1}): kinetic from (P_b - P_a) / dt, potential at the
   // mean height, so that with forces at t^n the discrete momentum scheme
   // changes it by force times (P^{n+1} - P^{n-1}) / 2.
-  double MechanicalEnergyJ(const Eigen::Vector3d& q_a, const CrewState& crew_a,
-                           const Eigen::Vector3d& q_b, const CrewState& crew_b) const;
+  double MechanicalEnergyJ(const Eigen::Vector3d& q_a, const std::vector<PointMass>& crew_a,
+                           const Eigen::Vector3d& q_b, const std::vector<PointMass>& crew_b) const;
   // Fills the record's energy fields for the step q_old, q -> q_new.
-  void RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new, const CrewState& crew_old,
-                    const CrewState& crew, const CrewState& crew_new, double wetted_area_m2,
+  void RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new,
+                    const std::vector<PointMass>& crew_old, const CrewState& crew,
+                    const std::vector<PointMass>& crew_new, double wetted_area_m2,
                     ScullStepRecord* r) const;
+  // Surge-only hull wrench at q^n: linear restoring about the equilibrium
+  // (moment about the reference point).
+  Wrench SurgeOnlyRestoring(const Eigen::Vector3d& q) const;
+  // Friction drag at the central velocity v (about the reference point of q).
+  Wrench FrictionWrench(const Eigen::Vector3d& q, const Eigen::Vector3d& v, double area_m2) const;
 
   CaseConfig config_;
   std::unique_ptr<FlowCase> flow_case_;  // null in surge-only mode

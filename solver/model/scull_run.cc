@@ -75,14 +75,25 @@ double WeightedRms(const std::vector<double>& v, const std::vector<double>& w) {
 
 // The water's energy over records[first..]: its change, what radiated out
 // and the sponge took, and the remainder of the hull's work `to_water_J`.
+// Energies where records[first..] begin: boat + crew between t^{n-1} and
+// t^n, and the water's at t^n (from the record before, or the run's start).
+struct WindowStart {
+  double energy_J = 0.0, water_energy_J = 0.0;
+};
+
+WindowStart StartOf(const std::vector<ScullStepRecord>& rec, size_t first, const WindowStart& run) {
+  if (first == 0) return run;
+  return {rec[first - 1].energy_new_J, rec[first - 1].water_energy_new_J};
+}
+
 void WaterOutputs(const std::vector<ScullStepRecord>& rec, size_t first, double to_water_J,
-                  std::map<std::string, double>* out) {
+                  double water_start_J, std::map<std::string, double>* out) {
   double radiated = 0, sponge = 0;
   for (size_t k = first; k < rec.size(); ++k) {
     radiated += rec[k].water_radiated_J;
     sponge += rec[k].water_sponge_J;
   }
-  const double delta_w = rec.back().water_energy_new_J - rec[first].water_energy_old_J;
+  const double delta_w = rec.back().water_energy_new_J - water_start_J;
   (*out)["delta_energy_water_J"] = delta_w;
   (*out)["energy_radiated_J"] = radiated;
   (*out)["energy_sponge_J"] = sponge;
@@ -91,7 +102,7 @@ void WaterOutputs(const std::vector<ScullStepRecord>& rec, size_t first, double 
 
 // Outputs over the records from `first` on; x_start_m: S_x when they begin.
 void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
-                       ScullRunSummary* sum) {
+                       const WindowStart& start, ScullRunSummary* sum) {
   auto& out = sum->outputs;
   const auto& rec = sum->records;
   const int nr = model.crew().num_rowers();
@@ -147,7 +158,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
     air_e += rec[k].power_air_W * dt;
     water += rec[k].power_to_water_W * dt;
   }
-  const double delta_e = rec.back().energy_new_J - rec[first].energy_old_J;
+  const double delta_e = rec.back().energy_new_J - start.energy_J;
   out["energy_rowers_J"] = rowers;
   out["energy_handle_J"] = handle;
   out["energy_oar_loss_J"] = loss;
@@ -156,7 +167,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["energy_to_water_J"] = water;
   out["delta_energy_boat_crew_J"] = delta_e;
   const double remainder = rowers - (loss + viscous + air_e + water + delta_e);
-  if (model.has_flow()) WaterOutputs(rec, first, water, &out);
+  if (model.has_flow()) WaterOutputs(rec, first, water, start.water_energy_J, &out);
   out["energy_balance_remainder_J"] = remainder;
   out["energy_balance_relative"] = remainder / rowers;
   out["mean_muscle_power_W"] = rowers / duration;
@@ -166,7 +177,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["stroke_rate_spm"] = model.crew().options().stroke.stroke_rate_spm;
 }
 
-void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
+void ReduceFreeOutputs(const ScullModel& model, const WindowStart& start, ScullRunSummary* sum) {
   auto& out = sum->outputs;
   const auto& rec = sum->records;
   const double avg = model.scull().average_time_s;
@@ -188,8 +199,8 @@ void ReduceFreeOutputs(const ScullModel& model, ScullRunSummary* sum) {
   double water = 0;
   for (const auto& r : rec) water += r.power_to_water_W * model.dt_s();
   out["energy_to_water_J"] = water;
-  out["delta_energy_body_J"] = rec.back().energy_new_J - rec.front().energy_old_J;
-  if (model.has_flow()) WaterOutputs(rec, 0, water, &out);
+  out["delta_energy_body_J"] = rec.back().energy_new_J - start.energy_J;
+  if (model.has_flow()) WaterOutputs(rec, 0, water, start.water_energy_J, &out);
 }
 
 }  // namespace
@@ -215,6 +226,7 @@ ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, Scull
   }
   const int max_steps = static_cast<int>(
       std::llround((model.config().time.end_time_s - (rowing ? 0.0 : st.time_s)) / model.dt_s()));
+  const WindowStart run_start{model.MechanicalEnergyBefore(st), model.WaterEnergyOf(st)};
   std::vector<Eigen::Vector3d> q_at_stroke{st.q};
   double contact_sum = 0;
   std::string message;
@@ -264,10 +276,11 @@ ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, Scull
       const int k = std::min(sc.average_strokes, sum.strokes);
       if (k > 0) {
         const size_t first = sum.records.size() - static_cast<size_t>(k) * steps_per_stroke;
-        ReduceCrewOutputs(model, q_at_stroke[sum.strokes - k][0], first, &sum);
+        ReduceCrewOutputs(model, q_at_stroke[sum.strokes - k][0], first,
+                          StartOf(sum.records, first, run_start), &sum);
       }
     } else {
-      ReduceFreeOutputs(model, &sum);
+      ReduceFreeOutputs(model, run_start, &sum);
     }
   }
   sum.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
