@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 
@@ -30,12 +29,7 @@ int RunGradient(const GradientArgs& args) {
                                   "the tangent and adjoint sweeps exist");
     CaseConfig config = ReadCaseConfig(args.case_path);
     if (!config.scull) throw std::invalid_argument("the case has no [boat]: not a scull case");
-    if (!args.sets.empty()) {
-      const ParameterRegistry registry(config);
-      std::map<std::string, double> values;
-      for (const std::string& set : args.sets) values.insert(ParseParameterAssignment(set));
-      config = registry.Apply(config, values);
-    }
+    config = ApplyParameterAssignments(config, args.sets);
     model = std::make_unique<ForwardModel>(config);
     for (const std::string& name : args.parameters) indices.push_back(model->parameters().IndexOf(name));
     objective = adjoint::Objective::Parse(args.objective);

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <map>
 #include <optional>
 
 #include "solver/io/atomic_file.h"
@@ -96,16 +95,10 @@ int RunSimulate(const SimulateArgs& args) {
       throw std::invalid_argument(
           "--set, --restart and --checkpoint-out need a scull case (a case with [boat])");
     if (!args.sets.empty()) {
-      const ParameterRegistry registry(config);
-      std::map<std::string, double> values;
       std::vector<std::string> names;
-      for (const std::string& set : args.sets) {
-        const auto [name, value] = ParseParameterAssignment(set);
-        values[name] = value;
-        names.push_back(name);
-      }
-      config = registry.Apply(config, values);
-      case_text = CaseTomlWithParameters(case_text, args.case_path, registry, config, names);
+      config = ApplyParameterAssignments(config, args.sets, &names);
+      case_text = CaseTomlWithParameters(case_text, args.case_path, ParameterRegistry(config),
+                                         config, names);
     }
     if (config.scull) scull = std::make_unique<ScullModel>(config);
     else fc = std::make_unique<FlowCase>(config);

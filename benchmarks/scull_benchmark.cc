@@ -17,7 +17,7 @@ rowflow::ScullRunSummary RunFixed(rowflow::CaseConfig config, const std::string&
   config.scull->mode = mode;
   config.scull->fixed_strokes = strokes;
   config.scull->average_strokes = std::min(config.scull->average_strokes, strokes);
-  config.time.end_time_s = strokes * config.scull->crew.stroke.period_s();
+  rowflow::DeriveRowingTime(&config);
   rowflow::ScullModel model(config);
   return rowflow::RunScull(model);
 }

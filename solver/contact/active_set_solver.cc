@@ -52,8 +52,8 @@ bool ActiveSetSolver::RestoreCarriedState(const std::vector<double>& values) {
   return have_factor_;
 }
 
-bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::VectorXd* x,
-                                        ContactStepSummary* summary) {
+bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, int pcg_budget,
+                                        Eigen::VectorXd* x, ContactStepSummary* summary) {
   if (!have_factor_ && !Refactorize(summary)) return false;
   if (factor_is_current_) {
     // The factor is of K itself (refactorized within this Newton iteration):
@@ -76,7 +76,7 @@ bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::Vecto
     ++summary->triangular_solves;
     d = z;
     double rz = r.dot(z);
-    while (it < pcg_budget_) {
+    while (it < pcg_budget) {
       kd = k * d;
       const double alpha = rz / d.dot(kd);
       *x += alpha * d;
@@ -152,7 +152,7 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
   // A Newton matrix serves 1 + m solves (the head and, with a body, its m
   // columns); one refactorization, about max_pcg_iterations PCG iterations'
   // worth of work, is shared by all of them, so PCG gets its share of that.
-  pcg_budget_ = std::max(1, options_.max_pcg_iterations / (1 + (body ? body->num_dofs : 0)));
+  const int pcg_budget = std::max(1, options_.max_pcg_iterations / (1 + (body ? body->num_dofs : 0)));
   for (int it = 0; it < options_.max_newton_iterations; ++it) {
     EvaluateVolumeAboveDatum(p, h, &w);
     rhs = p.rhs_m3 - w + diag.cwiseProduct(h);
@@ -160,7 +160,7 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
     for (int i = 0; i < n; ++i) k_.AddDiagonal(i, diag[i]);
     factor_is_current_ = false;
     h_new = h;
-    if (!SolveNewtonSystem(rhs, &h_new, summary)) return false;
+    if (!SolveNewtonSystem(rhs, pcg_budget, &h_new, summary)) return false;
     ++summary->linear_solves;
     ++summary->iterations;
     if (body) {
@@ -192,7 +192,7 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
       for (int j = 0; j < m; ++j) {
         Eigen::VectorXd y = Eigen::VectorXd::Zero(n);
         if (c_cols.col(j).squaredNorm() > 0 &&
-            !SolveNewtonSystem(c_cols.col(j), &y, summary))
+            !SolveNewtonSystem(c_cols.col(j), pcg_budget, &y, summary))
           return false;
         y_cols.col(j) = y;
       }

@@ -38,8 +38,9 @@ class ActiveSetSolver final : public ConstrainedElevationSolver {
 
   // Factorizes K_ref = K (the current Newton matrix).
   bool Refactorize(ContactStepSummary* summary);
-  // Solves K x = rhs (x: in, the initial guess; out, the solution).
-  bool SolveNewtonSystem(const Eigen::VectorXd& rhs, Eigen::VectorXd* x,
+  // Solves K x = rhs (x: in, the initial guess; out, the solution), by PCG
+  // with the kept factor for at most pcg_budget iterations, else afresh.
+  bool SolveNewtonSystem(const Eigen::VectorXd& rhs, int pcg_budget, Eigen::VectorXd* x,
                          ContactStepSummary* summary);
 
   ContactSolverOptions options_;
@@ -48,7 +49,6 @@ class ActiveSetSolver final : public ConstrainedElevationSolver {
   SpdFactorization factor_; // Cholesky factor of k_ref_, kept across steps
   bool have_factor_ = false;
   bool factor_is_current_ = false;  // k_ref_ == k_ (no K change since Refactorize)
-  int pcg_budget_ = 0;              // PCG iterations before refactorizing, this step
 };
 
 }  // namespace rowflow::internal

@@ -86,7 +86,7 @@ HydrostaticState HullHydrostatics::Evaluate(const HullPose& pose, double density
          wetted_m2 = 0, waterline_m = 0;
   for (const Column& c : columns_) {
     const double d = -(pose.z_m + c.x_b_m * pose.pitch_rad) - c.r_hat_m;
-    const double eps = c.half_rise_m;
+    const double eps = c.smoothing_m;
     if (d <= -eps) continue;
     double depth_m = d, f = 1.0;
     if (d < eps) {

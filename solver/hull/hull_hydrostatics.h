@@ -84,7 +84,7 @@ class HullHydrostatics {
     double r_hat_m;       // skin below the deck plane (< 0)
     double plan_area_m2;  // quadrature weight w
     double slope_factor;  // sqrt(1 + |grad r_hat|^2): skin area per plan area
-    double half_rise_m;   // eps: half the skin depth's variation across the column
+    double smoothing_m;   // eps of the smoothed ramp (see above), metres
     bool keel;            // the deepest column of its strip along x
     double strip_dx_m;    // width of its strip along x
   };

@@ -171,7 +171,7 @@ TEST(ScullCheckpoint, MismatchIsNamed) {
   } catch (const std::runtime_error& e) {
     EXPECT_THAT(e.what(), HasSubstr("time step"));
   }
-  io::WriteFileAtomically(path, "rowflow scull checkpoint v2\n1234");
+  io::WriteFileAtomically(path, "rowflow scull checkpoint v1\n1234");
   EXPECT_THROW(ReadScullCheckpoint(path, model), std::runtime_error);
   std::filesystem::remove(path);
 }

@@ -191,6 +191,20 @@ std::string CaseTomlWithParameters(const std::string& toml_text, const std::stri
   return os.str();
 }
 
+CaseConfig ApplyParameterAssignments(const CaseConfig& config,
+                                     const std::vector<std::string>& assignments,
+                                     std::vector<std::string>* names) {
+  if (assignments.empty()) return config;
+  const ParameterRegistry registry(config);
+  std::map<std::string, double> values;
+  for (const std::string& a : assignments) {
+    const auto [name, value] = ParseParameterAssignment(a);
+    values[name] = value;
+    if (names) names->push_back(name);
+  }
+  return registry.Apply(config, values);
+}
+
 std::pair<std::string, double> ParseParameterAssignment(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())

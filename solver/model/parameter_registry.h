@@ -77,4 +77,11 @@ std::string CaseTomlWithParameters(const std::string& toml_text, const std::stri
 // std::invalid_argument on anything else.
 std::pair<std::string, double> ParseParameterAssignment(const std::string& text);
 
+// `config` with the assignments ("name=value" each) applied through its
+// registry; *names (optional) receives the names in order. Throws
+// std::invalid_argument naming the first bad assignment or value.
+CaseConfig ApplyParameterAssignments(const CaseConfig& config,
+                                     const std::vector<std::string>& assignments,
+                                     std::vector<std::string>* names = nullptr);
+
 }  // namespace rowflow

@@ -13,7 +13,7 @@ namespace rowflow {
 
 namespace {
 
-constexpr char kMagic[] = "rowflow scull checkpoint v2\n";
+constexpr char kMagic[] = "rowflow scull checkpoint v1\n";
 
 class Writer {
  public:
@@ -148,7 +148,6 @@ void WriteScullCheckpoint(const std::filesystem::path& path, const ScullModel& m
   w.Vector(s.hull.grad_psi);
   w.Vector(s.hull.points_m);
   w.Vector(s.contact_carried);
-  w.Pod(s.dt_s);
   io::WriteFileAtomically(path, w.out_);
 }
 
@@ -161,7 +160,7 @@ ScullState ReadScullCheckpoint(const std::filesystem::path& path, const ScullMod
   const size_t magic_len = sizeof(kMagic) - 1;
   if (data.compare(0, magic_len, kMagic) != 0)
     throw std::runtime_error(
-        fmt::format("{}: not a rowflow scull checkpoint (v2)", path.string()));
+        fmt::format("{}: not a rowflow scull checkpoint (v1)", path.string()));
   Reader r(data.substr(magic_len), path.string());
   Compatibility c;
   c.flow_mode = r.Pod<int32_t>();
@@ -204,7 +203,7 @@ ScullState ReadScullCheckpoint(const std::filesystem::path& path, const ScullMod
   s.hull.grad_psi = r.Vector<Eigen::Vector2d>();
   s.hull.points_m = r.Vector<Eigen::Vector2d>();
   s.contact_carried = r.Vector<double>();
-  s.dt_s = r.Pod<double>();
+  s.dt_s = c.dt_s;  // the compatibility block's: the step that produced it
   if (!r.at_end())
     throw std::runtime_error(fmt::format("{}: trailing bytes after the checkpoint", path.string()));
   if (m.flow_mode && (s.flow.head_m.size() != m.cells || s.flow.u_m_s.cols() != m.edges))

@@ -5,10 +5,10 @@
 // uninterrupted run would (the doubles are stored as their bytes).
 //
 // File layout (little-endian, as the machines this runs on): the magic line
-// "rowflow scull checkpoint v2\n", then a compatibility block (mode, number
+// "rowflow scull checkpoint v1\n", then a compatibility block (mode, number
 // of cells, edges and layers, the time step as bytes, the number of rowers)
 // and the state's fields in declaration order, each vector preceded by its
-// length (v2 added the state's own time step at the end). Reading checks the block against the model: a checkpoint is only
+// length; the state's own time step is the block's. Reading checks the block against the model: a checkpoint is only
 // valid for the same mesh, layers, time step and crew size.
 #pragma once
 
