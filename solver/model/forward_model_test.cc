@@ -232,11 +232,11 @@ TEST(ForwardModel, StoredStateServesOtherStrokeRates) {
   std::vector<double> d;
   for (double h : {0.4, 0.2, 0.1}) d.push_back((speed(40 + h) - speed(40 - h)) / (2 * h));
   EXPECT_NEAR((d[0] - d[1]) / (d[1] - d[2]), 4.0, 0.4) << d[0] << " " << d[1] << " " << d[2];
-  // At the stored rate the start is used as stored.
-  ForwardRunOptions same;
-  same.fixed_strokes = 3;
-  same.start = &stored;
-  EXPECT_EQ(fm.Evaluate(p0, same).outputs.at("mean_speed_m_s"), speed(40.0));
+  // At the stored rate the start is used as stored (not retimed): the run
+  // continues the one that stored it bit for bit.
+  ForwardRunOptions straight;
+  straight.fixed_strokes = 9;
+  EXPECT_EQ(fm.Evaluate(p0, straight).outputs.at("mean_speed_m_s"), speed(40.0));
 }
 
 }  // namespace
