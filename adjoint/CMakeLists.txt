@@ -2,11 +2,11 @@
 # objective parser, central finite differences and the checkpointed reverse
 # sweep; the tangent-linear and adjoint steps of the model come next.
 add_library(rowflow_adjoint STATIC objective.cc finite_difference.cc checkpointed_sweep.cc
-  body_step_linearization.cc)
+  body_step_linearization.cc flow_step_linearization.cc)
 target_link_libraries(rowflow_adjoint PUBLIC rowflow_solver)
 
 foreach(name objective_test finite_difference_test checkpointed_sweep_test
-    body_step_linearization_test)
+    body_step_linearization_test flow_step_linearization_test)
   rowflow_add_test(${name} ${name}.cc unit)
   target_link_libraries(${name} PRIVATE rowflow_adjoint)
 endforeach()

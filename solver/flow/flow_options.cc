@@ -22,6 +22,7 @@ bool FlowOptions::IsValid(std::string* error) const {
          InRange("vertical_viscosity_m2_s", vertical_viscosity_m2_s, 0.0, 1e3, error) &&
          InRange("chezy_m05_s", chezy_m05_s, 0.0, 1e4, error) &&
          (chezy_m05_s == 0.0 || InRange("chezy_m05_s", chezy_m05_s, 1.0, 1e4, error)) &&
+         InRange("chezy_regularization_m_s", chezy_regularization_m_s, 0.0, 1.0, error) &&
          InRange("backtrack_courant", backtrack_courant, 0.01, 10.0, error) &&
          InRange("max_backtrack_substeps", max_backtrack_substeps, 1, 10000, error) &&
          InRange("sponge_width_m", sponge_width_m, 0.0, 1e5, error) &&

@@ -30,6 +30,12 @@ struct FlowOptions {
   // Chezy coefficient C, m^0.5/s: nu du/dz = (g / C^2) |u| u at the bottom
   // (section 2.4), semi-implicit. 0 disables bottom friction.
   double chezy_m05_s = 0.0;
+  // The bottom speed in that law is regularized, |u| -> sqrt(|u|^2 + u_r^2)
+  // with u_r this value (m/s): the quadratic law's |u| has a kink at rest,
+  // where the water of a boat-fixed frame's far field sits, which the
+  // gradients (adjoint/) cannot differentiate. At 1 mm/s it adds a linear
+  // friction of g u_r / C^2 (about 1e-5 m/s at C = 30) below that speed.
+  double chezy_regularization_m_s = 1e-3;
   // Semi-Lagrangian back-tracking (eq. 7): Euler sub-steps are chosen so that
   // each moves at most this fraction of the local edge length.
   double backtrack_courant = 0.5;

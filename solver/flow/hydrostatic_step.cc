@@ -68,34 +68,75 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
     for (int j = 0; j < mesh.num_edges(); ++j) sponge_rate_per_s_[j] = rate(mesh.edge_midpoint(j));
     for (int i = 0; i < mesh.num_cells(); ++i) sponge_cell_rate_per_s_[i] = rate(mesh.cell_centroid(i));
   }
-  // Dual (Voronoi) geometry for the horizontal viscosity: the dual area of
-  // interior vertices (zero on the boundary, where free slip sets zeta = 0),
-  // and for each edge whether the dual edge, run along n_j, goes
-  // counter-clockwise (+1) around each of the edge's two nodes.
-  dual_area_m2_.assign(mesh.num_nodes(), 0.0);
-  vertex_circulation_sign_.assign(mesh.num_edges(), {0.0, 0.0});
-  std::vector<bool> on_boundary(mesh.num_nodes(), false);
-  for (int j = 0; j < mesh.num_edges(); ++j)
-    if (mesh.is_boundary_edge(j))
-      for (int v : mesh.edge_nodes(j)) on_boundary[v] = true;
-  for (int j = 0; j < mesh.num_edges(); ++j) {
-    const Eigen::Vector2d& n = mesh.edge_normal(j);
-    const Eigen::Vector2d t_hat(-n.y(), n.x());
-    for (int e = 0; e < 2; ++e) {
-      const int v = mesh.edge_nodes(j)[e];
-      vertex_circulation_sign_[j][e] = (mesh.node(v) - mesh.edge_midpoint(j)).dot(t_hat) > 0 ? 1.0 : -1.0;
-      if (!on_boundary[v] && !mesh.is_boundary_edge(j))
-        dual_area_m2_[v] += 0.25 * mesh.edge_length_m(j) * mesh.edge_delta_m(j);
+  // The horizontal viscosity's vector Laplacian lap(u) = grad(div u) -
+  // curl(zeta) of C-grid schemes, as one matrix on the edge velocities: the
+  // divergence per cell from the fluxes (D), the vorticity per vertex from
+  // the circulation around its dual (Voronoi) cell, whose sides are the dual
+  // edges along n_j (Z: interior vertices only, free slip at walls sets
+  // zeta = 0 on the boundary), then per interior edge the difference of
+  // div across it over delta_j minus that of zeta along it over L_j.
+  {
+    const int nc = mesh.num_cells(), ne = mesh.num_edges(), nn = mesh.num_nodes();
+    std::vector<double> dual_area(nn, 0.0);
+    std::vector<std::array<double, 2>> circulation_sign(ne, {0.0, 0.0});
+    std::vector<bool> on_boundary(nn, false);
+    for (int j = 0; j < ne; ++j)
+      if (mesh.is_boundary_edge(j))
+        for (int v : mesh.edge_nodes(j)) on_boundary[v] = true;
+    for (int j = 0; j < ne; ++j) {
+      const Eigen::Vector2d& n = mesh.edge_normal(j);
+      const Eigen::Vector2d t_hat(-n.y(), n.x());
+      for (int e = 0; e < 2; ++e) {
+        const int v = mesh.edge_nodes(j)[e];
+        circulation_sign[j][e] = (mesh.node(v) - mesh.edge_midpoint(j)).dot(t_hat) > 0 ? 1.0 : -1.0;
+        if (!on_boundary[v] && !mesh.is_boundary_edge(j))
+          dual_area[v] += 0.25 * mesh.edge_length_m(j) * mesh.edge_delta_m(j);
+      }
     }
+    using Triplets = std::vector<Eigen::Triplet<double>>;
+    Triplets d, z, gd, gz;
+    for (int i = 0; i < nc; ++i)
+      for (int a = 0; a < 3; ++a) {
+        const int j = mesh.cell_edge(i, a);
+        d.emplace_back(i, j, mesh.cell_edge_sign(i, a) * mesh.edge_length_m(j) / area_[i]);
+      }
+    for (int j = 0; j < ne; ++j) {
+      if (mesh.is_boundary_edge(j)) continue;
+      const auto& en = mesh.edge_nodes(j);
+      for (int e = 0; e < 2; ++e)
+        if (!on_boundary[en[e]] && dual_area[en[e]] > 0)
+          z.emplace_back(en[e], j, circulation_sign[j][e] * mesh.edge_delta_m(j) / dual_area[en[e]]);
+      const auto [l, r] = mesh.edge_cells(j);
+      gd.emplace_back(j, r, 1.0 / mesh.edge_delta_m(j));
+      gd.emplace_back(j, l, -1.0 / mesh.edge_delta_m(j));
+      // d zeta / d t_hat, t_hat = n rotated +90 deg: from the node on the
+      // -t_hat side to the one on the +t_hat side.
+      const double s1 = circulation_sign[j][1] > 0 ? 1.0 : -1.0;
+      gz.emplace_back(j, en[1], s1 / mesh.edge_length_m(j));
+      gz.emplace_back(j, en[0], -s1 / mesh.edge_length_m(j));
+    }
+    Eigen::SparseMatrix<double> dm(nc, ne), zm(nn, ne), gdm(ne, nc), gzm(ne, nn);
+    dm.setFromTriplets(d.begin(), d.end());
+    zm.setFromTriplets(z.begin(), z.end());
+    gdm.setFromTriplets(gd.begin(), gd.end());
+    gzm.setFromTriplets(gz.begin(), gz.end());
+    viscosity_laplacian_ = gdm * dm - gzm * zm;
+    viscosity_laplacian_.makeCompressed();
   }
-  for (int v = 0; v < mesh.num_nodes(); ++v)
-    if (on_boundary[v]) dual_area_m2_[v] = 0.0;
   min_delta_m_ = std::numeric_limits<double>::infinity();
   for (int j = 0; j < mesh.num_edges(); ++j)
     if (!mesh.is_boundary_edge(j)) min_delta_m_ = std::min(min_delta_m_, mesh.edge_delta_m(j));
   dz_.resize(nl, mesh.num_edges());
   ainv_dz_.resize(nl, mesh.num_edges());
   ainv_g_.resize(nl, mesh.num_edges());
+}
+
+int HydrostaticStep::ViscositySubsteps(double dt) const {
+  // Explicit, sub-cycled so that nu dt_sub / delta_min^2 <= 0.1 (the right
+  // triangles closing a rectangle have dual edges of a quarter of the
+  // spacing, where a single explicit step would be unstable).
+  return std::max(1, static_cast<int>(std::ceil(options_.horizontal_viscosity_m2_s * dt /
+                                                 (0.1 * min_delta_m_ * min_delta_m_))));
 }
 
 void HydrostaticStep::LayerThickness(double eta_edge, double* dz) const {
@@ -161,7 +202,8 @@ FlowState HydrostaticStep::MakeRestState(double level_m, const HullSamples* hull
 
 bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMotion& frame,
                               FlowState* state, StepDiagnostics* diag,
-                              const Eigen::VectorXd* head_guess, BodyCoupling* body) {
+                              const Eigen::VectorXd* head_guess, BodyCoupling* body,
+                              FlowStepTrace* trace) {
   *diag = StepDiagnostics();
   const FlowOptions& o = options_;
   const int ne = mesh_.num_edges(), nc = mesh_.num_cells(), nl = o.num_layers;
@@ -175,60 +217,32 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   // 1. Semi-Lagrangian term u^n(X^n) . n (eq. 7) and cell vectors at t^n;
   //    foot points outside omega see the exterior state at t^n.
   std::vector<std::vector<Eigen::Vector2d>> cell_vectors;
-  semi_lagrangian_.Advect(u, -frame.velocity_old_m_s, dt, &fu_, &cell_vectors);
+  semi_lagrangian_.Advect(u, -frame.velocity_old_m_s, dt, &fu_, &cell_vectors,
+                          trace ? &trace->characteristics : nullptr);
+  if (trace) {
+    trace->bottom_velocity_m_s.assign(ne, Eigen::Vector2d::Zero());
+    trace->friction_gamma_m_s = Eigen::VectorXd::Zero(ne);
+    trace->boundary_regime.assign(ne, -1);
+    for (int j = 0; j < ne; ++j)
+      if (mesh_.is_boundary_edge(j))
+        trace->boundary_regime[j] = static_cast<signed char>(OpenBoundaryRegime(j, u_ext));
+    trace->passes.clear();
+  }
 
-  // 2. Explicit horizontal viscosity, nu_h lap(u) . n with the vector
-  //    identity lap(u) = grad(div u) - curl(zeta) of C-grid schemes: the
-  //    divergence per cell from the fluxes, the vorticity per vertex from the
-  //    circulation around its dual (Voronoi) cell, whose sides are the dual
-  //    edges along n_j. Free slip at walls: zeta = 0 on the boundary.
+  // 2. Explicit horizontal viscosity nu_h lap(u) . n (viscosity_laplacian).
   if (o.horizontal_viscosity_m2_s > 0) {
-    // Explicit, sub-cycled so that nu dt_sub / delta_min^2 <= 0.1 (the
-    // right triangles closing a rectangle have dual edges of a quarter of
-    // the spacing, where a single explicit step would be unstable).
-    const int nn = mesh_.num_nodes();
-    const int sub = std::max(
-        1, static_cast<int>(std::ceil(o.horizontal_viscosity_m2_s * dt /
-                                      (0.1 * min_delta_m_ * min_delta_m_))));
-    const double h = dt / sub;
-    Eigen::VectorXd div(nc), zeta(nn), uk(ne), lap(ne);
+    const int sub = ViscositySubsteps(dt);
+    const double c = dt / sub * o.horizontal_viscosity_m2_s;
+    Eigen::VectorXd uk(ne);
     for (int k = 0; k < nl; ++k) {
       uk = u.row(k).transpose();
-      for (int pass = 0; pass < sub; ++pass) {
-        div.setZero();
-        zeta.setZero();
-        for (int i = 0; i < nc; ++i) {
-          for (int a = 0; a < 3; ++a) {
-            const int j = mesh_.cell_edge(i, a);
-            div[i] += mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j) * uk[j];
-          }
-          div[i] /= area_[i];
-        }
-        for (int j = 0; j < ne; ++j) {
-          if (mesh_.is_boundary_edge(j)) continue;
-          for (int e = 0; e < 2; ++e)
-            zeta[mesh_.edge_nodes(j)[e]] +=
-                vertex_circulation_sign_[j][e] * mesh_.edge_delta_m(j) * uk[j];
-        }
-        for (int v = 0; v < nn; ++v)
-          zeta[v] = dual_area_m2_[v] > 0 ? zeta[v] / dual_area_m2_[v] : 0.0;
-        lap.setZero();
-        for (int j = 0; j < ne; ++j) {
-          if (mesh_.is_boundary_edge(j)) continue;
-          const auto [l, r] = mesh_.edge_cells(j);
-          const auto& en = mesh_.edge_nodes(j);
-          // d zeta / d t_hat, t_hat = n rotated +90 deg: from the node on
-          // the -t_hat side to the one on the +t_hat side.
-          const double dzeta = vertex_circulation_sign_[j][1] > 0 ? zeta[en[1]] - zeta[en[0]]
-                                                                  : zeta[en[0]] - zeta[en[1]];
-          lap[j] = (div[r] - div[l]) / mesh_.edge_delta_m(j) - dzeta / mesh_.edge_length_m(j);
-        }
-        uk += h * o.horizontal_viscosity_m2_s * lap;
-      }
+      for (int pass = 0; pass < sub; ++pass) uk += c * (viscosity_laplacian_ * uk);
       for (int j = 0; j < ne; ++j)
         if (!mesh_.is_boundary_edge(j)) fu_(k, j) += uk[j] - u(k, j);
     }
   }
+
+  if (trace) trace->fu_m_s = fu_;
 
   // 3-4 are repeated `surface_iterations` times: pass 0 takes the layer
   // thicknesses (the flux areas) from eta^n, later passes from
@@ -304,7 +318,11 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
     if (chezy2 > 0) {
       const Eigen::Vector2d ub =
           0.5 * (cell_vectors[0][l] + cell_vectors[0][r]) + frame.velocity_old_m_s;
-      gamma = g * ub.norm() / chezy2;
+      gamma = g * std::hypot(ub.norm(), o.chezy_regularization_m_s) / chezy2;
+      if (trace && pass == 0) {
+        trace->bottom_velocity_m_s[j] = ub;
+        trace->friction_gamma_m_s[j] = gamma;
+      }
     }
     const double grad_old = g * (1 - theta) * dt / delta * (head[r] - head[l]);
     const double un_ext = u_ext.dot(n);
@@ -362,6 +380,15 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   if (!contact_->Solve(problem, &head_new, &eta_new, &lambda_new, &diag->contact)) {
     diag->message = "constraint solver: " + diag->contact.message;
     return false;
+  }
+  if (trace) {
+    FlowStepTrace::Pass tp;
+    tp.eta_depth_m = eta_depth;
+    tp.dz_m = dz_;
+    tp.ainv_dz = ainv_dz_;
+    tp.ainv_g_m_s = ainv_g_;
+    tp.head_m = head_new;
+    trace->passes.push_back(std::move(tp));
   }
   contact_total.iterations += diag->contact.iterations;
   contact_total.linear_solves += diag->contact.linear_solves;

@@ -30,12 +30,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 #include <memory>
 #include <vector>
 
 #include "solver/contact/constrained_elevation_solver.h"
 #include "solver/flow/flow_options.h"
 #include "solver/flow/flow_state.h"
+#include "solver/flow/flow_step_trace.h"
 #include "solver/flow/semi_lagrangian.h"
 #include "solver/flow/velocity_reconstruction.h"
 #include "solver/mesh/point_locator.h"
@@ -77,15 +79,38 @@ class HydrostaticStep {
   // body (optional): the floating body's degrees of freedom solved with the
   // elevation (contact/body_coupling.h); hull_new is then the hull at the
   // predicted pose and body->delta returns the correction.
+  // trace (optional) receives what the step's linearization needs
+  // (flow/flow_step_trace.h).
   bool Advance(double dt_s, const HullSamples* hull_new, const FrameMotion& frame,
                FlowState* state, StepDiagnostics* diagnostics,
-               const Eigen::VectorXd* head_guess = nullptr, BodyCoupling* body = nullptr);
+               const Eigen::VectorXd* head_guess = nullptr, BodyCoupling* body = nullptr,
+               FlowStepTrace* trace = nullptr);
 
   const Mesh& mesh() const { return mesh_; }
   const FlowOptions& options() const { return options_; }
   const Eigen::VectorXd& cell_area_m2() const { return area_; }
   const PointLocator& locator() const { return locator_; }
   const VelocityReconstruction& reconstruction() const { return reconstruction_; }
+  const SemiLagrangian& semi_lagrangian() const { return semi_lagrangian_; }
+  // z of the bottom of each layer, m; sponge rates per edge (momentum) and
+  // per cell (elevation), 1/s.
+  const std::vector<double>& layer_bottom_m() const { return layer_bottom_m_; }
+  const std::vector<double>& sponge_rate_per_s() const { return sponge_rate_per_s_; }
+  const std::vector<double>& sponge_cell_rate_per_s() const { return sponge_cell_rate_per_s_; }
+  // The horizontal viscosity's vector Laplacian on one layer's edge
+  // velocities, lap = L u (1/m^2; rows of boundary edges empty), and the
+  // number of explicit sub-steps it takes over dt_s: per sub-step
+  // u <- u + (dt_s / substeps) nu_h L u.
+  const Eigen::SparseMatrix<double>& viscosity_laplacian() const { return viscosity_laplacian_; }
+  int ViscositySubsteps(double dt_s) const;
+  enum class OpenRegime { kWall, kFlather, kSupercriticalOutflow };
+  // Regime of boundary edge j for the exterior (frame-relative) velocity.
+  OpenRegime OpenBoundaryRegime(int j, const Eigen::Vector2d& u_ext) const;
+  // Layer thicknesses of an edge whose surface is at eta_edge_m, into dz
+  // (num_layers values, metres); and the edge's surface from cell values
+  // (the mean of its two cells, or its one cell on the boundary).
+  void LayerThickness(double eta_edge_m, double* dz) const;
+  double EdgeSurface(const Eigen::VectorXd& eta, int j) const;
   ConstrainedElevationSolver& contact_solver() { return *contact_; }
   const ConstrainedElevationSolver& contact_solver() const { return *contact_; }
   // Depth-averaged velocity vector per cell (frame-relative), m/s.
@@ -115,11 +140,6 @@ class HydrostaticStep {
   EnergySinks WaterEnergySinks(const FlowState& state, const Eigen::Vector2d& frame_velocity_m_s) const;
 
  private:
-  // Layer thicknesses of edge j for surface level eta_e (metres), into dz.
-  void LayerThickness(double eta_edge_m, double* dz) const;
-  double EdgeSurface(const Eigen::VectorXd& eta, int j) const;
-  enum class OpenRegime { kWall, kFlather, kSupercriticalOutflow };
-  OpenRegime OpenBoundaryRegime(int j, const Eigen::Vector2d& u_ext) const;
   // Normal velocity at boundary edge j at t^{n+1}; flather_term is
   // c H_l^{n+1} (used by the Flather regime only).
   double BoundaryVelocity(int j, const Eigen::Vector2d& u_ext, const Eigen::Vector2d& frame_accel,
@@ -134,9 +154,8 @@ class HydrostaticStep {
   std::vector<double> layer_bottom_m_;   // z of the bottom of each layer
   std::vector<double> sponge_rate_per_s_;       // per edge (momentum)
   std::vector<double> sponge_cell_rate_per_s_;  // per cell (elevation)
-  std::vector<double> dual_area_m2_;            // per node; 0 on the boundary
   double min_delta_m_ = 0.0;                    // smallest interior edge_delta_m
-  std::vector<std::array<double, 2>> vertex_circulation_sign_;  // per edge, per node
+  Eigen::SparseMatrix<double> viscosity_laplacian_;  // num_edges x num_edges
   DualGraphMatrix wave_operator_;        // T, rebuilt every step
   std::unique_ptr<ConstrainedElevationSolver> contact_;
   // Work arrays, num_layers x num_edges.

@@ -24,10 +24,22 @@ SemiLagrangian::SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
   }
 }
 
+void CharacteristicTrace::Clear(int num_paths) {
+  offset.assign(1, 0);
+  offset.reserve(num_paths + 1);
+  cell.clear();
+  point_m.clear();
+  substep_s.assign(num_paths, 0.0);
+  end.assign(num_paths, kZero);
+}
+
 void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_ext, double dt,
                             Eigen::MatrixXd* fu,
-                            std::vector<std::vector<Eigen::Vector2d>>* cell_vectors) const {
+                            std::vector<std::vector<Eigen::Vector2d>>* cell_vectors,
+                            CharacteristicTrace* trace) const {
   const int nl = static_cast<int>(u.rows());
+  const int ne = mesh_.num_edges();
+  if (trace) trace->Clear(nl * ne);
   fu->resize(u.rows(), u.cols());
   cell_vectors->resize(nl);
   std::vector<Eigen::Vector2d> nodal;
@@ -42,6 +54,7 @@ void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_e
       if (mesh_.is_boundary_edge(j) &&
           mesh_.edge_boundary_kind(j) == BoundaryKind::kWall) {
         (*fu)(k, j) = 0.0;
+        if (trace) trace->offset.push_back(static_cast<int>(trace->cell.size()));
         continue;
       }
       Eigen::Vector2d x = mesh_.edge_midpoint(j);
@@ -51,12 +64,18 @@ void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_e
           static_cast<int>(std::ceil(v.norm() * dt / (courant_ * edge_scale_m_[j]))), 1,
           max_substeps_);
       const double h = dt / m;
+      signed char end = CharacteristicTrace::kInterior;
+      if (trace) {
+        trace->cell.push_back(cell);
+        trace->point_m.push_back(x);
+      }
       for (int s = 0; s < m; ++s) {
         const Eigen::Vector2d target = x - h * v;
         const PointLocator::Walk w = locator_.Locate(cell, target);
         if (!w.inside) {
           if (w.exit_edge >= 0 && mesh_.edge_boundary_kind(w.exit_edge) == BoundaryKind::kOpen) {
             v = u_ext;
+            end = CharacteristicTrace::kExterior;
           }
           // Through a wall: stay at the last point inside.
           break;
@@ -64,8 +83,18 @@ void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_e
         cell = w.cell;
         x = target;
         v = velocity(cell, x);
+        if (trace) {
+          trace->cell.push_back(cell);
+          trace->point_m.push_back(x);
+        }
       }
       (*fu)(k, j) = v.dot(mesh_.edge_normal(j));
+      if (trace) {
+        const int path = k * ne + j;
+        trace->substep_s[path] = h;
+        trace->end[path] = end;
+        trace->offset.push_back(static_cast<int>(trace->cell.size()));
+      }
     }
   }
 }

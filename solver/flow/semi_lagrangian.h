@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "solver/flow/flow_step_trace.h"
 #include "solver/flow/velocity_reconstruction.h"
 #include "solver/mesh/point_locator.h"
 
@@ -31,10 +32,11 @@ class SemiLagrangian {
   // velocity of undisturbed water (m/s). Output fu has the shape of u; it is
   // zero on walls and traced from the midpoint on open boundary edges.
   // cell_vectors (per layer, per cell) are returned for reuse (friction,
-  // viscosity).
+  // viscosity). trace (optional) receives the characteristics' paths.
   void Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& exterior_velocity_m_s,
               double dt_s, Eigen::MatrixXd* fu,
-              std::vector<std::vector<Eigen::Vector2d>>* cell_vectors) const;
+              std::vector<std::vector<Eigen::Vector2d>>* cell_vectors,
+              CharacteristicTrace* trace = nullptr) const;
 
  private:
   const Mesh& mesh_;

@@ -41,6 +41,19 @@ void VelocityReconstruction::NodalVectors(const std::vector<Eigen::Vector2d>& ce
   for (int n = 0; n < mesh_.num_nodes(); ++n) (*nodal)[n] *= inverse_node_area_[n];
 }
 
+void VelocityReconstruction::AddCellVectorsTranspose(const std::vector<Eigen::Vector2d>& cell_bar,
+                                                     Eigen::Ref<Eigen::VectorXd> u_bar) const {
+  for (int i = 0; i < mesh_.num_cells(); ++i)
+    for (int a = 0; a < 3; ++a) u_bar[mesh_.cell_edge(i, a)] += perot_weight_[i][a].dot(cell_bar[i]);
+}
+
+void VelocityReconstruction::AddNodalVectorsTranspose(const std::vector<Eigen::Vector2d>& nodal_bar,
+                                                      std::vector<Eigen::Vector2d>* cell_bar) const {
+  for (int i = 0; i < mesh_.num_cells(); ++i)
+    for (int v : mesh_.cell_nodes(i))
+      (*cell_bar)[i] += mesh_.cell_area_m2(i) * inverse_node_area_[v] * nodal_bar[v];
+}
+
 Eigen::Vector2d VelocityReconstruction::Interpolate(const std::vector<Eigen::Vector2d>& nodal,
                                                     int cell, const Eigen::Vector3d& b) const {
   const auto& t = mesh_.cell_nodes(cell);

@@ -25,6 +25,12 @@ class VelocityReconstruction {
   // P1 interpolation of nodal vectors at barycentric coordinates b in cell.
   Eigen::Vector2d Interpolate(const std::vector<Eigen::Vector2d>& nodal_vectors, int cell,
                               const Eigen::Vector3d& b) const;
+  // Transposes of the two linear maps (the adjoint sweep's): adds C^T
+  // cell_bar to u_edge_bar, and N^T nodal_bar to cell_bar.
+  void AddCellVectorsTranspose(const std::vector<Eigen::Vector2d>& cell_bar,
+                               Eigen::Ref<Eigen::VectorXd> u_edge_bar) const;
+  void AddNodalVectorsTranspose(const std::vector<Eigen::Vector2d>& nodal_bar,
+                                std::vector<Eigen::Vector2d>* cell_bar) const;
  private:
   const Mesh& mesh_;
   // Per cell, per local edge: s L_j (m_j - c_i) / A_i.

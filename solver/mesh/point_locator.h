@@ -16,6 +16,9 @@ class PointLocator {
 
   // Barycentric coordinates of p in cell i (they sum to one).
   Eigen::Vector3d Barycentric(int cell, const Eigen::Vector2d& p) const;
+  // Its derivative: rows are the gradients of the second and third
+  // coordinates (1/m); the first's is minus their sum.
+  const Eigen::Matrix2d& BarycentricGradient(int cell) const { return inverse_[cell]; }
 
   struct Walk {
     int cell = -1;             // cell reached (the last one inside)

@@ -72,6 +72,8 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.vertical_viscosity_m2_s =
         f.GetDouble("vertical_viscosity_m2_s", o.vertical_viscosity_m2_s, 0, 1e3);
     o.chezy_m05_s = f.GetDouble("chezy_m05_s", o.chezy_m05_s, 0, 1e4);
+    o.chezy_regularization_m_s =
+        f.GetDouble("chezy_regularization_m_s", o.chezy_regularization_m_s, 0, 1);
     o.backtrack_courant = f.GetDouble("backtrack_courant", o.backtrack_courant, 0.01, 10);
     o.surface_iterations = f.GetInt("surface_iterations", o.surface_iterations, 1, 10);
     o.sponge_width_m = f.GetDouble("sponge_width_m", o.sponge_width_m, 0, 1e5);

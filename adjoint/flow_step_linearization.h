@@ -1,0 +1,96 @@
+// Tangent-linear and adjoint of one hydrostatic step (flow/hydrostatic_step.h)
+// at the solution the forward model computed, for a given hull: the
+// derivative of (u, H, eta)^{n+1} with respect to (u, H, eta)^n, the Psi
+// samples of the hull at t^{n+1}, the frame velocities V^n, V^{n+1} and the
+// Chezy coefficient. Everything discrete is frozen at the forward step's
+// choices (flow/flow_step_trace.h): the back-tracking sub-steps and the
+// cells the characteristics crossed (the foot points still move with the
+// velocity: their derivative is the P1 velocity's gradient in the cell), the
+// wet layers, the boundary regimes, and the contact status of every Psi
+// sample (the constraint's converged solution differentiated with the
+// active set frozen).
+//
+// Per pass of the elevation solve the converged head solves
+//   W(H; Psi) + T(eta*, u^n) H = b(eta^n, eta*, u^n, H^n, V, C),
+// W piecewise linear, so with the active set frozen
+//   K dH = db - dT H - (A_i / Q) sum_{pressed q} dPsi_q,
+//   K = T + diag(A_i n_free,i / Q),
+// the Newton matrix of the last active-set iteration. K is symmetric: the
+// adjoint solves with the same factor. Samples with H_i = Psi_q to within
+// degenerate_tolerance_m (lambda = 0 and eta = Psi at once: the derivative
+// is one-sided there) are counted in the summary; the forward model's
+// convention (free iff Psi_q > H_i) is differentiated.
+//
+// Not differentiated here: the body coupling inside the constraint solve
+// (contact/body_coupling.h; Linearize refuses a step that used it) and the
+// time step (a fixed input).
+//
+// Ownership: keeps references to the step, the state at t^n, the hull and
+// the trace given to Linearize (they must outlive its use); owns the
+// factorizations of K (pattern analysed once).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solver/flow/hydrostatic_step.h"
+
+namespace rowflow::adjoint {
+
+// Perturbations (tangent) or adjoint variables of the step's inputs.
+struct FlowStepInputs {
+  Eigen::MatrixXd u_m_s;          // num_layers x num_edges, at t^n
+  Eigen::VectorXd head_m, eta_m;  // per cell, at t^n
+  Eigen::VectorXd psi_m;          // per Psi sample of the hull at t^{n+1}
+  Eigen::Vector2d frame_velocity_old_m_s = Eigen::Vector2d::Zero();  // V^n
+  Eigen::Vector2d frame_velocity_new_m_s = Eigen::Vector2d::Zero();  // V^{n+1}
+  double chezy_m05_s = 0.0;
+};
+
+// ... and of its outputs, at t^{n+1}.
+struct FlowStepOutputs {
+  Eigen::MatrixXd u_m_s;
+  Eigen::VectorXd head_m, eta_m;
+};
+
+struct FlowLinearizationOptions {
+  // |H_i - Psi_q| below this (m) counts a sample as degenerate.
+  double degenerate_tolerance_m = 1e-10;
+  bool IsValid(std::string* error) const;
+};
+
+struct FlowLinearizationSummary {
+  bool ok = false;
+  std::string message;        // why Linearize refused
+  int degenerate_samples = 0; // summed over the passes
+  int factorizations = 0;
+};
+
+class FlowStepLinearization {
+ public:
+  explicit FlowStepLinearization(const HydrostaticStep& step,
+                                 const FlowLinearizationOptions& options = {});
+  ~FlowStepLinearization();
+
+  // The step the forward model took from `before` (state at t^n) with
+  // `hull_new` (may be null), `frame`, `dt_s`, which filled `trace`.
+  FlowLinearizationSummary Linearize(double dt_s, const FlowState& before,
+                                     const HullSamples* hull_new, const FrameMotion& frame,
+                                     const FlowStepTrace& trace);
+
+  // Zero-valued inputs / outputs of the right shapes.
+  FlowStepInputs ZeroInputs() const;
+  FlowStepOutputs ZeroOutputs() const;
+  // d(outputs) for d(inputs).
+  void Tangent(const FlowStepInputs& d_in, FlowStepOutputs* d_out) const;
+  // The adjoint: bar(inputs) = J^T bar(outputs) (overwritten).
+  void Adjoint(const FlowStepOutputs& bar_out, FlowStepInputs* bar_in) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rowflow::adjoint

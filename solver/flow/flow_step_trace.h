@@ -1,0 +1,60 @@
+// What one hydrostatic step (flow/hydrostatic_step.h) computed on the way
+// from t^n to t^{n+1}, kept when the caller asks for it: the data its
+// tangent-linear and adjoint (adjoint/flow_step_linearization.h) need
+// besides the state at t^n, so that they differentiate the step the forward
+// model ran (the same foot points, layer thicknesses, vertical solves and
+// converged heads), with every discrete choice frozen: the number of
+// back-tracking sub-steps, the cells the characteristics crossed, the wet
+// layers, the open boundaries' regimes and the contact status of each Psi
+// sample.
+//
+// Ownership: plain value type, filled by HydrostaticStep::Advance.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace rowflow {
+
+// The characteristics of the semi-Lagrangian term (flow/semi_lagrangian.h).
+// Path p = k * num_edges + j (layer k, edge j) interpolated the velocity at
+// points x_0 (the edge midpoint), ..., x_S with x_{s+1} = x_s - h_p v(x_s);
+// it ends with the velocity at x_S (kInterior), the exterior velocity
+// (kExterior, left through an open boundary) or zero (kZero, wall edges).
+struct CharacteristicTrace {
+  enum End : signed char { kInterior = 0, kExterior = 1, kZero = 2 };
+  std::vector<int> offset;               // per path, into cell/point; size paths + 1
+  std::vector<int> cell;                 // cell of each interpolation point
+  std::vector<Eigen::Vector2d> point_m;  // the points x_s
+  std::vector<double> substep_s;         // h_p, per path
+  std::vector<signed char> end;          // per path
+  void Clear(int num_paths);
+};
+
+struct FlowStepTrace {
+  CharacteristicTrace characteristics;
+  // The semi-Lagrangian term with the horizontal viscosity added, G of the
+  // vertical systems before the frame, sponge and gradient terms
+  // (num_layers x num_edges), m/s.
+  Eigen::MatrixXd fu_m_s;
+  // Bottom-layer velocity relative to the bottom at edge midpoints (mean of
+  // the two cells' Perot vectors plus the frame velocity V^n), m/s, and the
+  // Chezy coefficient gamma = g sqrt(|u_b|^2 + u_r^2) / C^2 (m/s), per interior edge.
+  std::vector<Eigen::Vector2d> bottom_velocity_m_s;
+  Eigen::VectorXd friction_gamma_m_s;
+  // Open-boundary regime per edge (HydrostaticStep::OpenRegime as int; -1
+  // on interior edges).
+  std::vector<signed char> boundary_regime;
+  // Per pass of the elevation solve (FlowOptions::surface_iterations): the
+  // surface the layer thicknesses were taken from, the thicknesses, the
+  // vertical solves A^{-1} dZ and A^{-1} G (num_layers x num_edges) and the
+  // converged head (per cell).
+  struct Pass {
+    Eigen::VectorXd eta_depth_m;
+    Eigen::MatrixXd dz_m, ainv_dz, ainv_g_m_s;
+    Eigen::VectorXd head_m;
+  };
+  std::vector<Pass> passes;
+};
+
+}  // namespace rowflow
