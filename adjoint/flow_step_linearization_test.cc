@@ -212,7 +212,9 @@ TEST_P(FlowStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTransp
                GetParam(), group, e1, e2, e1 / e2, er);
     EXPECT_LT(er, 1e-6) << group;
     // Round-off takes over below about 1e-9.
-    if (e2 > 1e-9) EXPECT_GT(e1 / e2, 3.0) << group;
+    if (e2 > 1e-9) {
+      EXPECT_GT(e1 / e2, 3.0) << group;
+    }
   }
   fmt::print("passes {}: degenerate samples {}, pressed cells {}\n", GetParam(),
              ls.degenerate_samples, pressed);

@@ -103,12 +103,13 @@ bool ActiveSetSolver::SolveNewtonSystem(const Eigen::VectorXd& rhs, int pcg_budg
 namespace {
 // The body's equations at (H, delta) (contact/body_coupling.h) and the
 // Psi samples moved by delta.
+// psi = psi0 + S (delta - delta_lin).
 void MovePsi(const BodyCoupling& b, const std::vector<double>& psi0, const Eigen::VectorXd& delta,
-             std::vector<double>* psi) {
+             const Eigen::VectorXd& delta_lin, std::vector<double>* psi) {
   const int m = b.num_dofs;
   for (size_t q = 0; q < psi0.size(); ++q) {
     double v = psi0[q];
-    for (int j = 0; j < m; ++j) v += b.psi_sensitivity[q * m + j] * delta[j];
+    for (int j = 0; j < m; ++j) v += b.psi_sensitivity[q * m + j] * (delta[j] - delta_lin[j]);
     (*psi)[q] = v;
   }
 }
@@ -134,10 +135,15 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
   ElevationProblem p = p_in;
   HullSamples moved;
   const int m = body ? body->num_dofs : 0;
-  Eigen::VectorXd delta = Eigen::VectorXd::Zero(m);
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(m), delta_lin = Eigen::VectorXd::Zero(m);
+  // Psi at the point of linearization (the predicted pose displaced by
+  // delta_lin).
+  std::vector<double> psi_lin;
   if (body) {
     moved = *p_in.hull;
     p.hull = &moved;
+    psi_lin = p_in.hull->psi_m;
+    body->relinearizations = 0;
   }
   Eigen::VectorXd h = *head;
   Eigen::VectorXd diag, w, rhs, h_new;
@@ -170,7 +176,7 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
       c_cols.setZero(n, m);
       e_rows.setZero(m, n);
       Eigen::MatrixXd d = body->jacobian;
-      Eigen::VectorXd r_b = body->jacobian * delta + body->residual0;
+      Eigen::VectorXd r_b = body->jacobian * (delta - delta_lin) + body->residual0;
       for (size_t s = 0; s < moved.cells.size(); ++s) {
         const int i = moved.cells[s];
         const double wq = (*p.area_m2)[i] / q;
@@ -201,7 +207,7 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
           schur.fullPivLu().solve(-r_b - e_rows * (h_new - h));
       h_new -= y_cols * d_delta;
       delta += d_delta;
-      MovePsi(*body, p_in.hull->psi_m, delta, &moved.psi_m);
+      MovePsi(*body, psi_lin, delta, delta_lin, &moved.psi_m);
     }
     NewtonDiagonal(p, h_new, &diag, &free_new);
     h = h_new;
@@ -218,10 +224,28 @@ bool ActiveSetSolver::Solve(const ElevationProblem& p_in, Eigen::VectorXd* head,
       same = free_new == free_k;
     }
     free_k = free_new;
-    if (same) {
-      summary->converged = true;
-      break;
+    if (!same) continue;
+    // Settled for this linearization: renew it about delta unless delta has
+    // stopped moving away from the point of linearization.
+    if (body && body->relinearize &&
+        (delta - delta_lin).lpNorm<Eigen::Infinity>() > body->relinearize_tolerance) {
+      if (body->relinearizations >= body->max_relinearizations) {
+        summary->message = fmt::format(
+            "the coupled hull and body did not converge in {} relinearizations (last change "
+            "{:.3g})",
+            body->max_relinearizations, (delta - delta_lin).lpNorm<Eigen::Infinity>());
+        return false;
+      }
+      body->relinearize(delta, &psi_lin, body);
+      ++body->relinearizations;
+      delta_lin = delta;
+      moved.psi_m = psi_lin;
+      PressedSamples(moved, h, &pressed_k);
+      NewtonDiagonal(p, h, &diag, &free_k);
+      continue;
     }
+    summary->converged = true;
+    break;
   }
   *head = h;
   EtaLambdaFromHead(p, h, eta, lambda);

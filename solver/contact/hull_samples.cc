@@ -66,4 +66,9 @@ void SampleHull(const Mesh& mesh, const HullShape& shape, const HullPose& pose, 
   }
 }
 
+void ResampleHull(const HullShape& shape, const HullPose& pose, HullSamples* s) {
+  for (size_t k = 0; k < s->points_m.size(); ++k)
+    s->psi_m[k] = EvaluatePsi(shape, pose, s->points_m[k].x(), s->points_m[k].y(), &s->grad_psi[k]);
+}
+
 }  // namespace rowflow

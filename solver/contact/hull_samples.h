@@ -35,5 +35,8 @@ std::vector<Eigen::Vector3d> SubgridBarycentres(int refinement);
 // hull footprint (with a margin of one sample spacing), refinement r.
 void SampleHull(const Mesh& mesh, const HullShape& shape, const HullPose& pose,
                 int refinement, HullSamples* samples);
+// Psi and its gradient at the samples' points for another pose (the cells
+// and points stay those of the pose they were chosen for).
+void ResampleHull(const HullShape& shape, const HullPose& pose, HullSamples* samples);
 
 }  // namespace rowflow

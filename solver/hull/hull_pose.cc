@@ -11,9 +11,14 @@ double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, dou
   Eigen::Vector2d g;
   double x_b = dx / c;
   double r = shape.Depth(x_b, y_b, &g);
+  // Fixed point of x_b = (dx + r(x_b) sin) / cos, to round-off (at most six
+  // iterations; contraction |dr/dx_b tan(phi)|).
   for (int it = 0; it < 6 && s != 0.0; ++it) {
-    x_b = (dx + r * s) / c;
+    const double next = (dx + r * s) / c;
+    const bool settled = std::abs(next - x_b) <= 1e-15 * (1.0 + std::abs(x_b));
+    x_b = next;
     r = shape.Depth(x_b, y_b, &g);
+    if (settled) break;
   }
   if (gradient) {
     const double denom = c - g.x() * s;

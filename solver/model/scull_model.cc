@@ -344,6 +344,7 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
     const Wrench w_n = about_o(st->flow_wrench, st->q), w_old = about_o(st->flow_wrench_old, st->q_old);
     BodyCoupling coupling;
     BodyCoupling* coupling_ptr = nullptr;
+    HullSamples renewed;  // the coupling's samples at its latest linearization
     if (sc.coupling == "explicit") {
       in.explicit_wrench += w_n;
       const BodyStepSummary bs = body_.Solve(in, &q_new);
@@ -375,49 +376,71 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
     const HullPose pose0 = PoseOf(q_new);
     SampleHull(flow_case_->mesh(), *hull_shape_, pose0, config_.hull.subgrid_refinement, &hull);
     if (sc.coupling == "implicit") {
-      Eigen::Vector3d r0;
-      Eigen::Matrix3d jac;
-      body_.Residual(in, q_new, &r0, &jac);
       std::vector<int> dofs;
       for (int d = 0; d < 3; ++d)
         if (body_.dof_free(d)) dofs.push_back(d);
       const int m = static_cast<int>(dofs.size());
-      coupling.num_dofs = m;
-      coupling.jacobian.resize(m, m);
-      coupling.residual0.resize(m);
-      for (int a = 0; a < m; ++a) {
-        coupling.residual0[a] = r0[dofs[a]];
-        for (int b = 0; b < m; ++b) coupling.jacobian(a, b) = jac(dofs[a], dofs[b]);
-      }
-      coupling.pressure_scale =
-          config_.flow.density_kg_m3 * config_.flow.gravity_m_s2 * theta_b * dt * dt;
       const bool boat_fixed = config_.frame == "boat_fixed";
       // O in the computational frame: the reference point at t^n.
       const Eigen::Vector2d o_frame(boat_fixed ? config_.motion.x0_m : st->q[0], st->q[1]);
-      const size_t ns = hull.psi_m.size();
-      coupling.psi_sensitivity.assign(ns * m, 0.0);
-      coupling.force_arm.assign(ns * m, 0.0);
-      for (size_t k = 0; k < ns; ++k) {
-        const double psi = hull.psi_m[k], psi_x = hull.grad_psi[k].x(), x = hull.points_m[k].x();
+      coupling.num_dofs = m;
+      coupling.pressure_scale =
+          config_.flow.density_kg_m3 * config_.flow.gravity_m_s2 * theta_b * dt * dt;
+      // The body's equations and the Psi samples linearized about q_lin
+      // (samples: Psi and its gradient at q_lin).
+      auto linearize_about = [&, dofs, m, boat_fixed, o_frame](const Eigen::Vector3d& q_lin,
+                                                               const HullSamples& samples,
+                                                               BodyCoupling* c) {
+        Eigen::Vector3d r0;
+        Eigen::Matrix3d jac;
+        body_.Residual(in, q_lin, &r0, &jac);
+        c->jacobian.resize(m, m);
+        c->residual0.resize(m);
         for (int a = 0; a < m; ++a) {
-          double sens = 0, arm = 0;
-          switch (dofs[a]) {
-            case 0:
-              sens = boat_fixed ? 0.0 : -psi_x;
-              arm = -psi_x;
-              break;
-            case 1:
-              sens = 1.0;
-              arm = 1.0;
-              break;
-            default:
-              sens = (x - pose0.x_m) + psi_x * (psi - pose0.z_m);
-              arm = (x - o_frame.x()) + psi_x * (psi - o_frame.y());
-          }
-          coupling.psi_sensitivity[k * m + a] = sens;
-          coupling.force_arm[k * m + a] = arm;
+          c->residual0[a] = r0[dofs[a]];
+          for (int b = 0; b < m; ++b) c->jacobian(a, b) = jac(dofs[a], dofs[b]);
         }
-      }
+        const HullPose pose = PoseOf(q_lin);
+        const size_t ns = samples.psi_m.size();
+        c->psi_sensitivity.assign(ns * m, 0.0);
+        c->force_arm.assign(ns * m, 0.0);
+        for (size_t k = 0; k < ns; ++k) {
+          const double psi = samples.psi_m[k], psi_x = samples.grad_psi[k].x(),
+                       x = samples.points_m[k].x();
+          for (int a = 0; a < m; ++a) {
+            double sens = 0, arm = 0;
+            switch (dofs[a]) {
+              case 0:
+                sens = boat_fixed ? 0.0 : -psi_x;
+                arm = -psi_x;
+                break;
+              case 1:
+                sens = 1.0;
+                arm = 1.0;
+                break;
+              default:
+                sens = (x - pose.x_m) + psi_x * (psi - pose.z_m);
+                arm = (x - o_frame.x()) + psi_x * (psi - o_frame.y());
+            }
+            c->psi_sensitivity[k * m + a] = sens;
+            c->force_arm[k * m + a] = arm;
+          }
+        }
+      };
+      linearize_about(q_new, hull, &coupling);
+      // Newton on the nonlinear coupled equations (contact/body_coupling.h):
+      // renewed about q0 + delta at the same samples.
+      const Eigen::Vector3d q0 = q_new;
+      renewed = hull;
+      coupling.relinearize = [this, &renewed, linearize_about, q0, dofs, m](
+                                 const Eigen::VectorXd& delta, std::vector<double>* psi,
+                                 BodyCoupling* c) {
+        Eigen::Vector3d q_lin = q0;
+        for (int a = 0; a < m; ++a) q_lin[dofs[a]] += delta[a];
+        ResampleHull(*hull_shape_, PoseOf(q_lin), &renewed);
+        *psi = renewed.psi_m;
+        linearize_about(q_lin, renewed, c);
+      };
       coupling_ptr = &coupling;
     }
     FrameMotion frame;

@@ -10,6 +10,9 @@
 //  3. hull sampled at q0; the constrained elevation step solves H^{n+1} and
 //     the body's correction delta together (contact/body_coupling.h), with
 //     the flow wrench weighted theta_b at t^{n+1} (average acceleration);
+//     Once its active set settles the coupling is linearized again about
+//     q0 + delta (contact/body_coupling.h, "relinearize"), until delta
+//     stops moving: the converged solution of the nonlinear equations;
 //  4. q^{n+1} = q0 + delta; hull resampled there; flow wrench of t^{n+1}.
 // "explicit" is the paper's scheme (section 4): the body advanced with the
 // flow wrench of t^n, then the flow step with the new Psi.
