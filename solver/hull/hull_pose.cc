@@ -4,30 +4,64 @@
 
 namespace rowflow {
 
-double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, double y_m,
-                   Eigen::Vector2d* gradient) {
+namespace {
+// The body-frame abscissa x_b under world point (x, y) and r_hat, its
+// gradient there.
+struct BodyPoint {
+  double x_b = 0.0, r = 0.0;
+  Eigen::Vector2d g = Eigen::Vector2d::Zero();
+};
+BodyPoint SolveBodyPoint(const HullShape& shape, const HullPose& pose, double x_m, double y_m) {
   const double c = std::cos(pose.pitch_rad), s = std::sin(pose.pitch_rad);
   const double dx = x_m - pose.x_m, y_b = y_m - pose.y_m;
-  Eigen::Vector2d g;
-  double x_b = dx / c;
-  double r = shape.Depth(x_b, y_b, &g);
+  BodyPoint b;
+  b.x_b = dx / c;
+  b.r = shape.Depth(b.x_b, y_b, &b.g);
   // Fixed point of x_b = (dx + r(x_b) sin) / cos, to round-off (at most six
   // iterations; contraction |dr/dx_b tan(phi)|).
   for (int it = 0; it < 6 && s != 0.0; ++it) {
-    const double next = (dx + r * s) / c;
-    const bool settled = std::abs(next - x_b) <= 1e-15 * (1.0 + std::abs(x_b));
-    x_b = next;
-    r = shape.Depth(x_b, y_b, &g);
+    const double next = (dx + b.r * s) / c;
+    const bool settled = std::abs(next - b.x_b) <= 1e-15 * (1.0 + std::abs(b.x_b));
+    b.x_b = next;
+    b.r = shape.Depth(b.x_b, y_b, &b.g);
     if (settled) break;
   }
+  return b;
+}
+}  // namespace
+
+double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, double y_m,
+                   Eigen::Vector2d* gradient) {
+  const double c = std::cos(pose.pitch_rad), s = std::sin(pose.pitch_rad);
+  const BodyPoint b = SolveBodyPoint(shape, pose, x_m, y_m);
   if (gradient) {
+    const Eigen::Vector2d& g = b.g;
     const double denom = c - g.x() * s;
     const double dxb_dx = 1.0 / denom;
     const double dxb_dy = g.y() * s / denom;
     const double dpsi_dxb = s + g.x() * c;
     *gradient << dpsi_dxb * dxb_dx, dpsi_dxb * dxb_dy + g.y() * c;
   }
-  return pose.z_m + x_b * s + r * c;
+  return pose.z_m + b.x_b * s + b.r * c;
+}
+
+PsiPoseDerivatives EvaluatePsiPoseDerivatives(const HullShape& shape, const HullPose& pose,
+                                              double x_m, double y_m) {
+  PsiPoseDerivatives out;
+  out.psi_m = EvaluatePsi(shape, pose, x_m, y_m, &out.gradient);
+  const double c = std::cos(pose.pitch_rad), s = std::sin(pose.pitch_rad);
+  const BodyPoint b = SolveBodyPoint(shape, pose, x_m, y_m);
+  const double d = c - b.g.x() * s, h = out.psi_m - pose.z_m;
+  const double psi_x = out.gradient.x(), r_y = b.g.y();
+  const Eigen::Vector2d gdx = shape.GradientDx(b.x_b, y_m - pose.y_m);  // (r_xx, r_yx)
+  out.dpsi_dpose << -psi_x, 1.0, (x_m - pose.x_m) + psi_x * h;
+  // dx_b / d(S_x, S_z, phi) = (-1, 0, h) / D.
+  const Eigen::Vector3d dxb(-1.0 / d, 0.0, h / d);
+  out.dgradient_dpose.row(0) = gdx.x() / (d * d) * dxb.transpose();
+  out.dgradient_dpose(0, 2) += 1.0 + psi_x * psi_x;
+  out.dgradient_dpose.row(1) = (gdx.y() / d + r_y * s * gdx.x() / (d * d)) * dxb.transpose();
+  out.dgradient_dpose(1, 2) += r_y * psi_x / d;
+  return out;
 }
 
 }  // namespace rowflow

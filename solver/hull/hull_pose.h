@@ -28,4 +28,20 @@ struct HullPose {
 double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, double y_m,
                    Eigen::Vector2d* gradient);
 
+// Psi, its slope and their derivatives with respect to the pose (S_x, S_z,
+// phi) at a fixed world point (the lateral position held): what moves the
+// constraint and turns the pressure's direction when the body moves. With
+// D = cos(phi) - r_x sin(phi) and h = Psi - S_z,
+//   dPsi/dpose   = (-psi_x, 1, (x - S_x) + psi_x h),
+//   dpsi_x/dpose = (-r_xx / D^3, 0, 1 + psi_x^2 + r_xx h / D^3),
+// (psi_y likewise), r_xx from HullShape::GradientDx.
+struct PsiPoseDerivatives {
+  double psi_m = 0.0;
+  Eigen::Vector2d gradient = Eigen::Vector2d::Zero();  // (dPsi/dx, dPsi/dy)
+  Eigen::Vector3d dpsi_dpose = Eigen::Vector3d::Zero();  // m/m, m/m, m/rad
+  Eigen::Matrix<double, 2, 3> dgradient_dpose = Eigen::Matrix<double, 2, 3>::Zero();
+};
+PsiPoseDerivatives EvaluatePsiPoseDerivatives(const HullShape& shape, const HullPose& pose,
+                                              double x_m, double y_m);
+
 }  // namespace rowflow

@@ -5,6 +5,8 @@
 // origin at the hull's reference point on the deck plane.
 #pragma once
 
+#include <ceres/jet.h>
+
 #include <Eigen/Core>
 #include <memory>
 #include <string>
@@ -16,6 +18,12 @@ class HullShape {
   virtual ~HullShape() = default;
   // r_hat(x_b, y_b) in metres (<= 0), and its gradient (dr/dx_b, dr/dy_b).
   virtual double Depth(double x_b_m, double y_b_m, Eigen::Vector2d* gradient) const = 0;
+  // d/dx_b of that gradient, (d^2 r/dx_b^2, d/dx_b dr/dy_b) in 1/m: the
+  // derivative of the gradient as Depth computes it (caps included), for the
+  // pose derivatives of Psi's slopes (hull/hull_pose.h). Each shape writes
+  // its depth once for any scalar type and takes this from forward-mode
+  // (ceres::Jet) evaluation.
+  virtual Eigen::Vector2d GradientDx(double x_b_m, double y_b_m) const = 0;
   // Axis-aligned bounding box of the footprint B in body coordinates, metres.
   virtual Eigen::Vector2d footprint_min_m() const = 0;
   virtual Eigen::Vector2d footprint_max_m() const = 0;
@@ -26,6 +34,27 @@ class HullShape {
   // Exact where known, else by fine quadrature.
   virtual double DisplacedVolume_m3(double freeboard_m) const;
   virtual std::string name() const = 0;
+};
+
+// A shape whose depth is written once as Shape::DepthT<T>(x, y, gx, gy)
+// (the gradient filled when gx, gy are not null) for T = double and
+// DepthJet (each shape instantiates both in its .cc): Depth and GradientDx
+// come from it.
+using DepthJet = ceres::Jet<double, 1>;
+template <class Shape>
+class HullShapeFromDepth : public HullShape {
+ public:
+  double Depth(double x_b_m, double y_b_m, Eigen::Vector2d* gradient) const final {
+    const Shape& shape = static_cast<const Shape&>(*this);
+    if (!gradient) return shape.template DepthT<double>(x_b_m, y_b_m, nullptr, nullptr);
+    return shape.template DepthT<double>(x_b_m, y_b_m, &gradient->x(), &gradient->y());
+  }
+  Eigen::Vector2d GradientDx(double x_b_m, double y_b_m) const final {
+    DepthJet gx, gy;
+    static_cast<const Shape&>(*this).template DepthT<DepthJet>(DepthJet(x_b_m, 0), DepthJet(y_b_m),
+                                                               &gx, &gy);
+    return {gx.v[0], gy.v[0]};
+  }
 };
 
 }  // namespace rowflow

@@ -1,5 +1,6 @@
 #include "solver/hull/offset_table_hull.h"
 
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -84,27 +85,36 @@ Eigen::Vector2d OffsetTableHull::footprint_max_m() const {
   return {stations_.back().x_m, max_half_breadth_m_};
 }
 
-double OffsetTableHull::Depth(double x, double y, Eigen::Vector2d* gradient) const {
-  if (gradient) gradient->setZero();
-  if (x <= stations_.front().x_m || x >= stations_.back().x_m) return 0.0;
+template <typename T>
+T OffsetTableHull::DepthT(const T& x, const T& y, T* gx, T* gy) const {
+  using std::abs;
+  using std::max;
+  using std::sqrt;
+  if (gx) *gx = *gy = T(0.0);
+  if (x <= stations_.front().x_m || x >= stations_.back().x_m) return T(0.0);
   const auto it = std::upper_bound(stations_.begin(), stations_.end(), x,
-                                   [](double v, const Station& s) { return v < s.x_m; });
+                                   [](const T& v, const Station& s) { return v < s.x_m; });
   const Station& hi = *it;
   const Station& lo = *(it - 1);
-  const double w = (x - lo.x_m) / (hi.x_m - lo.x_m);
-  const double b = lo.half_breadth_m + w * (hi.half_breadth_m - lo.half_breadth_m);
-  const double d = lo.depth_m + w * (hi.depth_m - lo.depth_m);
-  if (b <= 0 || std::abs(y) >= b) return 0.0;
+  const T w = (x - lo.x_m) / (hi.x_m - lo.x_m);
+  const T b = lo.half_breadth_m + w * (hi.half_breadth_m - lo.half_breadth_m);
+  const T d = lo.depth_m + w * (hi.depth_m - lo.depth_m);
+  if (b <= 0.0 || abs(y) >= b) return T(0.0);
   const double db = (hi.half_breadth_m - lo.half_breadth_m) / (hi.x_m - lo.x_m);
   const double dd = (hi.depth_m - lo.depth_m) / (hi.x_m - lo.x_m);
-  const double s = 1.0 - (y / b) * (y / b);
-  const double root = std::sqrt(s);
-  if (gradient) {
-    const double r = std::max(root, 1e-3);
+  const T s = 1.0 - (y / b) * (y / b);
+  const T root = sqrt(s);
+  if (gx) {
+    const T r = max(root, T(1e-3));
     // d/dx [-d sqrt(1 - y^2/b^2)] = -dd root - d (y^2 / b^3) db / root
-    *gradient << -dd * root - d * (y * y / (b * b * b)) * db / r, d * y / (b * b * r);
+    *gx = -dd * root - d * (y * y / (b * b * b)) * db / r;
+    *gy = d * y / (b * b * r);
   }
   return -d * root;
 }
+
+template double OffsetTableHull::DepthT<double>(const double&, const double&, double*, double*) const;
+template DepthJet OffsetTableHull::DepthT<DepthJet>(const DepthJet&, const DepthJet&, DepthJet*,
+                                          DepthJet*) const;
 
 }  // namespace rowflow

@@ -12,7 +12,7 @@
 
 namespace rowflow {
 
-class OffsetTableHull final : public HullShape {
+class OffsetTableHull final : public HullShapeFromDepth<OffsetTableHull> {
  public:
   struct Station {
     double x_m, half_breadth_m, depth_m;
@@ -21,13 +21,16 @@ class OffsetTableHull final : public HullShape {
   // Throws std::invalid_argument naming the file, line and column on bad input.
   static OffsetTableHull FromCsv(const std::string& path);
 
-  double Depth(double x_b_m, double y_b_m, Eigen::Vector2d* gradient) const override;
   Eigen::Vector2d footprint_min_m() const override;
   Eigen::Vector2d footprint_max_m() const override;
   double max_depth_m() const override { return max_depth_m_; }
   std::string name() const override { return "offset_table"; }
 
  private:
+  friend class HullShapeFromDepth<OffsetTableHull>;
+  // r_hat and (when gx, gy are not null) its gradient (HullShapeFromDepth).
+  template <typename T>
+  T DepthT(const T& x, const T& y, T* gx, T* gy) const;
   std::vector<Station> stations_;
   double max_half_breadth_m_ = 0, max_depth_m_ = 0;
 };

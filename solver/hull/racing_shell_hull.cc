@@ -1,5 +1,6 @@
 #include "solver/hull/racing_shell_hull.h"
 
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -138,29 +139,39 @@ Eigen::Vector2d RacingShellHull::footprint_max_m() const {
   return {0.5 * parameters_.deck_length_m, parameters_.deck_half_breadth_m};
 }
 
-double RacingShellHull::Depth(double x, double y, Eigen::Vector2d* gradient) const {
-  if (gradient) gradient->setZero();
+template <typename T>
+T RacingShellHull::DepthT(const T& x, const T& y, T* gx, T* gy) const {
+  using std::abs;
+  using std::max;
+  using std::pow;
+  using std::sqrt;
+  if (gx) *gx = *gy = T(0.0);
   const double p = parameters_.fullness_exponent, keel_m = parameters_.keel_depth_m;
   const double b0_m = parameters_.deck_half_breadth_m;
-  const double t = 2.0 * x / parameters_.deck_length_m;
-  if (std::abs(t) >= 1.0) return 0.0;
-  const double at = std::abs(t), at_p = std::pow(at, p);  // |2x/L|^p, once per call
-  const double g = 1.0 - at_p;
-  const double eta2 = (y / b0_m) * (y / b0_m) / g;  // (y / b(x))^2
-  if (eta2 >= 1.0) return 0.0;
-  const double root = std::sqrt(1.0 - eta2);
-  if (gradient) {
+  const T t = 2.0 * x / parameters_.deck_length_m;
+  if (abs(t) >= 1.0) return T(0.0);
+  const T at = abs(t), at_p = pow(at, p);  // |2x/L|^p, once per call
+  const T g = 1.0 - at_p;
+  const T eta2 = (y / b0_m) * (y / b0_m) / g;  // (y / b(x))^2
+  if (eta2 >= 1.0) return T(0.0);
+  const T root = sqrt(1.0 - eta2);
+  if (gx) {
     // With rho = sqrt(1 - (y/b)^2): dr/dx = -D0 g' (rho + (1 - rho^2) / (2 rho)),
     // dr/dy = D0 y / (b0^2 rho); rho is capped where the skin turns vertical
     // at the deck edge (above water in any floating pose).
-    const double capped = std::max(root, 1e-3);
-    const double dg_dx =
-        at > 0 ? -p * (at_p / at) * ((t > 0) - (t < 0)) * 2.0 / parameters_.deck_length_m : 0.0;
-    *gradient << -keel_m * dg_dx * (root + 0.5 * eta2 / capped),
-        keel_m * y / (b0_m * b0_m * capped);
+    const T capped = max(root, T(1e-3));
+    const T dg_dx = at > 0.0 ? T(-p * (at_p / at) * (double((t > 0.0) - (t < 0.0))) * 2.0 /
+                                   parameters_.deck_length_m)
+                             : T(0.0);
+    *gx = -keel_m * dg_dx * (root + 0.5 * eta2 / capped);
+    *gy = keel_m * y / (b0_m * b0_m * capped);
   }
   return -keel_m * g * root;
 }
+
+template double RacingShellHull::DepthT<double>(const double&, const double&, double*, double*) const;
+template DepthJet RacingShellHull::DepthT<DepthJet>(const DepthJet&, const DepthJet&, DepthJet*,
+                                          DepthJet*) const;
 
 double RacingShellHull::DisplacedVolume_m3(double freeboard_m) const {
   return FamilyVolume_m3(parameters_, freeboard_m);

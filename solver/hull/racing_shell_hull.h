@@ -45,7 +45,7 @@ struct RacingShellParameters {
   double fullness_exponent = 0.0;    // p (>= 1): larger is fuller toward the ends
 };
 
-class RacingShellHull final : public HullShape {
+class RacingShellHull final : public HullShapeFromDepth<RacingShellHull> {
  public:
   // Throws std::invalid_argument, naming the dimension, its value and the
   // feasible range, when the dimensions are not positive or no exponent p in
@@ -59,7 +59,6 @@ class RacingShellHull final : public HullShape {
   static RacingShellHull Eight();           // V 0.862 m^3, L 17.22 m, B 0.554 m, T 0.193 m
   static RacingShellHull Quad();            // V 0.423 m^3, L, B, T interpolated (see .cc)
 
-  double Depth(double x_b_m, double y_b_m, Eigen::Vector2d* gradient) const override;
   Eigen::Vector2d footprint_min_m() const override;
   Eigen::Vector2d footprint_max_m() const override;
   double max_depth_m() const override { return parameters_.keel_depth_m; }
@@ -77,6 +76,10 @@ class RacingShellHull final : public HullShape {
   }
 
  private:
+  friend class HullShapeFromDepth<RacingShellHull>;
+  // r_hat and (when gx, gy are not null) its gradient (HullShapeFromDepth).
+  template <typename T>
+  T DepthT(const T& x, const T& y, T* gx, T* gy) const;
   RacingShellHull(const RacingShellDimensions& dimensions, const RacingShellParameters& parameters)
       : dimensions_(dimensions), parameters_(parameters) {}
 

@@ -1,6 +1,7 @@
 #include "solver/hull/semi_ellipsoid_hull.h"
 
 #include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -12,21 +13,29 @@ SemiEllipsoidHull::SemiEllipsoidHull(double length_m, double breadth_m, double h
     throw std::invalid_argument("semi-ellipsoid hull: length, breadth and height must be > 0");
 }
 
-double SemiEllipsoidHull::Depth(double x, double y, Eigen::Vector2d* gradient) const {
-  const double s = 1.0 - (x / a_) * (x / a_) - (y / b_) * (y / b_);
+template <typename T>
+T SemiEllipsoidHull::DepthT(const T& x, const T& y, T* gx, T* gy) const {
+  using std::max;
+  using std::sqrt;
+  const T s = 1.0 - (x / a_) * (x / a_) - (y / b_) * (y / b_);
   if (s <= 0.0) {
-    if (gradient) gradient->setZero();
-    return 0.0;
+    if (gx) *gx = *gy = T(0.0);
+    return T(0.0);
   }
-  const double root = std::sqrt(s);
-  if (gradient) {
+  const T root = sqrt(s);
+  if (gx) {
     // Capped where the skin turns vertical at the deck edge (above water in
     // any floating pose); the cap keeps forces finite.
-    const double r = std::max(root, 1e-3);
-    *gradient << c_ * x / (a_ * a_ * r), c_ * y / (b_ * b_ * r);
+    const T r = max(root, T(1e-3));
+    *gx = c_ * x / (a_ * a_ * r);
+    *gy = c_ * y / (b_ * b_ * r);
   }
   return -c_ * root;
 }
+
+template double SemiEllipsoidHull::DepthT<double>(const double&, const double&, double*, double*) const;
+template DepthJet SemiEllipsoidHull::DepthT<DepthJet>(const DepthJet&, const DepthJet&, DepthJet*,
+                                          DepthJet*) const;
 
 double SemiEllipsoidHull::DisplacedVolume_m3(double freeboard_m) const {
   const double d = std::clamp(c_ - freeboard_m, 0.0, c_);

@@ -6,11 +6,10 @@
 
 namespace rowflow {
 
-class SemiEllipsoidHull final : public HullShape {
+class SemiEllipsoidHull final : public HullShapeFromDepth<SemiEllipsoidHull> {
  public:
   // Paper defaults: L = 6 m, B = 0.8 m, H = 0.6 m.
   SemiEllipsoidHull(double length_m = 6.0, double breadth_m = 0.8, double height_m = 0.6);
-  double Depth(double x_b_m, double y_b_m, Eigen::Vector2d* gradient) const override;
   Eigen::Vector2d footprint_min_m() const override { return {-a_, -b_}; }
   Eigen::Vector2d footprint_max_m() const override { return {a_, b_}; }
   double max_depth_m() const override { return c_; }
@@ -19,6 +18,10 @@ class SemiEllipsoidHull final : public HullShape {
   std::string name() const override { return "semi_ellipsoid"; }
 
  private:
+  friend class HullShapeFromDepth<SemiEllipsoidHull>;
+  // r_hat and (when gx, gy are not null) its gradient (HullShapeFromDepth).
+  template <typename T>
+  T DepthT(const T& x, const T& y, T* gx, T* gy) const;
   double a_, b_, c_;  // semi-axes, metres
 };
 
