@@ -13,12 +13,6 @@ double Window(double tau, double start, double end) {
 }
 }  // namespace
 
-double SmoothStep5(double x) {
-  if (x <= 0.0) return 0.0;
-  if (x >= 1.0) return 1.0;
-  return x * x * x * (10.0 + x * (-15.0 + 6.0 * x));
-}
-
 bool StrokeCycleOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
     *error = m;

@@ -17,6 +17,7 @@
 
 #include "solver/body/anthropometry.h"
 #include "solver/body/measured_kinematics.h"
+#include "solver/linalg/smooth_step.h"
 
 namespace rowflow {
 
@@ -106,7 +107,5 @@ class StrokeCycle {
   Eigen::Vector2d ankle_m_;  // fixed on the stretcher
 };
 
-// Quintic smooth step: 0 for x <= 0, 1 for x >= 1, C2 in between.
-double SmoothStep5(double x);
 
 }  // namespace rowflow

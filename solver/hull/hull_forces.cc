@@ -2,11 +2,13 @@
 
 #include <cmath>
 
+#include "solver/linalg/smooth_step.h"
+
 namespace rowflow {
 
 HullLoads ComputeHullLoads(const HullSamples& s, const Eigen::VectorXd& area,
                            const Eigen::VectorXd& head, double g, double rho,
-                           const Eigen::Vector2d& ref) {
+                           const Eigen::Vector2d& ref, double d_w) {
   HullLoads loads;
   const int q = s.samples_per_cell;
   for (size_t slot = 0; slot < s.cells.size(); ++slot) {
@@ -22,7 +24,8 @@ HullLoads ComputeHullLoads(const HullSamples& s, const Eigen::VectorXd& area,
       loads.pitch_moment_Nm +=
           (s.points_m[idx].x() - ref.x()) * f.z() - (s.psi_m[idx] - ref.y()) * f.x();
       loads.wetted_plan_area_m2 += w;
-      loads.wetted_area_m2 += w * std::sqrt(1.0 + s.grad_psi[idx].squaredNorm());
+      const double wet = d_w > 0 ? SmoothStep5(depth / d_w) : 1.0;
+      loads.wetted_area_m2 += w * std::sqrt(1.0 + s.grad_psi[idx].squaredNorm()) * wet;
       loads.displaced_volume_m3 += w * depth;
     }
   }

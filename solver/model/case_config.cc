@@ -109,6 +109,8 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.breadth_m = h.GetDouble("breadth_m", o.breadth_m, 0.01, 100);
     o.height_m = h.GetDouble("height_m", o.height_m, 0.001, 100);
     o.subgrid_refinement = h.GetInt("subgrid_refinement", o.subgrid_refinement, 1, 16);
+    o.waterline_depth_scale_m =
+        h.GetDouble("waterline_depth_scale_m", o.waterline_depth_scale_m, 0, 1);
     if (o.shape == "offset_table") {
       o.offsets_csv = h.RequireString("offsets_csv");
       const std::filesystem::path p(o.offsets_csv);

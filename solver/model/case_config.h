@@ -37,6 +37,10 @@ struct HullConfig {
          draft_m = 0.155;
   // Psi samples per cell = r^2 (see contact/hull_samples.h); 1 for uzawa.
   int subgrid_refinement = 4;
+  // Depth scale over which a Psi sample's skin becomes wetted in the hull's
+  // wetted area (hull/hull_forces.h), metres; keeps the friction drag
+  // continuous as samples touch the water.
+  double waterline_depth_scale_m = 0.005;
 };
 
 struct TimeConfig {
