@@ -2,7 +2,8 @@
 # objective parser, central finite differences and the checkpointed reverse
 # sweep; the tangent-linear and adjoint steps of the model come next.
 add_library(rowflow_adjoint STATIC objective.cc finite_difference.cc checkpointed_sweep.cc
-  body_step_linearization.cc flow_step_linearization.cc)
+  body_step_linearization.cc flow_step_linearization.cc
+  hull_coupling_linearization.cc)
 target_link_libraries(rowflow_adjoint PUBLIC rowflow_solver)
 
 foreach(name objective_test finite_difference_test checkpointed_sweep_test

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/LU>
 #include <cmath>
 
 namespace rowflow::adjoint {
@@ -67,6 +68,12 @@ struct FlowStepLinearization::Impl {
     Eigen::VectorXd coupling;
   };
   std::vector<PassData> passes;
+  // The coupled body: C, E (A_i/Q-weighted sums over pressed samples), K^-1 C,
+  // K^-1 E^T and the Schur complement's factor (last pass).
+  const CoupledBodyBlock* body = nullptr;
+  Eigen::MatrixXd c_cols, e_rows, y_cols, z_cols;
+  Eigen::PartialPivLU<Eigen::MatrixXd> schur;
+  int m_body() const { return body ? body->num_dofs : 0; }
   // Per layer: the primal nodal vectors of u^n (semi-Lagrangian).
   std::vector<std::vector<Eigen::Vector2d>> nodal;
 
@@ -213,7 +220,8 @@ FlowStepLinearization::~FlowStepLinearization() = default;
 FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowState& before,
                                                           const HullSamples* hull,
                                                           const FrameMotion& frame,
-                                                          const FlowStepTrace& trace) {
+                                                          const FlowStepTrace& trace,
+                                                          const CoupledBodyBlock* body) {
   Impl& m = *impl_;
   FlowLinearizationSummary summary;
   const Mesh& mesh = m.mesh;
@@ -224,6 +232,11 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
     summary.message = "the trace is empty or from another mesh (HydrostaticStep::Advance fills it)";
     return summary;
   }
+  if (body && (trace.passes.size() != 1 || !hull || hull->empty())) {
+    summary.message = "a coupled body needs one pass of the elevation solve and a hull";
+    return summary;
+  }
+  m.body = body;
   m.dt = dt;
   m.before = &before;
   m.hull = hull && !hull->empty() ? hull : nullptr;
@@ -295,6 +308,40 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
       return summary;
     }
   }
+  if (body) {
+    // The body's block about the converged (H, q^{n+1}) of the one pass.
+    const int mb = body->num_dofs, qn = hull->samples_per_cell;
+    const Impl::PassData& pd = m.passes[0];
+    const Eigen::VectorXd& head = trace.passes[0].head_m;
+    const double ps = body->pressure_scale;
+    m.c_cols.setZero(nc, mb);
+    m.e_rows.setZero(mb, nc);
+    Eigen::MatrixXd d = body->residual_jacobian;
+    for (size_t slot = 0; slot < hull->cells.size(); ++slot) {
+      const int i = hull->cells[slot];
+      const double w = area[i] / qn;
+      for (int a = 0; a < qn; ++a) {
+        const size_t q = slot * qn + a;
+        if (!pd.pressed[q]) continue;
+        const double depth = head[i] - hull->psi_m[q];
+        m.c_cols.row(i) += w * body->psi_sensitivity.row(q);
+        m.e_rows.col(i) -= ps * w * body->force_arm.row(q).transpose();
+        d += ps * w * body->force_arm.row(q).transpose() * body->psi_sensitivity.row(q);
+        for (int r = 0; r < mb; ++r)
+          for (int c = 0; c < mb; ++c) d(r, c) -= ps * w * depth * body->force_arm_derivative(q, r * mb + c);
+      }
+    }
+    m.y_cols.resize(nc, mb);
+    m.z_cols.resize(nc, mb);
+    Eigen::VectorXd col;
+    for (int a = 0; a < mb; ++a) {
+      pd.factor->Solve(m.c_cols.col(a), &col);
+      m.y_cols.col(a) = col;
+      pd.factor->Solve(m.e_rows.row(a).transpose(), &col);
+      m.z_cols.col(a) = col;
+    }
+    m.schur.compute(d - m.e_rows * m.y_cols);
+  }
   summary.ok = true;
   return summary;
 }
@@ -306,6 +353,7 @@ FlowStepInputs FlowStepLinearization::ZeroInputs() const {
   z.head_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
   z.eta_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
   z.psi_m = Eigen::VectorXd::Zero(m.hull ? m.hull->psi_m.size() : 0);
+  z.body_rhs = Eigen::VectorXd::Zero(m.m_body());
   return z;
 }
 
@@ -315,6 +363,7 @@ FlowStepOutputs FlowStepLinearization::ZeroOutputs() const {
   z.u_m_s = Eigen::MatrixXd::Zero(m.nl(), m.mesh.num_edges());
   z.head_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
   z.eta_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
+  z.body_dofs = Eigen::VectorXd::Zero(m.m_body());
   return z;
 }
 
@@ -366,7 +415,7 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
   // 3-4. The passes of the elevation solve.
   const int np = static_cast<int>(tr.passes.size());
   std::vector<double> dia(nl), off(nl), work(nl), ddia(nl), doff(nl), ddz(nl), t1(nl), t2(nl);
-  Eigen::VectorXd deta_prev, dh, deta_new, deta_depth, db(nc), dth(nc);
+  Eigen::VectorXd deta_prev, dh, deta_new, deta_depth, db(nc), dth(nc), dq;
   Eigen::MatrixXd da1(nl, ne), da2(nl, ne);
   for (int p = 0; p < np; ++p) {
     const FlowStepTrace::Pass& tp = tr.passes[p];
@@ -470,13 +519,29 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
           if (pd.pressed[s * qn + a]) rhs[i] -= area[i] / qn * d.psi_m[s * qn + a];
       }
     pd.factor->Solve(rhs, &dh);
+    // The samples' perturbation: given, plus the body's motion.
+    Eigen::VectorXd dpsi = d.psi_m;
+    if (m.body) {
+      const CoupledBodyBlock& b = *m.body;
+      Eigen::VectorXd r_b = d.body_rhs;
+      for (size_t s = 0; s < m.hull->cells.size(); ++s) {
+        const int i = m.hull->cells[s];
+        for (int a = 0; a < qn; ++a)
+          if (pd.pressed[s * qn + a])
+            r_b -= b.pressure_scale * area[i] / qn * d.psi_m[s * qn + a] *
+                   b.force_arm.row(s * qn + a).transpose();
+      }
+      dq = m.schur.solve(r_b - m.e_rows * dh);
+      dh -= m.y_cols * dq;
+      dpsi += b.psi_sensitivity * dq;
+    }
     deta_new = dh;
     if (m.hull)
       for (size_t s = 0; s < m.hull->cells.size(); ++s) {
         const int i = m.hull->cells[s];
         double v = 0;
         for (int a = 0; a < qn; ++a)
-          v += pd.pressed[s * qn + a] ? d.psi_m[s * qn + a] : dh[i];
+          v += pd.pressed[s * qn + a] ? dpsi[s * qn + a] : dh[i];
         deta_new[i] = v / qn;
       }
     deta_prev = deta_new;
@@ -509,6 +574,7 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
   }
   out->head_m = dh;
   out->eta_m = deta_new;
+  out->body_dofs = m.body ? dq : Eigen::VectorXd();
 }
 
 void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* in) const {
@@ -570,22 +636,39 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* 
     const FlowStepTrace::Pass& tp = tr.passes[p];
     const Impl::PassData& pd = m.passes[p];
     const int qn = m.hull ? m.hull->samples_per_cell : 1;
-    // eta = W(H; Psi) / A.
+    // eta = W(H; Psi) / A; psi_bar: the samples' (given plus the body's).
+    Eigen::VectorXd psi_bar = Eigen::VectorXd::Zero(in->psi_m.size());
     if (m.hull) {
       for (size_t s = 0; s < m.hull->cells.size(); ++s) {
         const int i = m.hull->cells[s];
         const double e = eta_bar[i] / qn;
         double hb = 0;
         for (int a = 0; a < qn; ++a) {
-          if (pd.pressed[s * qn + a]) in->psi_m[s * qn + a] += e;
+          if (pd.pressed[s * qn + a]) psi_bar[s * qn + a] += e;
           else hb += e;
         }
         eta_bar[i] = hb;  // now the part that goes to H
       }
     }
+    in->psi_m += psi_bar;
     h_bar += eta_bar;
-    // K mu = h_bar (K symmetric).
+    // K mu = h_bar (K symmetric); with a body the transposed coupled system.
     pd.factor->Solve(h_bar, &mu);
+    if (m.body) {
+      const CoupledBodyBlock& b = *m.body;
+      const Eigen::VectorXd q_bar = bar.body_dofs + b.psi_sensitivity.transpose() * psi_bar;
+      const Eigen::VectorXd mu_b =
+          m.schur.transpose().solve(q_bar - m.c_cols.transpose() * mu);
+      mu -= m.z_cols * mu_b;
+      in->body_rhs = mu_b;
+      for (size_t s = 0; s < m.hull->cells.size(); ++s) {
+        const int i = m.hull->cells[s];
+        for (int a = 0; a < qn; ++a)
+          if (pd.pressed[s * qn + a])
+            in->psi_m[s * qn + a] -=
+                b.pressure_scale * area[i] / qn * b.force_arm.row(s * qn + a).dot(mu_b);
+      }
+    }
     b_bar = mu;
     if (m.hull)
       for (size_t s = 0; s < m.hull->cells.size(); ++s) {

@@ -21,9 +21,21 @@
 // is one-sided there) are counted in the summary; the forward model's
 // convention (free iff Psi_q > H_i) is differentiated.
 //
-// Not differentiated here: the body coupling inside the constraint solve
-// (contact/body_coupling.h; Linearize refuses a step that used it) and the
-// time step (a fixed input).
+// With the floating body solved with the elevation (contact/body_coupling.h,
+// converged), the unknowns are (H, q^{n+1}) and the frozen system is
+//   [K  C] [dH]   [db - dT H - (A/Q) sum_pressed dPsi_ext            ]
+//   [E  D] [dq] = [body_rhs - ps sum_pressed (A/Q) arm_q dPsi_ext,q   ]
+// with C_ia = (A_i/Q) sum_pressed S_qa (S = dPsi/dq), E_ai = -ps (A_i/Q)
+// sum_pressed arm_qa, D = R_q + ps sum_pressed (A_i/Q) [arm_q S_q^T -
+// (H_i - Psi_q) d arm_q/dq] (R_q: the body's equations without the hull
+// pressure, ps: BodyCoupling::pressure_scale); solved through the m x m
+// Schur complement D - E K^-1 C (m solves with K's factor at Linearize, m
+// more for the adjoint's transpose). body_rhs carries whatever moves the
+// body's equations from outside the flow step (the caller differentiates
+// them); Psi then moves with the body by S dq, plus any dPsi_ext given.
+//
+// Not differentiated here: the time step (a fixed input). The body
+// coupling needs surface_iterations = 1.
 //
 // Ownership: keeps references to the step, the state at t^n, the hull and
 // the trace given to Linearize (they must outlive its use); owns the
@@ -47,12 +59,27 @@ struct FlowStepInputs {
   Eigen::Vector2d frame_velocity_old_m_s = Eigen::Vector2d::Zero();  // V^n
   Eigen::Vector2d frame_velocity_new_m_s = Eigen::Vector2d::Zero();  // V^{n+1}
   double chezy_m05_s = 0.0;
+  // Coupled body only: right side of its linearized equations (m values,
+  // the units of its residual rows: kg m, kg m^2).
+  Eigen::VectorXd body_rhs;
 };
 
 // ... and of its outputs, at t^{n+1}.
 struct FlowStepOutputs {
   Eigen::MatrixXd u_m_s;
   Eigen::VectorXd head_m, eta_m;
+  Eigen::VectorXd body_dofs;  // coupled body only: its free DOFs at t^{n+1} (m, rad)
+};
+
+// The body's side of the coupled solve at its converged solution q^{n+1}
+// (samples in HullSamples order, m free degrees of freedom).
+struct CoupledBodyBlock {
+  int num_dofs = 0;
+  Eigen::MatrixXd psi_sensitivity;       // samples x m: dPsi_q / dq_a
+  Eigen::MatrixXd force_arm;             // samples x m (contact/body_coupling.h)
+  Eigen::MatrixXd force_arm_derivative;  // samples x m^2: d arm_qa / dq_b at column a m + b
+  Eigen::MatrixXd residual_jacobian;     // m x m: R_q
+  double pressure_scale = 0.0;           // ps
 };
 
 struct FlowLinearizationOptions {
@@ -76,9 +103,12 @@ class FlowStepLinearization {
 
   // The step the forward model took from `before` (state at t^n) with
   // `hull_new` (may be null), `frame`, `dt_s`, which filled `trace`.
+  // hull_new: the samples at t^{n+1} (with a body: at its converged pose);
+  // body (optional, kept by reference): the coupled body's block.
   FlowLinearizationSummary Linearize(double dt_s, const FlowState& before,
                                      const HullSamples* hull_new, const FrameMotion& frame,
-                                     const FlowStepTrace& trace);
+                                     const FlowStepTrace& trace,
+                                     const CoupledBodyBlock* body = nullptr);
 
   // Zero-valued inputs / outputs of the right shapes.
   FlowStepInputs ZeroInputs() const;
