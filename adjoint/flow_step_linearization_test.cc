@@ -158,8 +158,9 @@ void CheckLinearization(const std::string& name, const FlowStepLinearization& li
                "{:.2f}, extrapolated {:.2e}\n",
                name, group, e1, e2, e1 / e2, er);
     EXPECT_LT(er, 1e-6) << name << " " << group;
-    // Round-off takes over below about 1e-9.
-    if (e2 > 1e-9) {
+    // Below about 1e-7 the differences' round-off (the solvers' 1e-13
+    // tolerances over eps) takes over from their truncation error.
+    if (e2 > 1e-7) {
       EXPECT_GT(e1 / e2, 3.0) << name << " " << group;
     }
   }

@@ -118,6 +118,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     io::ConfigTable d = root.Table("dynamics");
     PlanarBodyOptions& o = c->dynamics;
     c->coupling = d.GetString("coupling", c->coupling, {"implicit", "explicit"});
+    c->coupling_tolerance = d.GetDouble("coupling_tolerance", c->coupling_tolerance, 1e-14, 1e-3);
     o.surge_free = d.GetBool("surge", o.surge_free);
     o.heave_free = d.GetBool("heave", o.heave_free);
     o.pitch_free = d.GetBool("pitch", o.pitch_free);

@@ -27,6 +27,12 @@ struct ScullConfig {
   // the paper's section 4 scheme, the body advanced with the flow forces of
   // step n.
   std::string coupling = "implicit";
+  // Implicit coupling: Newton on the coupled hull and body stops when the
+  // pose moves less than this from the last linearization (m, rad;
+  // contact/body_coupling.h). The error left is about its square; the
+  // step's derivatives then agree with the converged equations' to about
+  // 1e-2 of it, relative.
+  double coupling_tolerance = 1e-7;
   BoatMassProperties boat;
   std::vector<PointMass> ballast;  // fixed masses in the boat frame
   CrewOptions crew;                // may have no rowers (sinking, pitching)

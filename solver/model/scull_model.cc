@@ -177,11 +177,15 @@ Wrench ScullModel::SurgeOnlyRestoring(const Eigen::Vector3d& q) const {
   return w;
 }
 
+Eigen::Vector2d ScullModel::friction_point_m() const {
+  // 0.6 hull depths below the deck plane (an estimate of the wetted
+  // surface's centre).
+  return {0.0, -0.6 * hull_shape_->max_depth_m()};
+}
+
 Wrench ScullModel::FrictionWrench(const Eigen::Vector3d& q, const Eigen::Vector3d& v,
                                   double area) const {
-  // Applied at 0.6 hull depths below the deck plane (an estimate of the
-  // wetted surface's centre).
-  const Eigen::Vector2d drag_point(0.0, -0.6 * hull_shape_->max_depth_m());
+  const Eigen::Vector2d drag_point = friction_point_m();
   Wrench w;
   w.force_N.x() = -FrictionDragN(area, v[0]);
   w.moment_Nm = Cross2(BodyToWorld(q, drag_point) - Xz(q), w.force_N);
@@ -291,7 +295,8 @@ bool ScullModel::CheckState(const ScullState& s, const Eigen::Vector3d& q, std::
   return false;
 }
 
-bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message) {
+bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message,
+                      ScullStepTrace* trace) {
   const ScullConfig& sc = *config_.scull;
   const double dt = dt_s(), t = st->time_s, t_new = t + dt;
   const double theta_b = sc.dynamics.implicit_weight;
@@ -312,6 +317,11 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   in.crew_new = &crew_new;
   in.explicit_wrench = OarWrench(crew, st->q[2]);
   in.explicit_wrench += AirDrag(u);
+  if (trace) {
+    trace->crew = crew;
+    trace->crew_old = crew_old;
+    trace->crew_new = crew_new;
+  }
   // Friction drag (and the surge-only damping) on the central velocity.
   const double area = st->wetted_area_m2;
   in.velocity_wrench = [&](const Eigen::Vector3d& q, const Eigen::Vector3d& v) {
@@ -385,6 +395,7 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
       // O in the computational frame: the reference point at t^n.
       const Eigen::Vector2d o_frame(boat_fixed ? config_.motion.x0_m : st->q[0], st->q[1]);
       coupling.num_dofs = m;
+      coupling.relinearize_tolerance = sc.coupling_tolerance;
       coupling.pressure_scale =
           config_.flow.density_kg_m3 * config_.flow.gravity_m_s2 * theta_b * dt * dt;
       // The body's equations and the Psi samples linearized about q_lin
@@ -451,7 +462,13 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
       frame.velocity_new_m_s = {v_new, 0.0};
     }
     Eigen::VectorXd guess = st->flow.head_m;
-    if (!flow_case_->step().Advance(dt, &hull, frame, &st->flow, &diag, &guess, coupling_ptr)) {
+    if (trace) {
+      trace->q_predicted = q_new;
+      trace->coupled_hull = hull;
+      trace->frame = frame;
+    }
+    if (!flow_case_->step().Advance(dt, &hull, frame, &st->flow, &diag, &guess, coupling_ptr,
+                                    trace ? &trace->flow : nullptr)) {
       *message = fmt::format("step {} (t = {:.6g} s): flow: {}", st->step + 1, t_new, diag.message);
       return false;
     }
@@ -472,6 +489,9 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
     r.water_sponge_J = sinks.sponge_W * dt;
   }
   if (!CheckState(*st, q_new, message)) return false;
+  if (trace)
+    trace->explicit_wrench << in.explicit_wrench.force_N.x(), in.explicit_wrench.force_N.y(),
+        in.explicit_wrench.moment_Nm;
 
   // Record the step (forces at t^n unless stated), then shift the levels.
   RecordEnergy(*st, q_new, crew_old, crew, crew_new, area, &r);

@@ -100,6 +100,23 @@ struct ScullStepRecord {
   int triangular_solves = 0, factorizations = 0, pcg_iterations = 0;
 };
 
+// What one step computed on the way besides the state and record it
+// returns, kept when the gradients (adjoint/scull_step_linearization.h) ask:
+// the crew at the three levels, the explicit wrench, the predicted pose and
+// the samples of the coupled solve, the frame's motion and the flow step's
+// trace.
+struct ScullStepTrace {
+  CrewState crew;                              // at t^n
+  std::vector<PointMass> crew_old, crew_new;   // segments at t^{n-1}, t^{n+1}
+  // Oars, air drag and the known part of the flow wrench at t^n, (F_x, F_z,
+  // moment about the reference point at t^n), N and N m.
+  Eigen::Vector3d explicit_wrench = Eigen::Vector3d::Zero();
+  Eigen::Vector3d q_predicted = Eigen::Vector3d::Zero();  // q0 (flow mode)
+  HullSamples coupled_hull;  // the coupled solve's samples (cells and points of q0)
+  FrameMotion frame;
+  FlowStepTrace flow;
+};
+
 class ScullModel {
  public:
   // Throws std::invalid_argument / io::ConfigError on a case it cannot run.
@@ -108,7 +125,9 @@ class ScullModel {
   // Advances *state by one step. On failure (solver failure or divergence)
   // returns false with the step, time and likely cause in *message; the
   // state is then not meaningful.
-  bool Step(ScullState* state, ScullStepRecord* record, std::string* message);
+  // trace (optional) receives what the step's linearization needs.
+  bool Step(ScullState* state, ScullStepRecord* record, std::string* message,
+            ScullStepTrace* trace = nullptr);
   // What the model carries between steps outside ScullState (the
   // constraint solver's preconditioner) into / out of a state, so that a run
   // restarted from a stored state continues bit for bit. Restore throws
@@ -131,6 +150,11 @@ class ScullModel {
   double total_mass_kg() const;
   // Hull pose (computational frame) for a body state q.
   HullPose PoseOf(const Eigen::Vector3d& q) const;
+  const HullShape& hull_shape() const { return *hull_shape_; }
+  // The friction line's Reynolds length (the waterline length at the static
+  // equilibrium) and the body point its drag acts at (metres).
+  double friction_length_m() const { return hull_length_m_; }
+  Eigen::Vector2d friction_point_m() const;
   // Static equilibrium (deck height, pitch) of boat plus crew at the catch.
   const HydrostaticEquilibrium& equilibrium() const { return equilibrium_; }
 

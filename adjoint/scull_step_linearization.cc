@@ -1,0 +1,412 @@
+#include "adjoint/scull_step_linearization.h"
+
+#include <ceres/jet.h>
+
+#include <Eigen/LU>
+#include <cmath>
+#include <stdexcept>
+
+#include "adjoint/hull_coupling_linearization.h"
+#include "solver/body/friction_drag_law.h"
+#include "solver/body/momentum_residual.h"
+#include "solver/linalg/smooth_step.h"
+
+namespace rowflow::adjoint {
+
+double ScullStateVector::Dot(const ScullStateVector& o) const {
+  double s = q_old.dot(o.q_old) + q.dot(o.q) + flow_wrench.dot(o.flow_wrench) +
+             flow_wrench_old.dot(o.flow_wrench_old) + wetted_area_m2 * o.wetted_area_m2 +
+             frame_velocity_m_s * o.frame_velocity_m_s;
+  if (u_m_s.size()) s += (u_m_s.array() * o.u_m_s.array()).sum();
+  if (head_m.size()) s += head_m.dot(o.head_m) + eta_m.dot(o.eta_m);
+  return s;
+}
+
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+
+// Partial Jacobians of the body's momentum residual (body/momentum_residual.h)
+// with friction drag on the central velocity, at (q^{n+1}; q^n, q^{n-1},
+// W, S): W the rest of the applied wrench (about O), S the wetted area.
+struct BodyResidualPartials {
+  Mat3 q_new, q, q_old, wrench;
+  Vec3 area;
+};
+
+template <typename T>
+Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<PointMass>& a0,
+                                    const std::vector<PointMass>& a1,
+                                    const std::vector<PointMass>& a2,
+                                    const Eigen::Matrix<T, 3, 1>& q_old,
+                                    const Eigen::Matrix<T, 3, 1>& q,
+                                    const Eigen::Matrix<T, 3, 1>& q_new,
+                                    const Eigen::Matrix<T, 3, 1>& wrench, const T& area) {
+  using std::cos;
+  using std::sin;
+  const ScullConfig& s = model.scull();
+  const double dt = model.dt_s();
+  Eigen::Matrix<T, 3, 1> w = wrench;
+  if (s.friction_drag) {
+    const T v = (q_new[0] - q_old[0]) / (2 * dt);
+    const T drag = FrictionDragLaw<T>(s.drag, T(s.drag.ittc_a), T(s.drag.ittc_b),
+                                      T(s.drag.form_factor_k), model.config().flow.density_kg_m3,
+                                      T(model.friction_length_m()), area, v);
+    const Eigen::Vector2d p = model.friction_point_m();
+    const T arm_z = sin(q[2]) * p.x() + cos(q[2]) * p.y();
+    w[0] -= drag;
+    w[2] += arm_z * drag;  // Cross2(R(phi) p, (-D, 0))
+  }
+  return MomentumResidual<T>(model.body().boat().pitch_inertia_kg_m2, dt,
+                             model.body().options().gravity_m_s2, a0, a1, a2, q_old, q, q_new, w);
+}
+
+BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const ScullStepTrace& tr,
+                                               const Vec3& q_old, const Vec3& q, const Vec3& q_new,
+                                               const Vec3& wrench, double area) {
+  std::vector<PointMass> a0, a1, a2;
+  model.body().Gather(tr.crew_old, &a0);
+  model.body().Gather(tr.crew.masses, &a1);
+  model.body().Gather(tr.crew_new, &a2);
+  using Jet = ceres::Jet<double, 13>;
+  Eigen::Matrix<Jet, 3, 1> jn, jq, jo, jw;
+  for (int c = 0; c < 3; ++c) {
+    jn[c] = Jet(q_new[c], c);
+    jq[c] = Jet(q[c], 3 + c);
+    jo[c] = Jet(q_old[c], 6 + c);
+    jw[c] = Jet(wrench[c], 9 + c);
+  }
+  const Jet ja(area, 12);
+  const Eigen::Matrix<Jet, 3, 1> r = BodyResidual<Jet>(model, a0, a1, a2, jo, jq, jn, jw, ja);
+  BodyResidualPartials p;
+  for (int row = 0; row < 3; ++row) {
+    p.q_new.row(row) = r[row].v.segment<3>(0).transpose();
+    p.q.row(row) = r[row].v.segment<3>(3).transpose();
+    p.q_old.row(row) = r[row].v.segment<3>(6).transpose();
+    p.wrench.row(row) = r[row].v.segment<3>(9).transpose();
+    p.area[row] = r[row].v[12];
+  }
+  // Fixed degrees of freedom: q_j^{n+1} = prescribed.
+  for (int d = 0; d < 3; ++d)
+    if (!model.body().dof_free(d)) {
+      p.q_new.row(d).setZero();
+      p.q_new(d, d) = 1.0;
+      p.q.row(d).setZero();
+      p.q_old.row(d).setZero();
+      p.wrench.row(d).setZero();
+      p.area[d] = 0.0;
+    }
+  return p;
+}
+
+Vec3 AsVector(const Wrench& w) { return {w.force_N.x(), w.force_N.y(), w.moment_Nm}; }
+
+}  // namespace
+
+struct ScullStepLinearization::Impl {
+  explicit Impl(const ScullModel& m) : model(m), flow(m.flow_case()->step()) {}
+  const ScullModel& model;
+  FlowStepLinearization flow;
+  const ScullState* before = nullptr;
+  const ScullState* after = nullptr;
+  const ScullStepTrace* trace = nullptr;
+  bool boat_fixed = false;
+  std::vector<int> dofs;
+  double theta_b = 0.25, dt = 0.0;
+  BodyResidualPartials predictor, coupled;
+  Eigen::PartialPivLU<Mat3> predictor_lu;
+  HullSamples coupled_hull;  // the coupled solve's samples at q^{n+1}
+  CoupledBodyBlock block;
+  Eigen::MatrixXd origin_rows;  // m x 2: ps sum (A/Q) depth d arm / dO over pressed samples
+  // The samples at q^{n+1} under water, for the flow wrench and wetted area
+  // at t^{n+1}.
+  struct Wet {
+    int cell;
+    double w, depth, psi, psi_x, psi_y, x;
+    Eigen::Vector3d dpsi;
+    Eigen::Matrix<double, 2, 3> dgrad;
+  };
+  std::vector<Wet> wet;
+  double air_coefficient = 0.0;  // air drag -c u |u|, kg/m
+
+  int m() const { return static_cast<int>(dofs.size()); }
+  // d(pose)/d(q) applied to dq: S_x moves the hull only in the inertial frame.
+  Vec3 PoseOf(const Vec3& dq) const { return {boat_fixed ? 0.0 : dq[0], dq[1], dq[2]}; }
+};
+
+ScullStepLinearization::ScullStepLinearization(const ScullModel& model) {
+  if (!model.has_flow() || model.scull().coupling != "implicit")
+    throw std::invalid_argument(
+        "the scull step's linearization needs boat.mode = \"flow\" and dynamics.coupling = "
+        "\"implicit\"");
+  if (model.scull().crew.oars.model != "prescribed")
+    throw std::invalid_argument(
+        "the scull step's linearization does not differentiate oars.model = \"blade\" yet");
+  impl_ = std::make_unique<Impl>(model);
+}
+
+ScullStepLinearization::~ScullStepLinearization() = default;
+
+FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& before,
+                                                           const ScullState& after,
+                                                           const ScullStepTrace& tr) {
+  Impl& m = *impl_;
+  const ScullModel& model = m.model;
+  const ScullConfig& sc = model.scull();
+  m.before = &before;
+  m.after = &after;
+  m.trace = &tr;
+  m.boat_fixed = model.config().frame == "boat_fixed";
+  m.theta_b = sc.dynamics.implicit_weight;
+  m.dt = model.dt_s();
+  m.dofs.clear();
+  for (int d = 0; d < 3; ++d)
+    if (model.body().dof_free(d)) m.dofs.push_back(d);
+  m.air_coefficient = 0.5 * sc.air_density_kg_m3 * sc.air_drag_area_m2_per_rower *
+                      model.crew().num_rowers();
+  const Vec3 w_n = AsVector(before.flow_wrench);
+  // The predictor's wrench adds theta_b W^n to the explicit one.
+  m.predictor = DifferentiateBodyResidual(model, tr, before.q_old, before.q, tr.q_predicted,
+                                          tr.explicit_wrench + m.theta_b * w_n,
+                                          before.wetted_area_m2);
+  m.predictor_lu.compute(m.predictor.q_new);
+  m.coupled = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
+                                        tr.explicit_wrench, before.wetted_area_m2);
+  // The coupled solve's samples at q^{n+1}, its body block and the arms'
+  // dependence on O.
+  m.coupled_hull = tr.coupled_hull;
+  ResampleHull(model.hull_shape(), model.PoseOf(after.q), &m.coupled_hull);
+  const Eigen::Vector2d o(m.boat_fixed ? model.config().motion.x0_m : before.q[0], before.q[1]);
+  const HullCouplingGeometry g = LinearizeHullCoupling(
+      model.hull_shape(), model.PoseOf(after.q), m.coupled_hull, m.dofs, m.boat_fixed, o);
+  const int nm = m.m();
+  m.block.num_dofs = nm;
+  m.block.psi_sensitivity = g.psi_sensitivity;
+  m.block.force_arm = g.force_arm;
+  m.block.force_arm_derivative = g.force_arm_derivative;
+  m.block.residual_jacobian.resize(nm, nm);
+  for (int a = 0; a < nm; ++a)
+    for (int b = 0; b < nm; ++b) m.block.residual_jacobian(a, b) = m.coupled.q_new(m.dofs[a], m.dofs[b]);
+  const double rho = model.config().flow.density_kg_m3, grav = model.config().flow.gravity_m_s2;
+  m.block.pressure_scale = rho * grav * m.theta_b * m.dt * m.dt;
+  const Eigen::VectorXd& area = model.flow_case()->step().cell_area_m2();
+  const HullSamples& ch = m.coupled_hull;
+  const int qn = ch.samples_per_cell;
+  m.origin_rows.setZero(nm, 2);
+  for (size_t slot = 0; slot < ch.cells.size(); ++slot) {
+    const int i = ch.cells[slot];
+    for (int a = 0; a < qn; ++a) {
+      const size_t k = slot * qn + a;
+      const double depth = after.flow.head_m[i] - ch.psi_m[k];
+      if (depth <= 0) continue;
+      for (int r = 0; r < nm; ++r)
+        for (int c = 0; c < 2; ++c)
+          m.origin_rows(r, c) +=
+              m.block.pressure_scale * area[i] / qn * depth * g.force_arm_origin(k, 2 * r + c);
+    }
+  }
+  FlowLinearizationSummary fs =
+      m.flow.Linearize(m.dt, before.flow, &m.coupled_hull, tr.frame, tr.flow, &m.block);
+  if (!fs.ok) return fs;
+  // The wetted samples at q^{n+1} (the state's own samples there).
+  m.wet.clear();
+  const HullSamples& h = after.hull;
+  for (size_t slot = 0; slot < h.cells.size(); ++slot) {
+    const int i = h.cells[slot];
+    for (int a = 0; a < h.samples_per_cell; ++a) {
+      const size_t k = slot * h.samples_per_cell + a;
+      const double depth = after.flow.head_m[i] - h.psi_m[k];
+      if (depth <= 0) continue;
+      const PsiPoseDerivatives d = EvaluatePsiPoseDerivatives(
+          model.hull_shape(), model.PoseOf(after.q), h.points_m[k].x(), h.points_m[k].y());
+      m.wet.push_back({i, area[i] / h.samples_per_cell, depth, h.psi_m[k], h.grad_psi[k].x(),
+                       h.grad_psi[k].y(), h.points_m[k].x(), d.dpsi_dpose, d.dgradient_dpose});
+    }
+  }
+  return fs;
+}
+
+ScullStateVector ScullStepLinearization::Zero() const {
+  const FlowStepInputs z = impl_->flow.ZeroInputs();
+  ScullStateVector v;
+  v.u_m_s = z.u_m_s;
+  v.head_m = z.head_m;
+  v.eta_m = z.eta_m;
+  return v;
+}
+
+void ScullStepLinearization::Tangent(const ScullStateVector& d, ScullStateVector* out) const {
+  const Impl& m = *impl_;
+  const ScullState& b = *m.before;
+  const ScullStepTrace& tr = *m.trace;
+  const double dt = m.dt, tb = m.theta_b;
+  // 1. Explicit wrench: oars (turned by phi^n), air drag, known flow part.
+  const double u = (b.q[0] - b.q_old[0]) / dt, du = (d.q[0] - d.q_old[0]) / dt;
+  const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = b.q[2];
+  Vec3 dw_fixed(-std::sin(phi) * fx * d.q[2] - 2 * m.air_coefficient * std::abs(u) * du,
+                std::cos(phi) * fx * d.q[2], 0.0);
+  const Eigen::Vector2d f_old = b.flow_wrench_old.force_N;
+  const Eigen::Vector2d arm = b.q_old.head<2>() - b.q.head<2>();
+  const Eigen::Vector2d darm = d.q_old.head<2>() - d.q.head<2>();
+  const Eigen::Vector2d df_old = d.flow_wrench_old.head<2>();
+  dw_fixed += (1 - 2 * tb) * d.flow_wrench;
+  dw_fixed.head<2>() += tb * df_old;
+  dw_fixed[2] += tb * (d.flow_wrench_old[2] + Cross2(darm, f_old) + Cross2(arm, df_old));
+  // 2. Predictor and the frame's velocity.
+  const BodyResidualPartials& p = m.predictor;
+  const Vec3 dq0 = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old +
+                                         p.wrench * (dw_fixed + tb * d.flow_wrench) +
+                                         p.area * d.wetted_area_m2);
+  const double dv_new = m.boat_fixed ? (dq0[0] - d.q[0]) / dt : 0.0;
+  // 3. The coupled solve.
+  const BodyResidualPartials& c = m.coupled;
+  const Vec3 r_in = c.q * d.q + c.q_old * d.q_old + c.wrench * dw_fixed + c.area * d.wetted_area_m2;
+  const Eigen::Vector2d d_origin(m.boat_fixed ? 0.0 : d.q[0], d.q[1]);
+  FlowStepInputs in = m.flow.ZeroInputs();
+  in.u_m_s = d.u_m_s;
+  in.head_m = d.head_m;
+  in.eta_m = d.eta_m;
+  in.frame_velocity_old_m_s = {m.boat_fixed ? d.frame_velocity_m_s : 0.0, 0.0};
+  in.frame_velocity_new_m_s = {dv_new, 0.0};
+  for (int a = 0; a < m.m(); ++a) in.body_rhs[a] = -r_in[m.dofs[a]];
+  in.body_rhs += m.origin_rows * d_origin;
+  FlowStepOutputs fo;
+  m.flow.Tangent(in, &fo);
+  Vec3 dq_new = Vec3::Zero();
+  for (int a = 0; a < m.m(); ++a) dq_new[m.dofs[a]] = fo.body_dofs[a];
+  // 4. Flow wrench and wetted area at t^{n+1}.
+  const Vec3 dpose = m.PoseOf(dq_new);
+  const ScullState& af = *m.after;
+  const Eigen::Vector2d ref(m.model.PoseOf(af.q).x_m, af.q[1]);
+  const Eigen::Vector2d dref(m.boat_fixed ? 0.0 : dq_new[0], dq_new[1]);
+  const double rg = m.model.config().flow.density_kg_m3 * m.model.config().flow.gravity_m_s2;
+  const double dw_scale = m.model.config().hull.waterline_depth_scale_m;
+  Vec3 dw_new = Vec3::Zero();
+  double darea = 0.0;
+  for (const Impl::Wet& s : m.wet) {
+    const double dpsi = s.dpsi.dot(dpose), dpx = s.dgrad.row(0).dot(dpose),
+                 dpy = s.dgrad.row(1).dot(dpose);
+    const double ddepth = fo.head_m[s.cell] - dpsi;
+    const double lever = (s.x - ref.x()) + (s.psi - ref.y()) * s.psi_x;
+    dw_new[0] += -s.w * rg * (ddepth * s.psi_x + s.depth * dpx);
+    dw_new[1] += s.w * rg * ddepth;
+    dw_new[2] += s.w * rg *
+                 (ddepth * lever + s.depth * (-dref.x() + (dpsi - dref.y()) * s.psi_x +
+                                               (s.psi - ref.y()) * dpx));
+    const double slope = std::sqrt(1 + s.psi_x * s.psi_x + s.psi_y * s.psi_y);
+    const double x = dw_scale > 0 ? s.depth / dw_scale : 1.0;
+    const double wet = dw_scale > 0 ? SmoothStep5(x) : 1.0;
+    const double dwet = dw_scale > 0 && x < 1 ? 30 * x * x * (1 - x) * (1 - x) / dw_scale : 0.0;
+    darea += s.w * ((s.psi_x * dpx + s.psi_y * dpy) / slope * wet + slope * dwet * ddepth);
+  }
+  out->q_old = d.q;
+  out->q = dq_new;
+  out->flow_wrench_old = d.flow_wrench;
+  out->flow_wrench = dw_new;
+  out->wetted_area_m2 = darea;
+  out->frame_velocity_m_s = dv_new;
+  out->u_m_s = fo.u_m_s;
+  out->head_m = fo.head_m;
+  out->eta_m = fo.eta_m;
+}
+
+void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVector* out) const {
+  const Impl& m = *impl_;
+  const ScullState& b = *m.before;
+  const ScullStepTrace& tr = *m.trace;
+  const double dt = m.dt, tb = m.theta_b;
+  *out = Zero();
+  // 4. Flow wrench and wetted area at t^{n+1}.
+  FlowStepOutputs fo_bar = m.flow.ZeroOutputs();
+  fo_bar.u_m_s = bar.u_m_s;
+  fo_bar.head_m = bar.head_m;
+  fo_bar.eta_m = bar.eta_m;
+  Vec3 dq_new_bar = bar.q, dpose_bar = Vec3::Zero();
+  Eigen::Vector2d dref_bar = Eigen::Vector2d::Zero();
+  const ScullState& af = *m.after;
+  const Eigen::Vector2d ref(m.model.PoseOf(af.q).x_m, af.q[1]);
+  const double rg = m.model.config().flow.density_kg_m3 * m.model.config().flow.gravity_m_s2;
+  const double dw_scale = m.model.config().hull.waterline_depth_scale_m;
+  const Vec3& wb = bar.flow_wrench;
+  for (const Impl::Wet& s : m.wet) {
+    const double lever = (s.x - ref.x()) + (s.psi - ref.y()) * s.psi_x;
+    const double slope = std::sqrt(1 + s.psi_x * s.psi_x + s.psi_y * s.psi_y);
+    const double x = dw_scale > 0 ? s.depth / dw_scale : 1.0;
+    const double wet = dw_scale > 0 ? SmoothStep5(x) : 1.0;
+    const double dwet = dw_scale > 0 && x < 1 ? 30 * x * x * (1 - x) * (1 - x) / dw_scale : 0.0;
+    const double a_bar = bar.wetted_area_m2;
+    double ddepth_bar = -s.w * rg * s.psi_x * wb[0] + s.w * rg * wb[1] + s.w * rg * lever * wb[2] +
+                        a_bar * s.w * slope * dwet;
+    double dpx_bar = -s.w * rg * s.depth * wb[0] + s.w * rg * s.depth * (s.psi - ref.y()) * wb[2] +
+                     a_bar * s.w * s.psi_x / slope * wet;
+    const double dpy_bar = a_bar * s.w * s.psi_y / slope * wet;
+    double dpsi_bar = s.w * rg * s.depth * s.psi_x * wb[2];
+    dref_bar.x() -= s.w * rg * s.depth * wb[2];
+    dref_bar.y() -= s.w * rg * s.depth * s.psi_x * wb[2];
+    fo_bar.head_m[s.cell] += ddepth_bar;
+    dpsi_bar -= ddepth_bar;
+    dpose_bar += dpsi_bar * s.dpsi + dpx_bar * s.dgrad.row(0).transpose() +
+                 dpy_bar * s.dgrad.row(1).transpose();
+  }
+  if (!m.boat_fixed) dq_new_bar[0] += dpose_bar[0] + dref_bar.x();
+  dq_new_bar[1] += dpose_bar[1] + dref_bar.y();
+  dq_new_bar[2] += dpose_bar[2];
+  // 3. The coupled solve.
+  fo_bar.body_dofs = Eigen::VectorXd::Zero(m.m());
+  for (int a = 0; a < m.m(); ++a) fo_bar.body_dofs[a] = dq_new_bar[m.dofs[a]];
+  FlowStepInputs in_bar;
+  m.flow.Adjoint(fo_bar, &in_bar);
+  out->u_m_s = in_bar.u_m_s;
+  out->head_m = in_bar.head_m;
+  out->eta_m = in_bar.eta_m;
+  if (m.boat_fixed) out->frame_velocity_m_s += in_bar.frame_velocity_old_m_s.x();
+  // V^{n+1} drives the flow and is the state's frame velocity.
+  const double dv_new_bar =
+      m.boat_fixed ? in_bar.frame_velocity_new_m_s.x() + bar.frame_velocity_m_s : 0.0;
+  const Eigen::Vector2d d_origin_bar = m.origin_rows.transpose() * in_bar.body_rhs;
+  if (!m.boat_fixed) out->q[0] += d_origin_bar.x();
+  out->q[1] += d_origin_bar.y();
+  Vec3 r_in_bar = Vec3::Zero();
+  for (int a = 0; a < m.m(); ++a) r_in_bar[m.dofs[a]] = -in_bar.body_rhs[a];
+  const BodyResidualPartials& c = m.coupled;
+  out->q += c.q.transpose() * r_in_bar;
+  out->q_old += c.q_old.transpose() * r_in_bar;
+  Vec3 dw_fixed_bar = c.wrench.transpose() * r_in_bar;
+  out->wetted_area_m2 += c.area.dot(r_in_bar);
+  // 2. Predictor and the frame's velocity.
+  Vec3 dq0_bar = Vec3::Zero();
+  dq0_bar[0] = dv_new_bar / dt;
+  out->q[0] -= dv_new_bar / dt;
+  const BodyResidualPartials& p = m.predictor;
+  const Vec3 mu = m.predictor_lu.transpose().solve(dq0_bar);
+  out->q -= p.q.transpose() * mu;
+  out->q_old -= p.q_old.transpose() * mu;
+  const Vec3 dwp_bar = -p.wrench.transpose() * mu;
+  out->wetted_area_m2 -= p.area.dot(mu);
+  dw_fixed_bar += dwp_bar;
+  out->flow_wrench += tb * dwp_bar;
+  // 1. Explicit wrench.
+  const double u = (b.q[0] - b.q_old[0]) / dt;
+  const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = b.q[2];
+  out->q[2] += -std::sin(phi) * fx * dw_fixed_bar[0] + std::cos(phi) * fx * dw_fixed_bar[1];
+  const double du_bar = -2 * m.air_coefficient * std::abs(u) * dw_fixed_bar[0];
+  out->q[0] += du_bar / dt;
+  out->q_old[0] -= du_bar / dt;
+  out->flow_wrench += (1 - 2 * tb) * dw_fixed_bar;
+  const Eigen::Vector2d f_old = b.flow_wrench_old.force_N;
+  const Eigen::Vector2d arm = b.q_old.head<2>() - b.q.head<2>();
+  out->flow_wrench_old.head<2>() += tb * dw_fixed_bar.head<2>();
+  out->flow_wrench_old[2] += tb * dw_fixed_bar[2];
+  // Cross2(darm, f_old) + Cross2(arm, df_old), times tb dw_fixed_bar[2].
+  const double mb = tb * dw_fixed_bar[2];
+  const Eigen::Vector2d darm_bar(mb * f_old.y(), -mb * f_old.x());
+  out->flow_wrench_old.head<2>() += Eigen::Vector2d(-mb * arm.y(), mb * arm.x());
+  out->q_old.head<2>() += darm_bar;
+  out->q.head<2>() -= darm_bar;
+  // The levels' shift: q_old^{n+1} = q^n, W_old^{n+1} = W^n.
+  out->q += bar.q_old;
+  out->flow_wrench += bar.flow_wrench_old;
+}
+
+}  // namespace rowflow::adjoint

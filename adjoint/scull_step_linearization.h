@@ -1,0 +1,64 @@
+// Tangent-linear and adjoint of one step of the coupled scull
+// (model/scull_model.h, flow mode, dynamics.coupling = "implicit") with
+// respect to the state it advances: ScullState's differentiable part
+// (ScullStateVector). The step is differentiated as the forward model runs
+// it (ScullModel::Step, which fills a ScullStepTrace):
+//  1. the explicit wrench at t^n: the oars' world wrench turns with the pitch
+//     phi^n, air drag with v^{n-1/2}, the known flow part moves its moment
+//     to O = (S_x, S_z)^n;
+//  2. the predictor q0 (body/planar_body.h Newton, friction implicit):
+//     implicit function theorem on its momentum residual; it reaches the
+//     converged step only through the boat-fixed frame's velocity
+//     V^{n+1} = (q0_x - S_x^n) / dt;
+//  3. the coupled solve of (H, q^{n+1}) converged (contact/body_coupling.h):
+//     the flow step's linearization with the body block
+//     (adjoint/flow_step_linearization.h), the body's equations at q^{n+1}
+//     (momentum residual with friction, exact partials by ceres::Jet), Psi
+//     and the pressure's arms at q^{n+1} (adjoint/hull_coupling_linearization.h);
+//  4. the flow wrench and wetted area at t^{n+1} (hull/hull_forces.h) from
+//     H^{n+1} and the samples at q^{n+1}.
+// The crew's kinematics and oar forces are data here (prescribed oar
+// model; their parameter derivatives enter through the same residual).
+//
+// Ownership: keeps references to the model and to what Linearize is given.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+
+#include "adjoint/flow_step_linearization.h"
+#include "solver/model/scull_model.h"
+
+namespace rowflow::adjoint {
+
+// A perturbation (tangent) or adjoint of ScullState's differentiable part.
+struct ScullStateVector {
+  Eigen::Vector3d q_old = Eigen::Vector3d::Zero(), q = Eigen::Vector3d::Zero();  // m, m, rad
+  // (F_x, F_z, moment about the reference point of that level): N, N, N m.
+  Eigen::Vector3d flow_wrench = Eigen::Vector3d::Zero(), flow_wrench_old = Eigen::Vector3d::Zero();
+  double wetted_area_m2 = 0.0;
+  double frame_velocity_m_s = 0.0;
+  Eigen::MatrixXd u_m_s;          // num_layers x num_edges
+  Eigen::VectorXd head_m, eta_m;  // per cell
+  double Dot(const ScullStateVector& o) const;
+};
+
+class ScullStepLinearization {
+ public:
+  explicit ScullStepLinearization(const ScullModel& model);
+  ~ScullStepLinearization();
+
+  // At the step `before` -> `after` that filled `trace`.
+  FlowLinearizationSummary Linearize(const ScullState& before, const ScullState& after,
+                                     const ScullStepTrace& trace);
+  ScullStateVector Zero() const;
+  void Tangent(const ScullStateVector& d_before, ScullStateVector* d_after) const;
+  // bar(before) = J^T bar(after) (overwritten).
+  void Adjoint(const ScullStateVector& bar_after, ScullStateVector* bar_before) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rowflow::adjoint

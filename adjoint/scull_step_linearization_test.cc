@@ -1,0 +1,183 @@
+// Tangent and adjoint of one coupled scull step (adjoint/scull_step_linearization.h)
+// on the CI-size quad (2.4k triangles, boat-fixed frame, surge, heave and
+// pitch free, hull pressing on the water): against central differences of
+// whole ScullModel::Step calls from a perturbed state, one state group at a
+// time, and the dot-product test.
+#include "adjoint/scull_step_linearization.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+#include "tests/test_support.h"
+
+namespace rowflow::adjoint {
+namespace {
+
+ScullStateVector FromState(const ScullState& s) {
+  ScullStateVector v;
+  v.q_old = s.q_old;
+  v.q = s.q;
+  v.flow_wrench << s.flow_wrench.force_N, s.flow_wrench.moment_Nm;
+  v.flow_wrench_old << s.flow_wrench_old.force_N, s.flow_wrench_old.moment_Nm;
+  v.wetted_area_m2 = s.wetted_area_m2;
+  v.frame_velocity_m_s = s.frame_velocity_m_s;
+  v.u_m_s = s.flow.u_m_s;
+  v.head_m = s.flow.head_m;
+  v.eta_m = s.flow.eta_m;
+  return v;
+}
+
+ScullState Moved(const ScullState& s, const ScullStateVector& d, double e) {
+  ScullState r = s;
+  r.q_old += e * d.q_old;
+  r.q += e * d.q;
+  r.flow_wrench.force_N += e * d.flow_wrench.head<2>();
+  r.flow_wrench.moment_Nm += e * d.flow_wrench[2];
+  r.flow_wrench_old.force_N += e * d.flow_wrench_old.head<2>();
+  r.flow_wrench_old.moment_Nm += e * d.flow_wrench_old[2];
+  r.wetted_area_m2 += e * d.wetted_area_m2;
+  r.frame_velocity_m_s += e * d.frame_velocity_m_s;
+  r.flow.u_m_s += e * d.u_m_s;
+  r.flow.head_m += e * d.head_m;
+  r.flow.eta_m += e * d.eta_m;
+  return r;
+}
+
+ScullStateVector Combine(double a, const ScullStateVector& x, double b, const ScullStateVector& y) {
+  ScullStateVector r;
+  r.q_old = a * x.q_old + b * y.q_old;
+  r.q = a * x.q + b * y.q;
+  r.flow_wrench = a * x.flow_wrench + b * y.flow_wrench;
+  r.flow_wrench_old = a * x.flow_wrench_old + b * y.flow_wrench_old;
+  r.wetted_area_m2 = a * x.wetted_area_m2 + b * y.wetted_area_m2;
+  r.frame_velocity_m_s = a * x.frame_velocity_m_s + b * y.frame_velocity_m_s;
+  r.u_m_s = a * x.u_m_s + b * y.u_m_s;
+  r.head_m = a * x.head_m + b * y.head_m;
+  r.eta_m = a * x.eta_m + b * y.eta_m;
+  return r;
+}
+
+TEST(ScullStepLinearization, TangentMatchesDifferencesAndAdjointIsItsTranspose) {
+  CaseConfig config = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) +
+                                            testing::QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 60
+fixed_strokes = 1
+average_strokes = 1
+)");
+  // The coupled Newton converged past the default 1e-7, whose last step
+  // leaves about 1e-9 (relative) between the step's derivatives and those of
+  // the converged equations differentiated here.
+  config.scull->coupling_tolerance = 1e-11;
+  ScullModel model(config);
+  ScullState state = model.InitialState();
+  ScullStepRecord rec;
+  std::string message;
+  // 25 steps into the drive: waves, heave and pitch under way.
+  for (int n = 0; n < 25; ++n) ASSERT_TRUE(model.Step(&state, &rec, &message)) << message;
+  const ScullState before = state;
+  ScullState after = before;
+  ScullStepTrace trace;
+  model.CaptureSolverState(&after);
+  ASSERT_TRUE(model.Step(&after, &rec, &message, &trace)) << message;
+  ScullStepLinearization lin(model);
+  const FlowLinearizationSummary ls = lin.Linearize(before, after, trace);
+  ASSERT_TRUE(ls.ok) << ls.message;
+  int pressed = 0;
+  for (double l : after.flow.lambda_m2_s2) pressed += l > 0;
+  fmt::print("pressed cells {}, degenerate samples {}, q* = ({:.4f}, {:.5f}, {:.5f})\n", pressed,
+             ls.degenerate_samples, after.q[0], after.q[1], after.q[2]);
+  ASSERT_GT(pressed, 20);
+
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  auto fill = [&](auto& x, double scale) {
+    for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = scale * uni(rng);
+  };
+  ScullStateVector d = lin.Zero();
+  fill(d.q_old, 1e-3);
+  fill(d.q, 1e-3);
+  d.q_old[2] *= 0.1;
+  d.q[2] *= 0.1;
+  fill(d.flow_wrench, 20.0);
+  fill(d.flow_wrench_old, 20.0);
+  d.wetted_area_m2 = 0.05;
+  d.frame_velocity_m_s = 0.02;
+  fill(d.u_m_s, 0.01);
+  fill(d.head_m, 1e-3);
+  fill(d.eta_m, 1e-3);
+
+  auto step = [&](const ScullStateVector& dir, double e) {
+    ScullState s = Moved(before, dir, e);
+    ScullStepRecord r;
+    std::string msg;
+    model.RestoreSolverState(after);  // the same kept factor for every run
+    EXPECT_TRUE(model.Step(&s, &r, &msg)) << msg;
+    return FromState(s);
+  };
+  const double eps = 1e-3;
+  for (const std::string group : {"q_old", "q", "flow_wrench", "flow_wrench_old", "wetted_area",
+                                  "frame_velocity", "u", "head", "eta"}) {
+    ScullStateVector dir = lin.Zero();
+    if (group == "q_old") dir.q_old = d.q_old;
+    if (group == "q") dir.q = d.q;
+    if (group == "flow_wrench") dir.flow_wrench = d.flow_wrench;
+    if (group == "flow_wrench_old") dir.flow_wrench_old = d.flow_wrench_old;
+    if (group == "wetted_area") dir.wetted_area_m2 = d.wetted_area_m2;
+    if (group == "frame_velocity") dir.frame_velocity_m_s = d.frame_velocity_m_s;
+    if (group == "u") dir.u_m_s = d.u_m_s;
+    if (group == "head") dir.head_m = d.head_m;
+    if (group == "eta") dir.eta_m = d.eta_m;
+    ScullStateVector t;
+    lin.Tangent(dir, &t);
+    auto difference = [&](double e) { return Combine(0.5 / e, step(dir, e), -0.5 / e, step(dir, -e)); };
+    const ScullStateVector d1 = difference(eps), d2 = difference(eps / 2);
+    const ScullStateVector ex = Combine(4.0 / 3, d2, -1.0 / 3, d1);
+    auto error = [&](const ScullStateVector& fd) {
+      const ScullStateVector r = Combine(1.0, fd, -1.0, t);
+      return std::sqrt(r.Dot(r) / t.Dot(t));
+    };
+    auto part = [&](const ScullStateVector& fd) {
+      return fmt::format("q {:.1e}, wrench {:.1e}, area {:.1e}, V {:.1e}, H {:.1e}",
+                         (fd.q - t.q).norm() / std::max(t.q.norm(), 1e-300),
+                         (fd.flow_wrench - t.flow_wrench).norm() / std::max(t.flow_wrench.norm(), 1e-300),
+                         std::abs(fd.wetted_area_m2 - t.wetted_area_m2) /
+                             std::max(std::abs(t.wetted_area_m2), 1e-300),
+                         std::abs(fd.frame_velocity_m_s - t.frame_velocity_m_s) /
+                             std::max(std::abs(t.frame_velocity_m_s), 1e-300),
+                         (fd.head_m - t.head_m).norm() / std::max(t.head_m.norm(), 1e-300));
+    };
+    const double e1 = error(d1), e2 = error(d2), er = error(ex);
+    fmt::print("d{:<16}: |FD - tangent| / |tangent| = {:.2e} (eps), {:.2e} (eps/2), ratio {:.2f}, "
+               "extrapolated {:.2e} [{}]\n",
+               group, e1, e2, e1 / e2, er, part(ex));
+    EXPECT_LT(er, 1e-6) << group;
+    // Below about 1e-7 the differences' round-off (the solvers' 1e-13
+    // tolerances over eps) takes over from their truncation error.
+    if (e2 > 1e-7) {
+      EXPECT_GT(e1 / e2, 3.0) << group;
+    }
+  }
+  ScullStateVector tangent, w = lin.Zero(), adj;
+  lin.Tangent(d, &tangent);
+  fill(w.q_old, 1.0);
+  fill(w.q, 1.0);
+  fill(w.flow_wrench, 1e-3);
+  fill(w.flow_wrench_old, 1e-3);
+  w.wetted_area_m2 = 0.3;
+  w.frame_velocity_m_s = 0.7;
+  fill(w.u_m_s, 1e-2);
+  fill(w.head_m, 1e-2);
+  fill(w.eta_m, 1e-2);
+  lin.Adjoint(w, &adj);
+  const double lhs = tangent.Dot(w), rhs = d.Dot(adj);
+  fmt::print("dot-product test <J d, w> = {:.15e}, <d, J^T w> = {:.15e}, rel {:.2e}\n", lhs, rhs,
+             std::abs(lhs - rhs) / std::abs(lhs));
+  EXPECT_LT(std::abs(lhs - rhs), 1e-10 * std::abs(lhs));
+}
+
+}  // namespace
+}  // namespace rowflow::adjoint
