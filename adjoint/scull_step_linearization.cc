@@ -33,6 +33,7 @@ using Mat3 = Eigen::Matrix3d;
 struct BodyResidualPartials {
   Mat3 q_new, q, q_old, wrench;
   Vec3 area;
+  Mat3 friction;  // columns: d/d(ittc_a, ittc_b, form_factor_k)
 };
 
 template <typename T>
@@ -42,7 +43,8 @@ Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<P
                                     const Eigen::Matrix<T, 3, 1>& q_old,
                                     const Eigen::Matrix<T, 3, 1>& q,
                                     const Eigen::Matrix<T, 3, 1>& q_new,
-                                    const Eigen::Matrix<T, 3, 1>& wrench, const T& area) {
+                                    const Eigen::Matrix<T, 3, 1>& wrench, const T& area,
+                                    const Eigen::Matrix<T, 3, 1>& friction) {
   using std::cos;
   using std::sin;
   const ScullConfig& s = model.scull();
@@ -50,8 +52,8 @@ Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<P
   Eigen::Matrix<T, 3, 1> w = wrench;
   if (s.friction_drag) {
     const T v = (q_new[0] - q_old[0]) / (2 * dt);
-    const T drag = FrictionDragLaw<T>(s.drag, T(s.drag.ittc_a), T(s.drag.ittc_b),
-                                      T(s.drag.form_factor_k), model.config().flow.density_kg_m3,
+    const T drag = FrictionDragLaw<T>(s.drag, friction[0], friction[1], friction[2],
+                                      model.config().flow.density_kg_m3,
                                       T(model.friction_length_m()), area, v);
     const Eigen::Vector2d p = model.friction_point_m();
     const T arm_z = sin(q[2]) * p.x() + cos(q[2]) * p.y();
@@ -69,8 +71,10 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
   model.body().Gather(tr.crew_old, &a0);
   model.body().Gather(tr.crew.masses, &a1);
   model.body().Gather(tr.crew_new, &a2);
-  using Jet = ceres::Jet<double, 13>;
-  Eigen::Matrix<Jet, 3, 1> jn, jq, jo, jw;
+  using Jet = ceres::Jet<double, 16>;
+  const FrictionDragOptions& drag = model.scull().drag;
+  Eigen::Matrix<Jet, 3, 1> jn, jq, jo, jw,
+      jf(Jet(drag.ittc_a, 13), Jet(drag.ittc_b, 14), Jet(drag.form_factor_k, 15));
   for (int c = 0; c < 3; ++c) {
     jn[c] = Jet(q_new[c], c);
     jq[c] = Jet(q[c], 3 + c);
@@ -78,7 +82,7 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     jw[c] = Jet(wrench[c], 9 + c);
   }
   const Jet ja(area, 12);
-  const Eigen::Matrix<Jet, 3, 1> r = BodyResidual<Jet>(model, a0, a1, a2, jo, jq, jn, jw, ja);
+  const Eigen::Matrix<Jet, 3, 1> r = BodyResidual<Jet>(model, a0, a1, a2, jo, jq, jn, jw, ja, jf);
   BodyResidualPartials p;
   for (int row = 0; row < 3; ++row) {
     p.q_new.row(row) = r[row].v.segment<3>(0).transpose();
@@ -86,6 +90,7 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     p.q_old.row(row) = r[row].v.segment<3>(6).transpose();
     p.wrench.row(row) = r[row].v.segment<3>(9).transpose();
     p.area[row] = r[row].v[12];
+    p.friction.row(row) = r[row].v.segment<3>(13).transpose();
   }
   // Fixed degrees of freedom: q_j^{n+1} = prescribed.
   for (int d = 0; d < 3; ++d)
@@ -96,6 +101,7 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
       p.q_old.row(d).setZero();
       p.wrench.row(d).setZero();
       p.area[d] = 0.0;
+      p.friction.row(d).setZero();
     }
   return p;
 }
@@ -129,6 +135,7 @@ struct ScullStepLinearization::Impl {
   };
   std::vector<Wet> wet;
   double air_coefficient = 0.0;  // air drag -c u |u|, kg/m
+  Vec3 oar_wrench = Vec3::Zero();  // the oars' world wrench at t^n (about O)
 
   int m() const { return static_cast<int>(dofs.size()); }
   // d(pose)/d(q) applied to dq: S_x moves the hull only in the inertial frame.
@@ -165,6 +172,10 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
     if (model.body().dof_free(d)) m.dofs.push_back(d);
   m.air_coefficient = 0.5 * sc.air_density_kg_m3 * sc.air_drag_area_m2_per_rower *
                       model.crew().num_rowers();
+  {
+    const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = before.q[2];
+    m.oar_wrench = {std::cos(phi) * fx, std::sin(phi) * fx, tr.crew.oar_wrench_body.moment_Nm};
+  }
   const Vec3 w_n = AsVector(before.flow_wrench);
   // The predictor's wrench adds theta_b W^n to the explicit one.
   m.predictor = DifferentiateBodyResidual(model, tr, before.q_old, before.q, tr.q_predicted,
@@ -236,7 +247,8 @@ ScullStateVector ScullStepLinearization::Zero() const {
   return v;
 }
 
-void ScullStepLinearization::Tangent(const ScullStateVector& d, ScullStateVector* out) const {
+void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParameterVector& dp,
+                                     ScullStateVector* out) const {
   const Impl& m = *impl_;
   const ScullState& b = *m.before;
   const ScullStepTrace& tr = *m.trace;
@@ -253,15 +265,18 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, ScullStateVector
   dw_fixed += (1 - 2 * tb) * d.flow_wrench;
   dw_fixed.head<2>() += tb * df_old;
   dw_fixed[2] += tb * (d.flow_wrench_old[2] + Cross2(darm, f_old) + Cross2(arm, df_old));
+  dw_fixed += dp.oar_force_scale * m.oar_wrench;
+  const Vec3 dfriction(dp.ittc_a, dp.ittc_b, dp.form_factor_k);
   // 2. Predictor and the frame's velocity.
   const BodyResidualPartials& p = m.predictor;
   const Vec3 dq0 = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old +
                                          p.wrench * (dw_fixed + tb * d.flow_wrench) +
-                                         p.area * d.wetted_area_m2);
+                                         p.area * d.wetted_area_m2 + p.friction * dfriction);
   const double dv_new = m.boat_fixed ? (dq0[0] - d.q[0]) / dt : 0.0;
   // 3. The coupled solve.
   const BodyResidualPartials& c = m.coupled;
-  const Vec3 r_in = c.q * d.q + c.q_old * d.q_old + c.wrench * dw_fixed + c.area * d.wetted_area_m2;
+  const Vec3 r_in = c.q * d.q + c.q_old * d.q_old + c.wrench * dw_fixed +
+                   c.area * d.wetted_area_m2 + c.friction * dfriction;
   const Eigen::Vector2d d_origin(m.boat_fixed ? 0.0 : d.q[0], d.q[1]);
   FlowStepInputs in = m.flow.ZeroInputs();
   in.u_m_s = d.u_m_s;
@@ -269,6 +284,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, ScullStateVector
   in.eta_m = d.eta_m;
   in.frame_velocity_old_m_s = {m.boat_fixed ? d.frame_velocity_m_s : 0.0, 0.0};
   in.frame_velocity_new_m_s = {dv_new, 0.0};
+  in.chezy_m05_s = dp.chezy_m05_s;
   for (int a = 0; a < m.m(); ++a) in.body_rhs[a] = -r_in[m.dofs[a]];
   in.body_rhs += m.origin_rows * d_origin;
   FlowStepOutputs fo;
@@ -311,7 +327,8 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, ScullStateVector
   out->eta_m = fo.eta_m;
 }
 
-void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVector* out) const {
+void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVector* out,
+                                     ScullParameterVector* pbar) const {
   const Impl& m = *impl_;
   const ScullState& b = *m.before;
   const ScullStepTrace& tr = *m.trace;
@@ -360,6 +377,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   out->u_m_s = in_bar.u_m_s;
   out->head_m = in_bar.head_m;
   out->eta_m = in_bar.eta_m;
+  pbar->chezy_m05_s += in_bar.chezy_m05_s;
   if (m.boat_fixed) out->frame_velocity_m_s += in_bar.frame_velocity_old_m_s.x();
   // V^{n+1} drives the flow and is the state's frame velocity.
   const double dv_new_bar =
@@ -374,6 +392,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   out->q_old += c.q_old.transpose() * r_in_bar;
   Vec3 dw_fixed_bar = c.wrench.transpose() * r_in_bar;
   out->wetted_area_m2 += c.area.dot(r_in_bar);
+  Vec3 friction_bar = c.friction.transpose() * r_in_bar;
   // 2. Predictor and the frame's velocity.
   Vec3 dq0_bar = Vec3::Zero();
   dq0_bar[0] = dv_new_bar / dt;
@@ -384,7 +403,12 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   out->q_old -= p.q_old.transpose() * mu;
   const Vec3 dwp_bar = -p.wrench.transpose() * mu;
   out->wetted_area_m2 -= p.area.dot(mu);
+  friction_bar -= p.friction.transpose() * mu;
+  pbar->ittc_a += friction_bar[0];
+  pbar->ittc_b += friction_bar[1];
+  pbar->form_factor_k += friction_bar[2];
   dw_fixed_bar += dwp_bar;
+  pbar->oar_force_scale += m.oar_wrench.dot(dw_fixed_bar);
   out->flow_wrench += tb * dwp_bar;
   // 1. Explicit wrench.
   const double u = (b.q[0] - b.q_old[0]) / dt;

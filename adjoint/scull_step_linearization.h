@@ -43,6 +43,16 @@ struct ScullStateVector {
   double Dot(const ScullStateVector& o) const;
 };
 
+// Perturbations (tangent) or adjoints of the step's differentiable
+// constants: the Chezy coefficient, the friction line's constants, and a
+// relative scale of the oar forces (prescribed oars: every oar force is
+// proportional to the peak handle force, itself to oars.target_power_W when
+// that is set, so d(oar forces) = oar_force_scale (oar forces)).
+struct ScullParameterVector {
+  double chezy_m05_s = 0.0, ittc_a = 0.0, ittc_b = 0.0, form_factor_k = 0.0;
+  double oar_force_scale = 0.0;
+};
+
 class ScullStepLinearization {
  public:
   explicit ScullStepLinearization(const ScullModel& model);
@@ -52,9 +62,12 @@ class ScullStepLinearization {
   FlowLinearizationSummary Linearize(const ScullState& before, const ScullState& after,
                                      const ScullStepTrace& trace);
   ScullStateVector Zero() const;
-  void Tangent(const ScullStateVector& d_before, ScullStateVector* d_after) const;
-  // bar(before) = J^T bar(after) (overwritten).
-  void Adjoint(const ScullStateVector& bar_after, ScullStateVector* bar_before) const;
+  void Tangent(const ScullStateVector& d_before, const ScullParameterVector& d_parameters,
+               ScullStateVector* d_after) const;
+  // bar(before) = J_x^T bar(after) (overwritten); bar_parameters += J_p^T
+  // bar(after).
+  void Adjoint(const ScullStateVector& bar_after, ScullStateVector* bar_before,
+               ScullParameterVector* bar_parameters) const;
 
  private:
   struct Impl;

@@ -72,6 +72,13 @@ average_strokes = 1
   // leaves about 1e-9 (relative) between the step's derivatives and those of
   // the converged equations differentiated here.
   config.scull->coupling_tolerance = 1e-11;
+  // Strong bottom friction (2 m deep, C = 15), for its derivative to stand
+  // out of the differences' round-off.
+  config.flow.depth_m = 2.0;
+  config.flow.chezy_m05_s = 15.0;
+  // Direct-solve accuracy for the differences: friction changes a step by
+  // parts in 1e6, below the default CG tolerance's noise over eps.
+  config.contact.pcg_relative_tolerance = 1e-15;
   ScullModel model(config);
   ScullState state = model.InitialState();
   ScullStepRecord rec;
@@ -132,7 +139,7 @@ average_strokes = 1
     if (group == "head") dir.head_m = d.head_m;
     if (group == "eta") dir.eta_m = d.eta_m;
     ScullStateVector t;
-    lin.Tangent(dir, &t);
+    lin.Tangent(dir, {}, &t);
     auto difference = [&](double e) { return Combine(0.5 / e, step(dir, e), -0.5 / e, step(dir, -e)); };
     const ScullStateVector d1 = difference(eps), d2 = difference(eps / 2);
     const ScullStateVector ex = Combine(4.0 / 3, d2, -1.0 / 3, d1);
@@ -161,8 +168,58 @@ average_strokes = 1
       EXPECT_GT(e1 / e2, 3.0) << group;
     }
   }
+  // The step's constants: a model built at the moved values, from the same
+  // state and the same kept factor.
+  ScullParameterVector dp;
+  dp.chezy_m05_s = 30.0;
+  dp.ittc_a = 0.003;
+  dp.ittc_b = 0.05;
+  dp.form_factor_k = 0.02;
+  dp.oar_force_scale = 1.0;
+  auto step_at = [&](const ScullParameterVector& dir, double e) {
+    CaseConfig c = config;
+    c.flow.chezy_m05_s += e * dir.chezy_m05_s;
+    c.scull->drag.ittc_a += e * dir.ittc_a;
+    c.scull->drag.ittc_b += e * dir.ittc_b;
+    c.scull->drag.form_factor_k += e * dir.form_factor_k;
+    c.scull->crew.oars.target_power_W *= 1 + e * dir.oar_force_scale;
+    ScullModel moved(c);
+    moved.RestoreSolverState(after);
+    ScullState s = before;
+    ScullStepRecord r;
+    std::string msg;
+    EXPECT_TRUE(moved.Step(&s, &r, &msg)) << msg;
+    return FromState(s);
+  };
+  for (const std::string group : {"chezy", "ittc_a", "ittc_b", "form_factor_k", "oar_force_scale"}) {
+    ScullParameterVector dir;
+    if (group == "chezy") dir.chezy_m05_s = dp.chezy_m05_s;
+    if (group == "ittc_a") dir.ittc_a = dp.ittc_a;
+    if (group == "ittc_b") dir.ittc_b = dp.ittc_b;
+    if (group == "form_factor_k") dir.form_factor_k = dp.form_factor_k;
+    if (group == "oar_force_scale") dir.oar_force_scale = dp.oar_force_scale;
+    ScullStateVector t;
+    lin.Tangent(lin.Zero(), dir, &t);
+    auto difference = [&](double e) {
+      return Combine(0.5 / e, step_at(dir, e), -0.5 / e, step_at(dir, -e));
+    };
+    const ScullStateVector d1 = difference(eps), d2 = difference(eps / 2);
+    const ScullStateVector ex = Combine(4.0 / 3, d2, -1.0 / 3, d1);
+    const ScullStateVector r1 = Combine(1.0, d1, -1.0, t), r2 = Combine(1.0, d2, -1.0, t),
+                           rx = Combine(1.0, ex, -1.0, t);
+    const double e1 = std::sqrt(r1.Dot(r1) / t.Dot(t)), e2 = std::sqrt(r2.Dot(r2) / t.Dot(t)),
+                 er = std::sqrt(rx.Dot(rx) / t.Dot(t));
+    fmt::print("d{:<16}: |FD - tangent| / |tangent| = {:.2e} (eps), {:.2e} (eps/2), ratio {:.2f}, "
+               "extrapolated {:.2e}\n",
+               group, e1, e2, e1 / e2, er);
+    EXPECT_LT(er, 1e-6) << group;
+    if (e2 > 1e-7) {
+      EXPECT_GT(e1 / e2, 3.0) << group;
+    }
+  }
+
   ScullStateVector tangent, w = lin.Zero(), adj;
-  lin.Tangent(d, &tangent);
+  lin.Tangent(d, dp, &tangent);
   fill(w.q_old, 1.0);
   fill(w.q, 1.0);
   fill(w.flow_wrench, 1e-3);
@@ -172,8 +229,12 @@ average_strokes = 1
   fill(w.u_m_s, 1e-2);
   fill(w.head_m, 1e-2);
   fill(w.eta_m, 1e-2);
-  lin.Adjoint(w, &adj);
-  const double lhs = tangent.Dot(w), rhs = d.Dot(adj);
+  ScullParameterVector pbar;
+  lin.Adjoint(w, &adj, &pbar);
+  const double lhs = tangent.Dot(w),
+               rhs = d.Dot(adj) + dp.chezy_m05_s * pbar.chezy_m05_s + dp.ittc_a * pbar.ittc_a +
+                     dp.ittc_b * pbar.ittc_b + dp.form_factor_k * pbar.form_factor_k +
+                     dp.oar_force_scale * pbar.oar_force_scale;
   fmt::print("dot-product test <J d, w> = {:.15e}, <d, J^T w> = {:.15e}, rel {:.2e}\n", lhs, rhs,
              std::abs(lhs - rhs) / std::abs(lhs));
   EXPECT_LT(std::abs(lhs - rhs), 1e-10 * std::abs(lhs));
