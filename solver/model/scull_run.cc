@@ -47,8 +47,8 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / v.size();
 }
 
-// Averaging weights over n samples (summing to 1): equal, or Hann^2,
-// sin^4(pi (k + 1/2) / n).
+}  // namespace
+
 std::vector<double> WindowWeights(const std::string& window, size_t n) {
   std::vector<double> w(n, n ? 1.0 / n : 0.0);
   if (window != "hann2" || n == 0) return w;
@@ -61,6 +61,9 @@ std::vector<double> WindowWeights(const std::string& window, size_t n) {
   for (double& x : w) x /= sum;
   return w;
 }
+
+namespace {
+
 double WeightedMean(const std::vector<double>& v, const std::vector<double>& w) {
   double s = 0;
   for (size_t k = 0; k < v.size(); ++k) s += w[k] * v[k];
@@ -206,7 +209,7 @@ void ReduceFreeOutputs(const ScullModel& model, const WindowStart& start, ScullR
 }  // namespace
 
 ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, ScullState* final_state,
-                         const ScullState* initial) {
+                         const ScullState* initial, const ScullStepHook& hook) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   ScullRunSummary sum;
@@ -230,9 +233,13 @@ ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, Scull
   std::vector<Eigen::Vector3d> q_at_stroke{st.q};
   double contact_sum = 0;
   std::string message;
+  ScullState before;
+  ScullStepTrace trace;
   while (sum.steps < max_steps) {
     ScullStepRecord rec;
-    if (!model.Step(&st, &rec, &message)) {
+    if (hook) before = st;
+    if (!model.Step(&st, &rec, &message, hook ? &trace : nullptr) ||
+        (hook && !hook(sum.steps, before, st, rec, trace, &message))) {
       sum.termination = ScullRunSummary::Termination::kFailed;
       sum.message = message;
       break;

@@ -68,14 +68,27 @@ struct ScullProgress {
   int contact_iterations = 0;
 };
 using ScullObserver = std::function<void(const ScullProgress&, const ScullState&)>;
+// Called after every step with the state before and after it, the step's
+// record and its trace (model/scull_model.h): what the gradients' sweeps
+// (adjoint/scull_sweep.h) build on. Returning false stops the run (failed,
+// with the hook's message).
+using ScullStepHook = std::function<bool(int step, const ScullState& before, const ScullState& after,
+                                         const ScullStepRecord& record,
+                                         const ScullStepTrace& trace, std::string* message)>;
 
 // Never throws for a failed step: the summary says kFailed with the reason.
 // With `initial` (a stored state, model/scull_checkpoint.h) the run starts
 // there instead of model.InitialState(): crew cases then run
 // run.fixed_strokes strokes (or up to run.max_strokes to a periodic state)
 // counted from it, crewless cases to time.end_time_s.
+// With `hook`, each step also records its trace and the hook sees it.
 ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer = nullptr,
-                         ScullState* final_state = nullptr, const ScullState* initial = nullptr);
+                         ScullState* final_state = nullptr, const ScullState* initial = nullptr,
+                         const ScullStepHook& hook = nullptr);
+
+// Weights of the averaging window over n steps (run.average_window):
+// "plain" 1/n each; "hann2" sin^4(pi (k + 1/2) / n), normalized to sum 1.
+std::vector<double> WindowWeights(const std::string& window, size_t n);
 
 // Log decrement of a decaying oscillation sampled at equal steps, about its
 // final value: the mean of ln(A_k / A_{k+1}) over successive maxima of

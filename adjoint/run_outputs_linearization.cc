@@ -1,0 +1,235 @@
+#include "adjoint/run_outputs_linearization.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "solver/body/friction_drag.h"
+#include "solver/model/scull_run.h"
+
+namespace rowflow::adjoint {
+
+namespace {
+
+// Per-step quantities Q_nk, then one handle power per rower.
+enum Quantity { kSpeed, kPitchDeg, kHeave, kWave, kViscous, kAir, kArea, kPropulsive, kPower, kRowerPower };
+
+enum class Reduction { kMean, kRms, kDragSum, kEnergyPerDistance };
+
+struct OutputSpec {
+  Reduction reduction;
+  int quantity;
+};
+
+bool Spec(const std::string& name, int num_rowers, OutputSpec* s) {
+  static const std::map<std::string, OutputSpec> fixed = {
+      {"mean_speed_m_s", {Reduction::kMean, kSpeed}},
+      {"wave_drag_N", {Reduction::kMean, kWave}},
+      {"viscous_drag_N", {Reduction::kMean, kViscous}},
+      {"air_drag_N", {Reduction::kMean, kAir}},
+      {"mean_drag_N", {Reduction::kDragSum, 0}},
+      {"wetted_area_m2", {Reduction::kMean, kArea}},
+      {"mean_propulsive_force_N", {Reduction::kMean, kPropulsive}},
+      {"mean_power_W", {Reduction::kMean, kPower}},
+      {"pitch_rms_deg", {Reduction::kRms, kPitchDeg}},
+      {"heave_rms_m", {Reduction::kRms, kHeave}},
+      {"energy_per_distance_J_m", {Reduction::kEnergyPerDistance, 0}},
+  };
+  if (const auto it = fixed.find(name); it != fixed.end()) {
+    *s = it->second;
+    return true;
+  }
+  for (int j = 0; j < num_rowers; ++j)
+    if (name == fmt::format("mean_power_W_rower_{}", j + 1)) {
+      *s = {Reduction::kMean, kRowerPower + j};
+      return true;
+    }
+  return false;
+}
+
+}  // namespace
+
+std::vector<std::string> RunOutputsLinearization::Differentiable(const ScullModel& model) {
+  std::vector<std::string> names = {"mean_speed_m_s", "wave_drag_N", "viscous_drag_N",
+                                    "air_drag_N", "mean_drag_N", "wetted_area_m2",
+                                    "mean_propulsive_force_N", "mean_power_W", "pitch_rms_deg",
+                                    "heave_rms_m", "energy_per_distance_J_m"};
+  for (int j = 0; j < model.crew().num_rowers(); ++j)
+    names.push_back(fmt::format("mean_power_W_rower_{}", j + 1));
+  return names;
+}
+
+RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
+                                                 const std::vector<std::string>& outputs,
+                                                 int num_steps, int first_step)
+    : model_(model),
+      outputs_(outputs),
+      num_steps_(num_steps),
+      first_(first_step),
+      num_rowers_(model.crew().num_rowers()) {
+  for (const std::string& o : outputs) {
+    OutputSpec s;
+    if (!Spec(o, num_rowers_, &s)) {
+      std::string list;
+      for (const std::string& n : Differentiable(model)) list += (list.empty() ? "" : ", ") + n;
+      throw std::invalid_argument(fmt::format(
+          "output '{}' cannot be differentiated (extremes and energies are not smooth functions "
+          "of the run or not differentiated yet); differentiable outputs: {}",
+          o, list));
+    }
+  }
+  if (first_step < 0 || first_step >= num_steps)
+    throw std::invalid_argument(fmt::format("averaging window from step {} of a {}-step run",
+                                            first_step, num_steps));
+  const int n = num_steps - first_step;
+  weights_ = WindowWeights(model.scull().average_window, n);
+  q_ = Eigen::MatrixXd::Zero(n, kRowerPower + num_rowers_);
+  dq_ = Eigen::MatrixXd::Zero(n, kRowerPower + num_rowers_);
+  steps_.assign(n, {});
+}
+
+void RunOutputsLinearization::Record(int n, const ScullState& before, const ScullState& after,
+                                     const ScullStepRecord& r) {
+  if (n < first_) return;
+  const int k = n - first_;
+  q_(k, kSpeed) = r.speed_m_s;
+  q_(k, kPitchDeg) = r.q[2] * 180 / M_PI;
+  q_(k, kHeave) = r.q[1];
+  q_(k, kWave) = r.wave_drag_N;
+  q_(k, kViscous) = r.viscous_drag_N;
+  q_(k, kAir) = r.air_drag_N;
+  q_(k, kArea) = r.wetted_area_m2;
+  q_(k, kPropulsive) = r.propulsive_force_N;
+  double total = 0;
+  for (int j = 0; j < num_rowers_; ++j) {
+    q_(k, kRowerPower + j) = r.power_W[j];
+    total += r.power_W[j];
+  }
+  q_(k, kPower) = total;
+  const double dt = model_.dt_s();
+  StepData& s = steps_[k];
+  s.u_half = (before.q[0] - before.q_old[0]) / dt;
+  const ScullConfig& sc = model_.scull();
+  if (sc.friction_drag) {
+    const double u_central = (after.q[0] - before.q_old[0]) / (2 * dt);
+    const FrictionDragDerivatives d =
+        DifferentiateFrictionDrag(sc.drag, model_.config().flow.density_kg_m3,
+                                  model_.friction_length_m(), before.wetted_area_m2, u_central);
+    s.d_viscous_du = d.d_speed_N_s_m;
+    s.d_viscous_darea = d.d_area_N_m2;
+    s.d_viscous_da = d.d_ittc_a_N;
+    s.d_viscous_db = d.d_ittc_b_N;
+    s.d_viscous_dk = d.d_form_factor_k_N;
+  }
+}
+
+void RunOutputsLinearization::Finish() {
+  const int nq = static_cast<int>(q_.cols()), n = static_cast<int>(q_.rows());
+  mean_ = Eigen::VectorXd::Zero(nq);
+  rms_ = Eigen::VectorXd::Zero(nq);
+  for (int k = 0; k < n; ++k) mean_ += weights_[k] * q_.row(k).transpose();
+  for (int k = 0; k < n; ++k)
+    rms_ += weights_[k] * (q_.row(k).transpose() - mean_).cwiseAbs2();
+  rms_ = rms_.cwiseSqrt();
+  values_.clear();
+  for (const std::string& o : outputs_) {
+    OutputSpec s;
+    Spec(o, num_rowers_, &s);
+    switch (s.reduction) {
+      case Reduction::kMean: values_[o] = mean_[s.quantity]; break;
+      case Reduction::kRms: values_[o] = rms_[s.quantity]; break;
+      case Reduction::kDragSum: values_[o] = mean_[kWave] + mean_[kViscous] + mean_[kAir]; break;
+      case Reduction::kEnergyPerDistance: values_[o] = mean_[kPower] / mean_[kSpeed]; break;
+    }
+  }
+}
+
+double RunOutputsLinearization::OutputGradient(int i, int k, int quantity) const {
+  OutputSpec s;
+  Spec(outputs_[i], num_rowers_, &s);
+  const double w = weights_[k];
+  switch (s.reduction) {
+    case Reduction::kMean: return quantity == s.quantity ? w : 0.0;
+    case Reduction::kRms:
+      return quantity == s.quantity && rms_[quantity] > 0
+                 ? w * (q_(k, quantity) - mean_[quantity]) / rms_[quantity]
+                 : 0.0;
+    case Reduction::kDragSum:
+      return quantity == kWave || quantity == kViscous || quantity == kAir ? w : 0.0;
+    case Reduction::kEnergyPerDistance:
+      if (quantity == kPower) return w / mean_[kSpeed];
+      if (quantity == kSpeed) return -w * mean_[kPower] / (mean_[kSpeed] * mean_[kSpeed]);
+      return 0.0;
+  }
+  return 0.0;
+}
+
+void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
+                                            const ScullStateVector& a,
+                                            const ScullParameterVector& dp) {
+  if (n < first_) return;
+  const int k = n - first_;
+  const double dt = model_.dt_s();
+  const StepData& s = steps_[k];
+  dq_(k, kSpeed) = (a.q[0] - a.q_old[0]) / dt;
+  dq_(k, kPitchDeg) = a.q[2] * 180 / M_PI;
+  dq_(k, kHeave) = a.q[1];
+  dq_(k, kWave) = -a.flow_wrench[0];
+  dq_(k, kViscous) = s.d_viscous_du * (a.q[0] - b.q_old[0]) / (2 * dt) +
+                     s.d_viscous_darea * b.wetted_area_m2 + s.d_viscous_da * dp.ittc_a +
+                     s.d_viscous_db * dp.ittc_b + s.d_viscous_dk * dp.form_factor_k;
+  const ScullConfig& sc = model_.scull();
+  const double c_air =
+      0.5 * sc.air_density_kg_m3 * sc.air_drag_area_m2_per_rower * model_.crew().num_rowers();
+  dq_(k, kAir) = 2 * c_air * std::abs(s.u_half) * (b.q[0] - b.q_old[0]) / dt;
+  dq_(k, kArea) = a.wetted_area_m2;
+  for (int j = kPropulsive; j < q_.cols(); ++j)
+    if (j == kPropulsive || j >= kPower) dq_(k, j) = q_(k, j) * dp.oar_force_scale;
+}
+
+std::map<std::string, double> RunOutputsLinearization::TangentOutputs() const {
+  std::map<std::string, double> d;
+  for (size_t i = 0; i < outputs_.size(); ++i) {
+    double v = 0;
+    for (int k = 0; k < q_.rows(); ++k)
+      for (int j = 0; j < q_.cols(); ++j) v += OutputGradient(static_cast<int>(i), k, j) * dq_(k, j);
+    d[outputs_[i]] = v;
+  }
+  return d;
+}
+
+void RunOutputsLinearization::AddAdjointSeeds(int n, const std::vector<double>& weights,
+                                              ScullStateVector* b, ScullStateVector* a,
+                                              ScullParameterVector* p) const {
+  if (n < first_) return;
+  const int k = n - first_;
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(q_.cols());
+  for (size_t i = 0; i < outputs_.size(); ++i)
+    for (int j = 0; j < q_.cols(); ++j) g[j] += weights[i] * OutputGradient(static_cast<int>(i), k, j);
+  const double dt = model_.dt_s();
+  const StepData& s = steps_[k];
+  a->q[0] += g[kSpeed] / dt;
+  a->q_old[0] -= g[kSpeed] / dt;
+  a->q[2] += g[kPitchDeg] * 180 / M_PI;
+  a->q[1] += g[kHeave];
+  a->flow_wrench[0] -= g[kWave];
+  const double gv = g[kViscous];
+  a->q[0] += gv * s.d_viscous_du / (2 * dt);
+  b->q_old[0] -= gv * s.d_viscous_du / (2 * dt);
+  b->wetted_area_m2 += gv * s.d_viscous_darea;
+  p->ittc_a += gv * s.d_viscous_da;
+  p->ittc_b += gv * s.d_viscous_db;
+  p->form_factor_k += gv * s.d_viscous_dk;
+  const ScullConfig& sc = model_.scull();
+  const double c_air =
+      0.5 * sc.air_density_kg_m3 * sc.air_drag_area_m2_per_rower * model_.crew().num_rowers();
+  const double ga = g[kAir] * 2 * c_air * std::abs(s.u_half) / dt;
+  b->q[0] += ga;
+  b->q_old[0] -= ga;
+  a->wetted_area_m2 += g[kArea];
+  for (int j = kPropulsive; j < q_.cols(); ++j)
+    if (j == kPropulsive || j >= kPower) p->oar_force_scale += g[j] * q_(k, j);
+}
+
+}  // namespace rowflow::adjoint

@@ -1,0 +1,74 @@
+// The outputs of a fixed-length scull run (model/scull_run.h) as functions
+// of the steps' states, for the sweeps (adjoint/scull_sweep.h): each output
+// is a reduction over the last run.average_strokes strokes, with the run's
+// own window weights w_n (run.average_window), of per-step quantities Q_n:
+//   mean (speed, drags, wetted area, powers, propulsive force),
+//   rms about the mean (pitch, heave), their sums (mean_drag_N) and ratios
+//   (energy_per_distance_J_m = mean_power_W / mean_speed_m_s).
+// Q_n is a function of the states before and after step n and of the
+// step's constants: speed (S_x^{n+1} - S_x^n) / dt, pitch and heave at
+// t^{n+1}, wave drag -F_x^{n+1}, viscous drag on the central velocity and
+// the wetted area of t^n (friction line, body/friction_drag_law.h), air
+// drag on v^{n-1/2}, the handle powers and propulsive force (prescribed
+// oars: proportional to the oar force scale).
+// Extremes (speed_min_m_s, pitch_peak_to_peak_deg) and the energy outputs
+// are not differentiable this way and are refused, naming what is.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "adjoint/scull_step_linearization.h"
+
+namespace rowflow::adjoint {
+
+class RunOutputsLinearization {
+ public:
+  // Throws std::invalid_argument naming an output it cannot differentiate
+  // and listing those it can. num_steps: the run's; first: the first step
+  // of the averaging window.
+  RunOutputsLinearization(const ScullModel& model, const std::vector<std::string>& outputs,
+                          int num_steps, int first_step);
+  static std::vector<std::string> Differentiable(const ScullModel& model);
+
+  // Forward pass: step n's quantities; then Finish (means, rms, values).
+  void Record(int n, const ScullState& before, const ScullState& after,
+              const ScullStepRecord& record);
+  void Finish();
+  const std::map<std::string, double>& values() const { return values_; }
+  const std::vector<std::string>& outputs() const { return outputs_; }
+
+  // Tangent: step n's perturbations; after the last, the outputs'.
+  void RecordTangent(int n, const ScullStateVector& d_before, const ScullStateVector& d_after,
+                     const ScullParameterVector& d_parameters);
+  std::map<std::string, double> TangentOutputs() const;
+
+  // Adjoint: adds the derivatives of sum_i weights_i output_i with respect
+  // to step n's states and constants.
+  void AddAdjointSeeds(int n, const std::vector<double>& weights, ScullStateVector* bar_before,
+                       ScullStateVector* bar_after, ScullParameterVector* bar_parameters) const;
+
+ private:
+  // d(output_i) / dQ_nk for output i (rows n - first, columns k).
+  double OutputGradient(int i, int n, int k) const;
+
+  const ScullModel& model_;
+  std::vector<std::string> outputs_;
+  int num_steps_, first_;
+  int num_rowers_;
+  std::vector<double> weights_;   // window weights, per window step
+  Eigen::MatrixXd q_;             // window steps x quantities
+  Eigen::MatrixXd dq_;            // tangent of q_
+  Eigen::VectorXd mean_, rms_;    // per quantity
+  // Per window step: the friction drag's partials and the speeds it uses.
+  struct StepData {
+    double u_half = 0.0;  // v^{n-1/2} (air drag)
+    double d_viscous_du = 0.0, d_viscous_darea = 0.0, d_viscous_da = 0.0, d_viscous_db = 0.0,
+           d_viscous_dk = 0.0;
+  };
+  std::vector<StepData> steps_;
+  std::map<std::string, double> values_;
+};
+
+}  // namespace rowflow::adjoint

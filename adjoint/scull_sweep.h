@@ -1,0 +1,57 @@
+// The tangent-linear and adjoint sweeps of a fixed-length coupled scull run
+// (issue 4): the run's own time loop (RunScull, model/scull_run.h) with a
+// step hook, each step linearized where the forward model took it
+// (adjoint/scull_step_linearization.h), the outputs' reductions
+// differentiated by adjoint/run_outputs_linearization.h.
+//  - TangentSweep: one forward run carrying a direction (of the start state
+//    and of the step's constants) gives the directional derivative of every
+//    differentiated output and of the objective.
+//  - AdjointSweep: a forward run for the outputs and their window's means,
+//    then the reverse sweep over checkpoints under a budget of states
+//    (adjoint/checkpointed_sweep.h, binomial schedule), re-taking each step
+//    from its state to linearize it: the gradient of the objective with
+//    respect to the step's constants and the start state, at the cost of
+//    about (2 + recompute factor) forward runs plus the linearized steps,
+//    whatever the number of parameters.
+// The case runs run.fixed_strokes strokes from `start` (a stored state).
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "adjoint/checkpointed_sweep.h"
+#include "adjoint/objective.h"
+#include "adjoint/scull_step_linearization.h"
+
+namespace rowflow::adjoint {
+
+struct SweepResult {
+  bool ok = false;
+  std::string message;
+  std::map<std::string, double> outputs;  // the objective's outputs
+  double objective = 0.0;
+  // Tangent: the direction's derivatives.
+  std::map<std::string, double> d_outputs;
+  double d_objective = 0.0;
+  // Adjoint: d objective / d(step constants) and / d(start state).
+  ScullParameterVector parameter_gradient;
+  ScullStateVector start_gradient;
+  int steps = 0;
+  int degenerate_samples = 0;  // summed over the steps (one-sided derivatives)
+  CheckpointSummary checkpoints;
+  double state_megabytes = 0.0;  // one stored state
+  double wall_time_s = 0.0;
+};
+
+// Throws std::invalid_argument for a case or objective the sweeps cannot
+// differentiate; a failed step gives ok = false and the message.
+SweepResult TangentSweep(ScullModel& model, const ScullState& start,
+                         const ScullStateVector& d_start, const ScullParameterVector& d_parameters,
+                         const Objective& objective);
+SweepResult AdjointSweep(ScullModel& model, const ScullState& start, const Objective& objective,
+                         const CheckpointOptions& checkpoints);
+
+// Megabytes one ScullState holds (flow arrays, hull samples, solver state).
+double StateMegabytes(const ScullState& s);
+
+}  // namespace rowflow::adjoint

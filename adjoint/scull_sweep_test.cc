@@ -1,0 +1,162 @@
+// The sweeps of a fixed-length coupled run (adjoint/scull_sweep.h) on the CI
+// quad (2.4k triangles, boat-fixed frame, all three degrees of freedom free,
+// Chezy friction): the dot-product test between the tangent and adjoint
+// sweeps, the adjoint gradient against central differences of whole runs,
+// and the Taylor test, for an objective mixing the speed, drag and pitch
+// groups.
+#include "adjoint/scull_sweep.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "solver/model/scull_run.h"
+#include "tests/test_support.h"
+
+namespace rowflow::adjoint {
+namespace {
+
+CaseConfig SweepCase() {
+  CaseConfig c = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) +
+                                       testing::QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 30
+fixed_strokes = 1
+average_strokes = 1
+)");
+  c.scull->coupling_tolerance = 1e-11;
+  c.contact.pcg_relative_tolerance = 1e-15;
+  c.flow.depth_m = 2.0;
+  c.flow.chezy_m05_s = 15.0;
+  return c;
+}
+
+// The objective at the constants moved by e * dp, from `start`.
+double ObjectiveAt(const CaseConfig& base, const ScullState& start, const Objective& objective,
+                   const ScullParameterVector& dp, double e) {
+  CaseConfig c = base;
+  c.flow.chezy_m05_s += e * dp.chezy_m05_s;
+  c.scull->drag.ittc_a += e * dp.ittc_a;
+  c.scull->drag.ittc_b += e * dp.ittc_b;
+  c.scull->drag.form_factor_k += e * dp.form_factor_k;
+  c.scull->crew.oars.target_power_W *= 1 + e * dp.oar_force_scale;
+  ScullModel model(c);
+  const ScullRunSummary sum = RunScull(model, nullptr, nullptr, &start);
+  EXPECT_TRUE(sum.ok()) << sum.message;
+  return objective.Evaluate(sum.outputs);
+}
+
+double Dot(const ScullParameterVector& a, const ScullParameterVector& b) {
+  return a.chezy_m05_s * b.chezy_m05_s + a.ittc_a * b.ittc_a + a.ittc_b * b.ittc_b +
+         a.form_factor_k * b.form_factor_k + a.oar_force_scale * b.oar_force_scale;
+}
+
+TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
+  const CaseConfig config = SweepCase();
+  // The start: a stroke and a half from the case's initial state.
+  ScullState start;
+  {
+    CaseConfig c = config;
+    c.scull->fixed_strokes = 2;
+    c.scull->average_strokes = 1;
+    DeriveRowingTime(&c);
+    ScullModel warm(c);
+    ASSERT_TRUE(RunScull(warm, nullptr, &start).ok());
+  }
+  const Objective objective =
+      Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + 20*heave_rms_m");
+  ScullModel model(config);
+
+  CheckpointOptions budget;
+  budget.budget_states = 6;  // 30 steps: recomputation between checkpoints
+  const SweepResult adj = AdjointSweep(model, start, objective, budget);
+  ASSERT_TRUE(adj.ok) << adj.message;
+  fmt::print("adjoint: J = {:.12g}, steps {}, states held {}, recompute factor {:.2f}, "
+             "{:.2f} MB per state, degenerate samples {}\n",
+             adj.objective, adj.steps, adj.checkpoints.max_states_held,
+             adj.checkpoints.recompute_factor, adj.state_megabytes, adj.degenerate_samples);
+  const ScullParameterVector& g = adj.parameter_gradient;
+  fmt::print("dJ/d(chezy, a, b, k, oar scale) = ({:.6e}, {:.6e}, {:.6e}, {:.6e}, {:.6e})\n",
+             g.chezy_m05_s, g.ittc_a, g.ittc_b, g.form_factor_k, g.oar_force_scale);
+
+  // 1. Dot product: the tangent sweep's dJ for a direction (constants and
+  //    start state) against the adjoint's gradient dotted with it.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  ScullParameterVector dp;
+  dp.chezy_m05_s = 3.0 * uni(rng);
+  dp.ittc_a = 0.01 * uni(rng);
+  dp.ittc_b = 0.1 * uni(rng);
+  dp.form_factor_k = 0.05 * uni(rng);
+  dp.oar_force_scale = 0.1 * uni(rng);
+  ScullStepLinearization shape(model);
+  ScullStateVector ds = shape.Zero();
+  ds.q[1] = 1e-3 * uni(rng);
+  ds.q[2] = 1e-4 * uni(rng);
+  ds.q_old[0] = 1e-3 * uni(rng);
+  for (Eigen::Index i = 0; i < ds.head_m.size(); ++i) ds.head_m[i] = 1e-4 * uni(rng);
+  const SweepResult tan = TangentSweep(model, start, ds, dp, objective);
+  ASSERT_TRUE(tan.ok) << tan.message;
+  const double via_adjoint = Dot(g, dp) + adj.start_gradient.Dot(ds);
+  fmt::print("dot product: tangent dJ = {:.15e}, adjoint <grad, d> = {:.15e}, rel {:.2e}\n",
+             tan.d_objective, via_adjoint,
+             std::abs(tan.d_objective - via_adjoint) / std::abs(tan.d_objective));
+  EXPECT_NEAR(tan.objective, adj.objective, 1e-12 * std::abs(adj.objective));
+  EXPECT_LT(std::abs(tan.d_objective - via_adjoint), 1e-10 * std::abs(tan.d_objective));
+
+  // 2. Against central differences of whole runs, one constant at a time:
+  //    steps of 0.25, 0.125 and 0.0625 % of each constant (2, 1, 0.5 % for
+  //    the Chezy coefficient, whose effect on J here is a few parts in 1e9
+  //    per percent), Richardson-extrapolated twice. The two extrapolations'
+  //    spread is the differences' own resolution (round-off of whole-run
+  //    differences): the adjoint must agree to 1e-6, or, where that
+  //    resolution is coarser than 1e-6 (the cause shown), to twice it and
+  //    never worse than 1e-5.
+  for (const std::string name : {"chezy", "ittc_a", "ittc_b", "form_factor_k", "oar_force_scale"}) {
+    ScullParameterVector dir;
+    double scale = 0, grad = 0;
+    if (name == "chezy") { dir.chezy_m05_s = scale = 15.0; grad = g.chezy_m05_s; }
+    if (name == "ittc_a") { dir.ittc_a = scale = 0.075; grad = g.ittc_a; }
+    if (name == "ittc_b") { dir.ittc_b = scale = 2.0; grad = g.ittc_b; }
+    if (name == "form_factor_k") { dir.form_factor_k = scale = 0.05; grad = g.form_factor_k; }
+    if (name == "oar_force_scale") { dir.oar_force_scale = scale = 1.0; grad = g.oar_force_scale; }
+    const double eps = name == "chezy" ? 2e-2 : 2.5e-3;
+    auto fd = [&](double e) {
+      return (ObjectiveAt(config, start, objective, dir, e) -
+              ObjectiveAt(config, start, objective, dir, -e)) / (2 * e * scale);
+    };
+    const double d1 = fd(eps), d2 = fd(eps / 2), d3 = fd(eps / 4);
+    const double ex1 = (4 * d2 - d1) / 3, ex2 = (4 * d3 - d2) / 3;
+    const double rel = std::abs(ex2 - grad) / std::abs(grad);
+    const double resolution = std::abs(ex2 - ex1) / std::abs(grad);
+    fmt::print("dJ/d{:<16} adjoint {:.10e}, differences {:.10e} {:.10e} {:.10e}, extrapolated "
+               "{:.10e}: rel {:.2e} (differences' resolution {:.1e})\n",
+               name, grad, d1, d2, d3, ex2, rel, resolution);
+    if (rel >= 1e-6) {
+      EXPECT_LT(rel, 2 * resolution) << name << ": worse than the differences resolve";
+      EXPECT_LT(rel, 1e-5) << name;
+    }
+  }
+
+  // 3. Taylor: |J(p + h dp) - J(p) - h grad.dp| falls at rate 2.
+  const double j0 = adj.objective, slope = Dot(g, dp);
+  double previous = 0;
+  std::string rates;
+  for (int k = 0; k < 5; ++k) {
+    const double h = 0.2 / (1 << k);
+    const double r = std::abs(ObjectiveAt(config, start, objective, dp, h) - j0 - h * slope);
+    if (k > 0) {
+      const double rate = std::log2(previous / r);
+      rates += fmt::format(" {:.2f}", rate);
+      EXPECT_GT(rate, 1.8) << "halving " << k;
+      EXPECT_LT(rate, 2.2) << "halving " << k;
+    }
+    fmt::print("Taylor: h = {:.4f}, remainder {:.3e}\n", h, r);
+    previous = r;
+  }
+  fmt::print("Taylor rates:{}\n", rates);
+}
+
+}  // namespace
+}  // namespace rowflow::adjoint
