@@ -1,7 +1,9 @@
 #include "app/gradient_command.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -9,24 +11,51 @@
 #include <nlohmann/json.hpp>
 
 #include "adjoint/finite_difference.h"
+#include "adjoint/sweep_gradient.h"
 #include "solver/io/atomic_file.h"
 
 namespace rowflow::app {
+
+namespace {
+
+nlohmann::json EntriesJson(const adjoint::GradientResult& g) {
+  nlohmann::json params = nlohmann::json::object();
+  for (const auto& e : g.entries) {
+    nlohmann::json p = {{"value", e.value},
+                        {"unit", e.unit},
+                        {"derivative", e.derivative},
+                        {"derivative_unit", g.objective_unit + "/" + e.unit},
+                        {"elasticity", std::isfinite(e.elasticity) ? nlohmann::json(e.elasticity)
+                                                                   : nlohmann::json()}};
+    if (e.step > 0) {
+      p["step"] = e.step;
+      p["one_sided"] = e.one_sided;
+    }
+    params[e.name] = p;
+  }
+  return params;
+}
+
+void PrintEntries(const adjoint::Objective& objective, const adjoint::GradientResult& g) {
+  fmt::print("{} = {:.10g} {}\n", objective.text(), g.objective, g.objective_unit);
+  fmt::print("{:<32} {:>14} {:>16} {:>12}\n", "parameter", "value", "derivative", "elasticity");
+  for (const auto& e : g.entries)
+    fmt::print("{:<32} {:>14.6g} {:>16.6g} {:>12.4g}{}\n", e.name, e.value, e.derivative,
+               e.elasticity, e.one_sided ? "  (off-centre: at a bound)" : "");
+}
+
+}  // namespace
 
 int RunGradient(const GradientArgs& args) {
   std::unique_ptr<ForwardModel> model;
   std::vector<int> indices;
   adjoint::Objective objective;
   adjoint::FiniteDifferenceOptions options;
+  adjoint::SweepGradientOptions sweep_options;
   try {
-    if (args.method != "fd")
-      throw std::invalid_argument(fmt::format(
-          "--method {}: only \"fd\" exists yet (the tangent and adjoint sweeps are issue 4's "
-          "next steps)",
-          args.method));
-    if (args.check)
-      throw std::invalid_argument("--check compares tangent, adjoint and fd: not available until "
-                                  "the tangent and adjoint sweeps exist");
+    if (args.method != "fd" && args.method != "adjoint" && args.method != "tangent")
+      throw std::invalid_argument(
+          fmt::format("--method {}: allowed adjoint, tangent, fd", args.method));
     CaseConfig config = ReadCaseConfig(args.case_path);
     if (!config.scull) throw std::invalid_argument("the case has no [boat]: not a scull case");
     config = ApplyParameterAssignments(config, args.sets);
@@ -36,66 +65,107 @@ int RunGradient(const GradientArgs& args) {
     options.relative_step = args.relative_step;
     options.fixed_strokes = args.strokes;
     options.threads = args.threads;
+    sweep_options.method = args.method == "tangent" ? "tangent" : "adjoint";
+    sweep_options.fixed_strokes = args.strokes;
     std::string error;
-    if (!options.IsValid(&error)) throw std::invalid_argument(error);
+    if (!options.IsValid(&error) || !sweep_options.IsValid(&error))
+      throw std::invalid_argument(error);
   } catch (const std::exception& e) {
     fmt::print(stderr, "rowflow gradient: {}\nrowflow gradient: nothing was written\n", e.what());
     return 2;
   }
-  const int n = indices.empty() ? model->parameters().size() : static_cast<int>(indices.size());
-  if (!args.quiet) {
-    fmt::print("rowflow gradient: {} of '{}' ({}) by central differences, {} parameter(s), {} "
-               "evaluation(s) on {} thread(s), relative step {}\n",
-               args.case_path, objective.text(), objective.unit(), n, 2 * n + 1, args.threads,
-               args.relative_step);
+  auto say = [&](const std::string& line) {
+    if (args.quiet) return;
+    fmt::print("{}\n", line);
     std::fflush(stdout);
-  }
-  const adjoint::GradientResult g = adjoint::FiniteDifferenceGradient(
-      *model, objective, indices, options, [&](const std::string& line) {
-        if (args.quiet) return;
-        fmt::print("{}\n", line);
-        std::fflush(stdout);
-      });
-  if (g.objective_invalid) {
-    fmt::print(stderr, "rowflow gradient: {}\nrowflow gradient: nothing was written\n", g.message);
-    return 2;
-  }
+  };
   nlohmann::json j;
   j["case"] = model->base().name;
   j["case_path"] = args.case_path;
   j["objective"] = objective.text();
+  j["sets"] = args.sets;
+  const bool sweeps = args.method != "fd" || args.check;
+  adjoint::SweepGradientResult sg, tangent;
+  adjoint::GradientResult fd;
+  try {
+    if (sweeps) {
+      sg = adjoint::SweepGradient(*model, objective, indices, sweep_options, say);
+      if (args.check && sg.gradient.ok) {
+        adjoint::SweepGradientOptions t = sweep_options;
+        t.method = "tangent";
+        std::vector<int> covered;
+        for (const auto& e : sg.gradient.entries) covered.push_back(model->parameters().IndexOf(e.name));
+        tangent = adjoint::SweepGradient(*model, objective, covered, t, say);
+      }
+    }
+    if (args.method == "fd" || args.check) {
+      std::vector<int> fd_indices = indices;
+      if (args.check)
+        for (const auto& e : sg.gradient.entries) fd_indices.push_back(model->parameters().IndexOf(e.name));
+      if (!args.quiet && args.method == "fd")
+        say(fmt::format("rowflow gradient: {} of '{}' ({}) by central differences, relative step "
+                        "{}, {} thread(s)",
+                        args.case_path, objective.text(), objective.unit(), args.relative_step,
+                        args.threads));
+      fd = adjoint::FiniteDifferenceGradient(*model, objective, fd_indices, options, say);
+      if (fd.objective_invalid) throw std::invalid_argument(fd.message);
+    }
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rowflow gradient: {}\nrowflow gradient: nothing was written\n", e.what());
+    return 2;
+  }
+  const adjoint::GradientResult& g = args.method == "fd" ? fd : sg.gradient;
+  j["method"] = args.method;
   j["objective_unit"] = g.objective_unit;
-  j["method"] = "fd";
-  j["relative_step"] = args.relative_step;
   j["fixed_strokes"] = g.fixed_strokes;
   j["evaluations"] = g.evaluations;
   j["wall_time_s"] = g.wall_time_s;
-  j["sets"] = args.sets;
   j["ok"] = g.ok;
   j["message"] = g.message;
+  if (args.method == "fd") j["relative_step"] = args.relative_step;
+  if (sweeps) {
+    j["not_differentiated_by_sweeps"] = sg.skipped;
+    j["degenerate_samples"] = sg.sweep.degenerate_samples;
+    if (sweep_options.method == "adjoint")
+      j["checkpoints"] = {{"memory_mb", model->base().gradient.checkpoint_memory_mb},
+                          {"state_mb", sg.sweep.state_megabytes},
+                          {"budget_states", sg.checkpoint_budget_states},
+                          {"max_states_held", sg.sweep.checkpoints.max_states_held},
+                          {"recompute_factor", sg.sweep.checkpoints.recompute_factor}};
+  }
   if (g.ok) {
     j["value"] = g.objective;
-    nlohmann::json params = nlohmann::json::object();
-    for (const auto& e : g.entries)
-      params[e.name] = {{"value", e.value},
-                        {"unit", e.unit},
-                        {"derivative", e.derivative},
-                        {"derivative_unit", g.objective_unit + "/" + e.unit},
-                        {"elasticity", std::isfinite(e.elasticity) ? nlohmann::json(e.elasticity)
-                                                                   : nlohmann::json()},
-                        {"step", e.step},
-                        {"one_sided", e.one_sided}};
-    j["parameters"] = params;
+    j["parameters"] = EntriesJson(g);
+  }
+  // --check: the sweeps' gradient against the tangent sweeps and the
+  // differences, per parameter.
+  double worst = 0.0;
+  if (args.check && sg.gradient.ok && tangent.gradient.ok && fd.ok) {
+    nlohmann::json c = nlohmann::json::object();
+    for (const auto& a : sg.gradient.entries) {
+      double t = 0, f = 0;
+      for (const auto& e : tangent.gradient.entries)
+        if (e.name == a.name) t = e.derivative;
+      for (const auto& e : fd.entries)
+        if (e.name == a.name) f = e.derivative;
+      const double scale = std::max(std::abs(a.derivative), 1e-300);
+      const double rt = std::abs(t - a.derivative) / scale, rf = std::abs(f - a.derivative) / scale;
+      worst = std::max({worst, rt, rf});
+      c[a.name] = {{"adjoint", a.derivative}, {"tangent", t}, {"fd", f},
+                   {"tangent_relative_error", rt}, {"fd_relative_error", rf}};
+    }
+    j["check"] = c;
+    j["check_largest_relative_error"] = worst;
   }
   std::filesystem::create_directories(args.out_dir);
   io::WriteJsonAtomically(std::filesystem::path(args.out_dir) / "gradient.json", j);
+  const bool ok = g.ok && (!args.check || (tangent.gradient.ok && fd.ok));
   if (!args.quiet) {
     if (g.ok) {
-      fmt::print("{} = {:.10g} {}\n", objective.text(), g.objective, g.objective_unit);
-      fmt::print("{:<32} {:>14} {:>16} {:>12}\n", "parameter", "value", "derivative", "elasticity");
-      for (const auto& e : g.entries)
-        fmt::print("{:<32} {:>14.6g} {:>16.6g} {:>12.4g}{}\n", e.name, e.value, e.derivative,
-                   e.elasticity, e.one_sided ? "  (off-centre: at a bound)" : "");
+      PrintEntries(objective, g);
+      if (!sg.skipped.empty() && args.method != "fd")
+        fmt::print("not differentiated by the sweeps (use --method fd): {}\n",
+                   fmt::join(sg.skipped, ", "));
     } else {
       fmt::print("FAILED: {}\n", g.message);
     }
@@ -103,7 +173,21 @@ int RunGradient(const GradientArgs& args) {
                (std::filesystem::path(args.out_dir) / "gradient.json").string(), g.evaluations,
                g.wall_time_s);
   }
-  return g.ok ? 0 : 1;
+  if (args.check) {
+    if (ok) {
+      fmt::print("{:<32} {:>16} {:>16} {:>16}\n", "parameter", "adjoint", "tangent", "fd");
+      for (const auto& [name, v] : j["check"].items())
+        fmt::print("{:<32} {:>16.9g} {:>16.9g} {:>16.9g}\n", name, v["adjoint"].get<double>(),
+                   v["tangent"].get<double>(), v["fd"].get<double>());
+      fmt::print("largest relative error (tangent and fd against adjoint): {:.3e}\n", worst);
+    } else {
+      fmt::print("largest relative error: not available (a run failed: {})\n",
+                 !sg.gradient.ok ? sg.gradient.message
+                 : !tangent.gradient.ok ? tangent.gradient.message
+                                        : fd.message);
+    }
+  }
+  return ok ? 0 : 1;
 }
 
 }  // namespace rowflow::app

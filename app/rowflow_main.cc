@@ -34,18 +34,20 @@ int main(int argc, char** argv) {
 
   rowflow::app::GradientArgs grad;
   CLI::App* gradient = app.add_subcommand(
-      "gradient", "gradient of an objective over a scull case's outputs (finite differences)");
+      "gradient", "gradient of an objective over a scull case's outputs (adjoint, tangent or finite differences)");
   gradient->add_option("case", grad.case_path, "case file (TOML)")->required()->check(CLI::ExistingFile);
   gradient->add_option("--objective", grad.objective, "output name or weighted sum, e.g. mean_speed_m_s")
       ->required();
-  gradient->add_option("--method", grad.method, "fd (tangent and adjoint: not yet)");
+  gradient->add_option("--method", grad.method, "adjoint (default), tangent or fd")
+      ->check(CLI::IsMember({"adjoint", "tangent", "fd"}));
   gradient->add_option("--out", grad.out_dir, "output directory")->required();
   gradient->add_option("--parameters", grad.parameters, "registry names (default: all)")->delimiter(',');
   gradient->add_option("--step", grad.relative_step, "step relative to each parameter's range");
   gradient->add_option("--strokes", grad.strokes, "fixed run length in strokes");
   gradient->add_option("--threads", grad.threads, "worker threads");
   gradient->add_option("--set", grad.sets, "parameter NAME=VALUE at the point (repeatable)");
-  gradient->add_flag("--check", grad.check, "verify tangent and adjoint against fd (not yet)");
+  gradient->add_flag("--check", grad.check,
+                     "compare adjoint, tangent and fd; last line: the largest relative error");
   gradient->add_flag("--quiet", grad.quiet, "no progress output");
 
   try {

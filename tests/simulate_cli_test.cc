@@ -13,6 +13,10 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "tests/test_support.h"
+
 #include "tests/test_support.h"
 
 #ifndef ROWFLOW_BINARY
@@ -364,7 +368,7 @@ TEST_F(SimulateCli, GradientByFiniteDifferences) {
   const fs::path out = dir_ / "g";
   const RunResult r = Run({"gradient", case_path.string(), "--objective", "mean_power_W", "--out",
                            out.string(), "--parameters", "oars.target_power_W,drag.form_factor_k",
-                           "--threads", "2"});
+                           "--threads", "2", "--method", "fd"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const nlohmann::json j = nlohmann::json::parse(ReadText(out / "gradient.json"));
   EXPECT_EQ(j.at("method"), "fd");
@@ -378,10 +382,10 @@ TEST_F(SimulateCli, GradientByFiniteDifferences) {
   EXPECT_NEAR(j.at("parameters").at("drag.form_factor_k").at("derivative").get<double>(), 0.0, 1e-6);
   EXPECT_TRUE(Temporaries(out).empty());
 
-  // An objective naming no output, an unknown parameter, a method that does
-  // not exist yet: bad input, nothing written.
+  // An objective naming no output, an unknown parameter, the sweeps on the
+  // surge-only mode (not differentiated by them): bad input, nothing written.
   for (const std::vector<std::string>& extra :
-       {std::vector<std::string>{"--objective", "speed"},
+       {std::vector<std::string>{"--objective", "speed", "--method", "fd"},
         std::vector<std::string>{"--objective", "mean_speed_m_s", "--parameters", "stroke.rate"},
         std::vector<std::string>{"--objective", "mean_speed_m_s", "--method", "adjoint"}}) {
     const fs::path bad = dir_ / "bad";
@@ -391,6 +395,37 @@ TEST_F(SimulateCli, GradientByFiniteDifferences) {
     EXPECT_EQ(rb.exit_code, 2) << extra.back() << ": " << rb.err;
     EXPECT_FALSE(fs::exists(bad)) << extra.back();
   }
+}
+
+// The adjoint gradient of a coupled flow case and --check: the sweeps'
+// parameters, the checkpoint record, and the check's last line.
+TEST_F(SimulateCli, GradientByAdjointWithCheck) {
+  const fs::path case_path = dir_ / "flow.toml";
+  WriteText(case_path, testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 30
+fixed_strokes = 1
+average_strokes = 1
+[gradient]
+checkpoint_memory_mb = 1.5
+)");
+  const fs::path out = dir_ / "adj";
+  const RunResult r = Run({"gradient", case_path.string(), "--objective",
+                           "mean_speed_m_s - 0.001*mean_drag_N", "--out", out.string(), "--check"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "gradient.json"));
+  EXPECT_EQ(j.at("method"), "adjoint");
+  for (const char* name : {"drag.ittc_a", "drag.ittc_b", "drag.form_factor_k", "oars.target_power_W"})
+    EXPECT_TRUE(j.at("parameters").contains(name)) << name;
+  EXPECT_FALSE(j.at("parameters").contains("stroke.rate_spm"));
+  EXPECT_FALSE(j.at("not_differentiated_by_sweeps").empty());
+  // 1.5 MB of checkpoints holds a few states of 30: recomputation.
+  EXPECT_LT(j.at("checkpoints").at("budget_states").get<int>(), 30);
+  EXPECT_GT(j.at("checkpoints").at("recompute_factor").get<double>(), 1.0);
+  const std::string last = r.out.substr(r.out.rfind("largest relative error"));
+  fmt::print("{}", last);
+  EXPECT_LT(j.at("check_largest_relative_error").get<double>(), 1e-4) << r.out;
+  EXPECT_TRUE(Temporaries(out).empty());
 }
 
 }  // namespace

@@ -184,6 +184,11 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
           "{}: output.wake_angle.y_max_m = {} must exceed output.wake_angle.y_min_m = {}", src,
           out.wake_y_max_m, out.wake_y_min_m));
   }
+  {
+    io::ConfigTable g = root.Table("gradient");
+    c.gradient.checkpoint_memory_mb =
+        g.GetDouble("checkpoint_memory_mb", c.gradient.checkpoint_memory_mb, 1.0, 1e7);
+  }
   root.CheckNoUnknownKeys();
   // Hull files are read now so that a bad offset table stops before any run.
   if (c.hull.enabled) {

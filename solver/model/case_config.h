@@ -60,6 +60,14 @@ struct OutputConfig {
   std::string wake_method = "lobe_centroid";  // or "crest" (model/wake_angle.h)
 };
 
+// How the gradients (adjoint/) run this case.
+struct GradientConfig {
+  // Memory for the adjoint sweep's checkpoints (states of the forward run it
+  // reverses), MB; the binomial schedule recomputes between them
+  // (adjoint/checkpointed_sweep.h).
+  double checkpoint_memory_mb = 2048.0;
+};
+
 struct CaseConfig {
   std::string name = "case";
   std::string source_path;  // the TOML file it was read from
@@ -72,6 +80,7 @@ struct CaseConfig {
   TimeConfig time;
   double initial_level_m = 0.0;    // still-water level at t = 0
   OutputConfig output;
+  GradientConfig gradient;
   // Present for a scull case ([boat] table): the hull is a free body.
   std::optional<ScullConfig> scull;
 };

@@ -1,0 +1,144 @@
+#include "adjoint/sweep_gradient.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace rowflow::adjoint {
+
+bool SweepDirection(const ParameterInfo& info, const CaseConfig& config, ScullParameterVector* dir) {
+  *dir = ScullParameterVector();
+  const std::string& n = info.name;
+  if (n == "flow.chezy_m05_s") dir->chezy_m05_s = 1.0;
+  else if (n == "drag.ittc_a") dir->ittc_a = 1.0;
+  else if (n == "drag.ittc_b") dir->ittc_b = 1.0;
+  else if (n == "drag.form_factor_k") dir->form_factor_k = 1.0;
+  else if (n == "oars.target_power_W" || n == "oars.peak_handle_force_N") {
+    const OarOptions& oars = config.scull->crew.oars;
+    if (oars.model != "prescribed") return false;
+    const bool by_power = oars.target_power_W > 0;
+    // The oar forces scale with the peak force, set by the target power when
+    // there is one (the peak force is then overridden: derivative 0).
+    if (n == "oars.target_power_W") {
+      if (!by_power) return false;
+      dir->oar_force_scale = 1.0 / oars.target_power_W;
+    } else if (!by_power) {
+      dir->oar_force_scale = 1.0 / oars.peak_handle_force_N;
+    }
+  } else {
+    return false;
+  }
+  return true;
+}
+
+bool SweepGradientOptions::IsValid(std::string* error) const {
+  if (method != "adjoint" && method != "tangent") {
+    *error = fmt::format("method = \"{}\": allowed \"adjoint\", \"tangent\"", method);
+    return false;
+  }
+  if (fixed_strokes < 0) {
+    *error = fmt::format("fixed_strokes = {}: allowed >= 0", fixed_strokes);
+    return false;
+  }
+  return true;
+}
+
+SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objective,
+                                  const std::vector<int>& parameters_in,
+                                  const SweepGradientOptions& options,
+                                  const std::function<void(const std::string&)>& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) throw std::invalid_argument(error);
+  CaseConfig config = fm.base();
+  ScullConfig& sc = *config.scull;
+  const int strokes = options.fixed_strokes > 0 ? options.fixed_strokes
+                      : sc.fixed_strokes > 0    ? sc.fixed_strokes
+                                                : sc.max_strokes;
+  sc.fixed_strokes = strokes;
+  sc.average_strokes = std::min(sc.average_strokes, strokes);
+  DeriveRowingTime(&config);
+  const ParameterRegistry& reg = fm.parameters();
+  SweepGradientResult out;
+  std::vector<int> parameters;
+  std::vector<ScullParameterVector> directions;
+  ScullParameterVector dir;
+  for (int i = 0; i < reg.size(); ++i) {
+    const bool listed = parameters_in.empty() ||
+                        std::find(parameters_in.begin(), parameters_in.end(), i) != parameters_in.end();
+    if (!listed) continue;
+    if (SweepDirection(reg[i], config, &dir)) {
+      parameters.push_back(i);
+      directions.push_back(dir);
+    } else if (!parameters_in.empty()) {
+      throw std::invalid_argument(fmt::format(
+          "parameter '{}' is not differentiated by the tangent and adjoint sweeps yet (they "
+          "cover flow.chezy_m05_s, drag.ittc_a, drag.ittc_b, drag.form_factor_k and the "
+          "prescribed oars' force); use --method fd for it",
+          reg[i].name));
+    } else {
+      out.skipped.push_back(reg[i].name);
+    }
+  }
+  ScullModel model(config);
+  const ScullState start = model.InitialState();
+  GradientResult& g = out.gradient;
+  g.objective_unit = objective.unit();
+  g.fixed_strokes = strokes;
+  std::vector<double> derivative(parameters.size(), 0.0);
+  if (options.method == "adjoint") {
+    CheckpointOptions budget;
+    budget.budget_states = std::max(
+        2, static_cast<int>(config.gradient.checkpoint_memory_mb / std::max(StateMegabytes(start), 1e-6)));
+    out.checkpoint_budget_states = budget.budget_states;
+    if (progress)
+      progress(fmt::format("adjoint sweep: {} steps, up to {} stored states ({:.2f} MB each)",
+                           strokes * sc.steps_per_stroke, budget.budget_states,
+                           StateMegabytes(start)));
+    out.sweep = AdjointSweep(model, start, objective, budget);
+    g.evaluations = 1;
+    if (!out.sweep.ok) {
+      g.message = out.sweep.message;
+      return out;
+    }
+    const ScullParameterVector& p = out.sweep.parameter_gradient;
+    for (size_t k = 0; k < parameters.size(); ++k) {
+      const ScullParameterVector& d = directions[k];
+      derivative[k] = p.chezy_m05_s * d.chezy_m05_s + p.ittc_a * d.ittc_a + p.ittc_b * d.ittc_b +
+                      p.form_factor_k * d.form_factor_k + p.oar_force_scale * d.oar_force_scale;
+    }
+  } else {
+    ScullStepLinearization shape(model);
+    for (size_t k = 0; k < parameters.size(); ++k) {
+      out.sweep = TangentSweep(model, start, shape.Zero(), directions[k], objective);
+      ++g.evaluations;
+      if (!out.sweep.ok) {
+        g.message = fmt::format("{}: {}", reg[parameters[k]].name, out.sweep.message);
+        return out;
+      }
+      derivative[k] = out.sweep.d_objective;
+      if (progress)
+        progress(fmt::format("tangent sweep {}/{}: d/d{} = {:.8g}", k + 1, parameters.size(),
+                             reg[parameters[k]].name, derivative[k]));
+    }
+  }
+  g.objective = out.sweep.objective;
+  for (size_t k = 0; k < parameters.size(); ++k) {
+    const ParameterInfo& info = reg[parameters[k]];
+    GradientEntry e;
+    e.name = info.name;
+    e.unit = info.unit;
+    e.value = info.get(config);
+    e.derivative = derivative[k];
+    e.elasticity = g.objective != 0 ? e.value / g.objective * e.derivative : std::nan("");
+    g.entries.push_back(e);
+  }
+  g.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  g.ok = true;
+  return out;
+}
+
+}  // namespace rowflow::adjoint

@@ -1,0 +1,51 @@
+// Gradients of an objective with respect to registry parameters
+// (model/parameter_registry.h) by the sweeps of adjoint/scull_sweep.h: one
+// adjoint sweep for all parameters (`adjoint`), or one tangent sweep per
+// parameter (`tangent`). The run: the case's fixed length (run.fixed_strokes,
+// or the length asked for) from the case's initial state.
+//
+// The sweeps differentiate the coupled flow model's state and these
+// parameters: flow.chezy_m05_s, drag.ittc_a, drag.ittc_b,
+// drag.form_factor_k, and the prescribed oars' force (oars.target_power_W,
+// or oars.peak_handle_force_N without a target). The crew's kinematics and
+// masses, the stroke rate, the ballast and the surge-only mode are not
+// differentiated by the sweeps yet (finite differences cover them).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "adjoint/finite_difference.h"
+#include "adjoint/scull_sweep.h"
+
+namespace rowflow::adjoint {
+
+// The direction of registry parameter `info` in the step's constants (d
+// constants / d parameter), at `config`; false when the sweeps do not
+// differentiate it.
+bool SweepDirection(const ParameterInfo& info, const CaseConfig& config, ScullParameterVector* dir);
+
+struct SweepGradientOptions {
+  std::string method = "adjoint";  // "adjoint" | "tangent"
+  int fixed_strokes = 0;           // > 0: this many; 0: run.fixed_strokes or run.max_strokes
+  bool IsValid(std::string* error) const;
+};
+
+struct SweepGradientResult {
+  GradientResult gradient;
+  SweepResult sweep;                 // the adjoint sweep's (or the last tangent sweep's)
+  int checkpoint_budget_states = 0;  // adjoint
+  std::vector<std::string> skipped;  // registry parameters the sweeps do not differentiate
+};
+
+// `parameters`: registry indices (empty: every one the sweeps
+// differentiate). Throws std::invalid_argument for a case or objective they
+// cannot differentiate or a listed parameter they do not; a failed run gives
+// gradient.ok = false.
+SweepGradientResult SweepGradient(const ForwardModel& model, const Objective& objective,
+                                  const std::vector<int>& parameters,
+                                  const SweepGradientOptions& options,
+                                  const std::function<void(const std::string&)>& progress = {});
+
+}  // namespace rowflow::adjoint
