@@ -71,7 +71,10 @@ struct FlowStepLinearization::Impl {
   // The coupled body: C, E (A_i/Q-weighted sums over pressed samples), K^-1 C,
   // K^-1 E^T and the Schur complement's factor (last pass).
   const CoupledBodyBlock* body = nullptr;
-  Eigen::MatrixXd c_cols, e_rows, y_cols, z_cols;
+  Eigen::MatrixXd c_cols, e_rows, y_cols;
+  // K^-1 E^T, for the adjoint only: formed on its first use after Linearize.
+  Eigen::MatrixXd z_cols;
+  bool z_ready = false;
   Eigen::PartialPivLU<Eigen::MatrixXd> schur;
   int m_body() const { return body ? body->num_dofs : 0; }
   // Per layer: the primal nodal vectors of u^n (semi-Lagrangian).
@@ -332,14 +335,12 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
       }
     }
     m.y_cols.resize(nc, mb);
-    m.z_cols.resize(nc, mb);
     Eigen::VectorXd col;
     for (int a = 0; a < mb; ++a) {
       pd.factor->Solve(m.c_cols.col(a), &col);
       m.y_cols.col(a) = col;
-      pd.factor->Solve(m.e_rows.row(a).transpose(), &col);
-      m.z_cols.col(a) = col;
     }
+    m.z_ready = false;
     m.schur.compute(d - m.e_rows * m.y_cols);
   }
   summary.ok = true;
@@ -656,6 +657,16 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* 
     pd.factor->Solve(h_bar, &mu);
     if (m.body) {
       const CoupledBodyBlock& b = *m.body;
+      if (!m.z_ready) {
+        Impl& lazy = *impl_;
+        lazy.z_cols.resize(nc, b.num_dofs);
+        Eigen::VectorXd col;
+        for (int a = 0; a < b.num_dofs; ++a) {
+          pd.factor->Solve(m.e_rows.row(a).transpose(), &col);
+          lazy.z_cols.col(a) = col;
+        }
+        lazy.z_ready = true;
+      }
       const Eigen::VectorXd q_bar = bar.body_dofs + b.psi_sensitivity.transpose() * psi_bar;
       const Eigen::VectorXd mu_b =
           m.schur.transpose().solve(q_bar - m.c_cols.transpose() * mu);

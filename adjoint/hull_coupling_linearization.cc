@@ -4,7 +4,8 @@ namespace rowflow::adjoint {
 
 HullCouplingGeometry LinearizeHullCoupling(const HullShape& shape, const HullPose& pose,
                                            const HullSamples& samples, const std::vector<int>& dofs,
-                                           bool boat_fixed, const Eigen::Vector2d& o) {
+                                           bool boat_fixed, const Eigen::Vector2d& o,
+                                           const std::vector<char>* needed) {
   const int m = static_cast<int>(dofs.size());
   const size_t ns = samples.psi_m.size();
   HullCouplingGeometry g;
@@ -16,6 +17,7 @@ HullCouplingGeometry LinearizeHullCoupling(const HullShape& shape, const HullPos
   Eigen::Matrix3d dpose = Eigen::Matrix3d::Identity();
   if (boat_fixed) dpose(0, 0) = 0.0;
   for (size_t k = 0; k < ns; ++k) {
+    if (needed && !(*needed)[k]) continue;
     const Eigen::Vector2d& p = samples.points_m[k];
     const PsiPoseDerivatives d = EvaluatePsiPoseDerivatives(shape, pose, p.x(), p.y());
     const double psi = samples.psi_m[k], psi_x = samples.grad_psi[k].x();

@@ -24,9 +24,12 @@ struct HullCouplingGeometry {
 };
 
 // At `pose` (computational frame) for the samples' points; the samples'
-// psi_m and grad_psi are those at `pose`.
+// psi_m and grad_psi are those at `pose`. needed (optional, one flag per
+// sample): only those rows are filled (the pressed samples: the coupled
+// block uses no others), the rest are zero.
 HullCouplingGeometry LinearizeHullCoupling(const HullShape& shape, const HullPose& pose,
                                            const HullSamples& samples, const std::vector<int>& dofs,
-                                           bool boat_fixed, const Eigen::Vector2d& origin_xz_m);
+                                           bool boat_fixed, const Eigen::Vector2d& origin_xz_m,
+                                           const std::vector<char>* needed = nullptr);
 
 }  // namespace rowflow::adjoint

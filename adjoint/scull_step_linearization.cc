@@ -189,8 +189,16 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   m.coupled_hull = tr.coupled_hull;
   ResampleHull(model.hull_shape(), model.PoseOf(after.q), &m.coupled_hull);
   const Eigen::Vector2d o(m.boat_fixed ? model.config().motion.x0_m : before.q[0], before.q[1]);
+  // Only the pressed samples (Psi_q <= H_i, the flow linearization's
+  // convention) enter the block.
+  std::vector<char> pressed(m.coupled_hull.psi_m.size(), 0);
+  for (size_t slot = 0; slot < m.coupled_hull.cells.size(); ++slot) {
+    const int qn = m.coupled_hull.samples_per_cell, i = m.coupled_hull.cells[slot];
+    for (int a = 0; a < qn; ++a)
+      pressed[slot * qn + a] = m.coupled_hull.psi_m[slot * qn + a] <= after.flow.head_m[i];
+  }
   const HullCouplingGeometry g = LinearizeHullCoupling(
-      model.hull_shape(), model.PoseOf(after.q), m.coupled_hull, m.dofs, m.boat_fixed, o);
+      model.hull_shape(), model.PoseOf(after.q), m.coupled_hull, m.dofs, m.boat_fixed, o, &pressed);
   const int nm = m.m();
   m.block.num_dofs = nm;
   m.block.psi_sensitivity = g.psi_sensitivity;

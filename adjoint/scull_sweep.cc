@@ -119,10 +119,13 @@ SweepResult AdjointSweep(ScullModel& model, const ScullState& start, const Objec
   const std::vector<double> weights = OutputWeights(objective);
   SweepResult res;
   // 1. Forward: the outputs and their window's means (the rms' seeds need
-  //    them).
+  //    them); with a budget for every state of the run, the states too.
+  const bool store_all = checkpoints.budget_states >= shape.steps + 1;
+  std::vector<ScullState> stored;
   auto record = [&](int n, const ScullState& before, const ScullState& after,
                     const ScullStepRecord& rec, const ScullStepTrace&, std::string*) {
     outs.Record(n, before, after, rec);
+    if (store_all) stored.push_back(before);
     return true;
   };
   if (!RunAndReduce(model, start, shape, record, objective, &outs, &res)) return res;
@@ -166,8 +169,17 @@ SweepResult AdjointSweep(ScullModel& model, const ScullState& start, const Objec
     lambda.q += seed_before.q;
     lambda.wetted_area_m2 += seed_before.wetted_area_m2;
   };
-  model.RestoreSolverState(start);
-  res.checkpoints = ReverseSweep(start, shape.steps, checkpoints, steps);
+  if (store_all) {
+    res.checkpoints.steps = shape.steps;
+    res.checkpoints.max_states_held = static_cast<int>(stored.size()) + 1;
+    for (int n = shape.steps - 1; n >= 0 && failure.empty(); --n) {
+      steps.reverse(n, stored[n]);
+      stored.pop_back();
+    }
+  } else {
+    model.RestoreSolverState(start);
+    res.checkpoints = ReverseSweep(start, shape.steps, checkpoints, steps);
+  }
   if (!failure.empty()) {
     res.message = failure;
     return res;

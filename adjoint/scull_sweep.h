@@ -7,12 +7,14 @@
 //    and of the step's constants) gives the directional derivative of every
 //    differentiated output and of the objective.
 //  - AdjointSweep: a forward run for the outputs and their window's means,
-//    then the reverse sweep over checkpoints under a budget of states
-//    (adjoint/checkpointed_sweep.h, binomial schedule), re-taking each step
-//    from its state to linearize it: the gradient of the objective with
-//    respect to the step's constants and the start state, at the cost of
-//    about (2 + recompute factor) forward runs plus the linearized steps,
-//    whatever the number of parameters.
+//    then the reverse sweep re-taking each step from its state to
+//    linearize it: the gradient of the objective with respect to the step's
+//    constants and the start state, whatever the number of parameters. With
+//    a budget for all the run's states the forward run keeps them (cost
+//    about 2 forward runs plus the linearized steps, recompute factor 0);
+//    with less, the reverse sweep recomputes them from checkpoints
+//    (adjoint/checkpointed_sweep.h, binomial schedule: 2 + recompute factor
+//    forward runs).
 // The case runs run.fixed_strokes strokes from `start` (a stored state).
 #pragma once
 

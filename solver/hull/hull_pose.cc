@@ -28,12 +28,10 @@ BodyPoint SolveBodyPoint(const HullShape& shape, const HullPose& pose, double x_
   }
   return b;
 }
-}  // namespace
 
-double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, double y_m,
-                   Eigen::Vector2d* gradient) {
+// Psi and its gradient from the body point under (x, y).
+double PsiOf(const BodyPoint& b, const HullPose& pose, Eigen::Vector2d* gradient) {
   const double c = std::cos(pose.pitch_rad), s = std::sin(pose.pitch_rad);
-  const BodyPoint b = SolveBodyPoint(shape, pose, x_m, y_m);
   if (gradient) {
     const Eigen::Vector2d& g = b.g;
     const double denom = c - g.x() * s;
@@ -44,13 +42,19 @@ double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, dou
   }
   return pose.z_m + b.x_b * s + b.r * c;
 }
+}  // namespace
+
+double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, double y_m,
+                   Eigen::Vector2d* gradient) {
+  return PsiOf(SolveBodyPoint(shape, pose, x_m, y_m), pose, gradient);
+}
 
 PsiPoseDerivatives EvaluatePsiPoseDerivatives(const HullShape& shape, const HullPose& pose,
                                               double x_m, double y_m) {
   PsiPoseDerivatives out;
-  out.psi_m = EvaluatePsi(shape, pose, x_m, y_m, &out.gradient);
-  const double c = std::cos(pose.pitch_rad), s = std::sin(pose.pitch_rad);
   const BodyPoint b = SolveBodyPoint(shape, pose, x_m, y_m);
+  out.psi_m = PsiOf(b, pose, &out.gradient);
+  const double c = std::cos(pose.pitch_rad), s = std::sin(pose.pitch_rad);
   const double d = c - b.g.x() * s, h = out.psi_m - pose.z_m;
   const double psi_x = out.gradient.x(), r_y = b.g.y();
   const Eigen::Vector2d gdx = shape.GradientDx(b.x_b, y_m - pose.y_m);  // (r_xx, r_yx)
