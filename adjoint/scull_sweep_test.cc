@@ -139,23 +139,33 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
     }
   }
 
-  // 3. Taylor: |J(p + h dp) - J(p) - h grad.dp| falls at rate 2.
-  const double j0 = adj.objective, slope = Dot(g, dp);
-  double previous = 0;
-  std::string rates;
-  for (int k = 0; k < 5; ++k) {
-    const double h = 0.2 / (1 << k);
-    const double r = std::abs(ObjectiveAt(config, start, objective, dp, h) - j0 - h * slope);
-    if (k > 0) {
-      const double rate = std::log2(previous / r);
-      rates += fmt::format(" {:.2f}", rate);
-      EXPECT_GT(rate, 1.8) << "halving " << k;
-      EXPECT_LT(rate, 2.2) << "halving " << k;
+  // 3. Taylor: |J(p + h dp) - J(p) - h grad.dp| falls at rate 2 (or
+  //    faster, where the second derivative along dp is small, as for the
+  //    pitch) over four halvings from h = 0.8, for the mixed objective and
+  //    for each group alone (speed, drag, pitch), each with its own adjoint
+  //    gradient; a wrong gradient would leave rate 1.
+  for (const std::string text :
+       {objective.text(), std::string("mean_speed_m_s"), std::string("mean_drag_N"),
+        std::string("pitch_rms_deg")}) {
+    const Objective o = Objective::Parse(text);
+    const SweepResult a = text == objective.text() ? adj : AdjointSweep(model, start, o, budget);
+    ASSERT_TRUE(a.ok) << a.message;
+    const double j0 = a.objective, slope = Dot(a.parameter_gradient, dp);
+    double previous = 0;
+    std::string rates, remainders;
+    for (int k = 0; k < 5; ++k) {
+      const double h = 0.8 / (1 << k);
+      const double r = std::abs(ObjectiveAt(config, start, o, dp, h) - j0 - h * slope);
+      remainders += fmt::format(" {:.2e}", r);
+      if (k > 0) {
+        const double rate = std::log2(previous / r);
+        rates += fmt::format(" {:.2f}", rate);
+        EXPECT_GT(rate, 1.8) << text << ", halving " << k;
+      }
+      previous = r;
     }
-    fmt::print("Taylor: h = {:.4f}, remainder {:.3e}\n", h, r);
-    previous = r;
+    fmt::print("Taylor, {}: remainders{} (h = 0.8 / 2^k), rates{}\n", text, remainders, rates);
   }
-  fmt::print("Taylor rates:{}\n", rates);
 }
 
 }  // namespace
