@@ -36,6 +36,10 @@ struct BodyResidualPartials {
   Mat3 friction;  // columns: d/d(ittc_a, ittc_b, form_factor_k)
 };
 
+// surge_only adds that mode's linear hydrostatic restoring, weighted
+// theta_b, 1 - 2 theta_b, theta_b over q^{n+1}, q^n, q^{n-1} (moments moved
+// to O), and its heave and pitch damping on the central velocity
+// (ScullModel::Step).
 template <typename T>
 Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<PointMass>& a0,
                                     const std::vector<PointMass>& a1,
@@ -44,12 +48,29 @@ Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<P
                                     const Eigen::Matrix<T, 3, 1>& q,
                                     const Eigen::Matrix<T, 3, 1>& q_new,
                                     const Eigen::Matrix<T, 3, 1>& wrench, const T& area,
-                                    const Eigen::Matrix<T, 3, 1>& friction) {
+                                    const Eigen::Matrix<T, 3, 1>& friction, bool surge_only) {
   using std::cos;
   using std::sin;
   const ScullConfig& s = model.scull();
   const double dt = model.dt_s();
   Eigen::Matrix<T, 3, 1> w = wrench;
+  if (surge_only) {
+    const HydrostaticEquilibrium& eq = model.equilibrium();
+    const Eigen::Matrix2d& k = model.surge_only_stiffness();
+    const double tb = model.body().options().implicit_weight;
+    // Restoring at q_x (force z, moment about its own reference), moved to
+    // O: Cross2(X_x - O, (0, f_z)) = (x_x - x_O) f_z.
+    auto restoring = [&](const Eigen::Matrix<T, 3, 1>& qx) {
+      const T dz = qx[1] - eq.deck_height_m, dphi = qx[2] - eq.pitch_rad;
+      const T fz = eq.state.heave_force_N - (k(0, 0) * dz + k(0, 1) * dphi);
+      const T m = eq.state.pitch_moment_Nm - (k(1, 0) * dz + k(1, 1) * dphi);
+      return Eigen::Matrix<T, 3, 1>(T(0.0), fz, m + (qx[0] - q[0]) * fz);
+    };
+    w += (1 - 2 * tb) * restoring(q) + tb * restoring(q_old) + tb * restoring(q_new);
+    const Eigen::Matrix<T, 3, 1> v = (q_new - q_old) / (2 * dt);
+    w[1] -= model.heave_damping_N_s_m() * v[1];
+    w[2] -= model.pitch_damping_N_m_s() * v[2];
+  }
   if (s.friction_drag) {
     const T v = (q_new[0] - q_old[0]) / (2 * dt);
     const T drag = FrictionDragLaw<T>(s.drag, friction[0], friction[1], friction[2],
@@ -66,7 +87,8 @@ Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<P
 
 BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const ScullStepTrace& tr,
                                                const Vec3& q_old, const Vec3& q, const Vec3& q_new,
-                                               const Vec3& wrench, double area) {
+                                               const Vec3& wrench, double area,
+                                               bool surge_only = false) {
   std::vector<PointMass> a0, a1, a2;
   model.body().Gather(tr.crew_old, &a0);
   model.body().Gather(tr.crew.masses, &a1);
@@ -82,7 +104,8 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     jw[c] = Jet(wrench[c], 9 + c);
   }
   const Jet ja(area, 12);
-  const Eigen::Matrix<Jet, 3, 1> r = BodyResidual<Jet>(model, a0, a1, a2, jo, jq, jn, jw, ja, jf);
+  const Eigen::Matrix<Jet, 3, 1> r =
+      BodyResidual<Jet>(model, a0, a1, a2, jo, jq, jn, jw, ja, jf, surge_only);
   BodyResidualPartials p;
   for (int row = 0; row < 3; ++row) {
     p.q_new.row(row) = r[row].v.segment<3>(0).transpose();
@@ -108,12 +131,26 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
 
 Vec3 AsVector(const Wrench& w) { return {w.force_N.x(), w.force_N.y(), w.moment_Nm}; }
 
+// The adjoint of the oars' and air drag's wrench at t^n (turned by the pitch
+// phi^n, air drag on v^{n-1/2}), added to out->q and out->q_old.
+void ExplicitWrenchAdjoint(const ScullState& b, const ScullStepTrace& tr, double air_coefficient,
+                           double dt, const Vec3& w_bar, ScullStateVector* out) {
+  const double u = (b.q[0] - b.q_old[0]) / dt;
+  const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = b.q[2];
+  out->q[2] += -std::sin(phi) * fx * w_bar[0] + std::cos(phi) * fx * w_bar[1];
+  const double du_bar = -2 * air_coefficient * std::abs(u) * w_bar[0];
+  out->q[0] += du_bar / dt;
+  out->q_old[0] -= du_bar / dt;
+}
+
 }  // namespace
 
 struct ScullStepLinearization::Impl {
-  explicit Impl(const ScullModel& m) : model(m), flow(m.flow_case()->step()) {}
+  explicit Impl(const ScullModel& m)
+      : model(m),
+        flow(m.has_flow() ? std::make_unique<FlowStepLinearization>(m.flow_case()->step()) : nullptr) {}
   const ScullModel& model;
-  FlowStepLinearization flow;
+  std::unique_ptr<FlowStepLinearization> flow;  // null in the surge-only mode
   const ScullState* before = nullptr;
   const ScullState* after = nullptr;
   const ScullStepTrace* trace = nullptr;
@@ -143,10 +180,9 @@ struct ScullStepLinearization::Impl {
 };
 
 ScullStepLinearization::ScullStepLinearization(const ScullModel& model) {
-  if (!model.has_flow() || model.scull().coupling != "implicit")
+  if (model.has_flow() && model.scull().coupling != "implicit")
     throw std::invalid_argument(
-        "the scull step's linearization needs boat.mode = \"flow\" and dynamics.coupling = "
-        "\"implicit\"");
+        "the scull step's linearization needs dynamics.coupling = \"implicit\" in the flow mode");
   if (model.scull().crew.oars.model != "prescribed")
     throw std::invalid_argument(
         "the scull step's linearization does not differentiate oars.model = \"blade\" yet");
@@ -175,6 +211,16 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   {
     const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = before.q[2];
     m.oar_wrench = {std::cos(phi) * fx, std::sin(phi) * fx, tr.crew.oar_wrench_body.moment_Nm};
+  }
+  if (!m.flow) {
+    // Surge-only: the body's solve is the step (restoring and damping in
+    // its residual).
+    m.predictor = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
+                                            tr.explicit_wrench, before.wetted_area_m2, true);
+    m.predictor_lu.compute(m.predictor.q_new);
+    FlowLinearizationSummary fs;
+    fs.ok = true;
+    return fs;
   }
   const Vec3 w_n = AsVector(before.flow_wrench);
   // The predictor's wrench adds theta_b W^n to the explicit one.
@@ -226,7 +272,7 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
     }
   }
   FlowLinearizationSummary fs =
-      m.flow.Linearize(m.dt, before.flow, &m.coupled_hull, tr.frame, tr.flow, &m.block);
+      m.flow->Linearize(m.dt, before.flow, &m.coupled_hull, tr.frame, tr.flow, &m.block);
   if (!fs.ok) return fs;
   // The wetted samples at q^{n+1} (the state's own samples there).
   m.wet.clear();
@@ -247,8 +293,9 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
 }
 
 ScullStateVector ScullStepLinearization::Zero() const {
-  const FlowStepInputs z = impl_->flow.ZeroInputs();
   ScullStateVector v;
+  if (!impl_->flow) return v;
+  const FlowStepInputs z = impl_->flow->ZeroInputs();
   v.u_m_s = z.u_m_s;
   v.head_m = z.head_m;
   v.eta_m = z.eta_m;
@@ -266,15 +313,28 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = b.q[2];
   Vec3 dw_fixed(-std::sin(phi) * fx * d.q[2] - 2 * m.air_coefficient * std::abs(u) * du,
                 std::cos(phi) * fx * d.q[2], 0.0);
-  const Eigen::Vector2d f_old = b.flow_wrench_old.force_N;
-  const Eigen::Vector2d arm = b.q_old.head<2>() - b.q.head<2>();
-  const Eigen::Vector2d darm = d.q_old.head<2>() - d.q.head<2>();
-  const Eigen::Vector2d df_old = d.flow_wrench_old.head<2>();
-  dw_fixed += (1 - 2 * tb) * d.flow_wrench;
-  dw_fixed.head<2>() += tb * df_old;
-  dw_fixed[2] += tb * (d.flow_wrench_old[2] + Cross2(darm, f_old) + Cross2(arm, df_old));
+  if (m.flow) {
+    const Eigen::Vector2d f_old = b.flow_wrench_old.force_N;
+    const Eigen::Vector2d arm = b.q_old.head<2>() - b.q.head<2>();
+    const Eigen::Vector2d darm = d.q_old.head<2>() - d.q.head<2>();
+    const Eigen::Vector2d df_old = d.flow_wrench_old.head<2>();
+    dw_fixed += (1 - 2 * tb) * d.flow_wrench;
+    dw_fixed.head<2>() += tb * df_old;
+    dw_fixed[2] += tb * (d.flow_wrench_old[2] + Cross2(darm, f_old) + Cross2(arm, df_old));
+  }
   dw_fixed += dp.oar_force_scale * m.oar_wrench;
   const Vec3 dfriction(dp.ittc_a, dp.ittc_b, dp.form_factor_k);
+  if (!m.flow) {
+    // Surge-only: the body's solve is the step; no flow, no wrench carried.
+    const BodyResidualPartials& p = m.predictor;
+    *out = Zero();
+    out->q_old = d.q;
+    out->q = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old + p.wrench * dw_fixed +
+                                   p.area * d.wetted_area_m2 + p.friction * dfriction);
+    out->wetted_area_m2 = d.wetted_area_m2;
+    out->frame_velocity_m_s = d.frame_velocity_m_s;
+    return;
+  }
   // 2. Predictor and the frame's velocity.
   const BodyResidualPartials& p = m.predictor;
   const Vec3 dq0 = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old +
@@ -286,7 +346,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   const Vec3 r_in = c.q * d.q + c.q_old * d.q_old + c.wrench * dw_fixed +
                    c.area * d.wetted_area_m2 + c.friction * dfriction;
   const Eigen::Vector2d d_origin(m.boat_fixed ? 0.0 : d.q[0], d.q[1]);
-  FlowStepInputs in = m.flow.ZeroInputs();
+  FlowStepInputs in = m.flow->ZeroInputs();
   in.u_m_s = d.u_m_s;
   in.head_m = d.head_m;
   in.eta_m = d.eta_m;
@@ -296,7 +356,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   for (int a = 0; a < m.m(); ++a) in.body_rhs[a] = -r_in[m.dofs[a]];
   in.body_rhs += m.origin_rows * d_origin;
   FlowStepOutputs fo;
-  m.flow.Tangent(in, &fo);
+  m.flow->Tangent(in, &fo);
   Vec3 dq_new = Vec3::Zero();
   for (int a = 0; a < m.m(); ++a) dq_new[m.dofs[a]] = fo.body_dofs[a];
   // 4. Flow wrench and wetted area at t^{n+1}.
@@ -342,8 +402,25 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   const ScullStepTrace& tr = *m.trace;
   const double dt = m.dt, tb = m.theta_b;
   *out = Zero();
+  if (!m.flow) {
+    // Surge-only: the body's solve is the step.
+    const BodyResidualPartials& p = m.predictor;
+    const Vec3 mu = m.predictor_lu.transpose().solve(bar.q);
+    out->q = bar.q_old - p.q.transpose() * mu;
+    out->q_old = -p.q_old.transpose() * mu;
+    out->wetted_area_m2 = bar.wetted_area_m2 - p.area.dot(mu);
+    out->frame_velocity_m_s = bar.frame_velocity_m_s;
+    const Vec3 friction_bar = -p.friction.transpose() * mu;
+    pbar->ittc_a += friction_bar[0];
+    pbar->ittc_b += friction_bar[1];
+    pbar->form_factor_k += friction_bar[2];
+    const Vec3 w_bar = -p.wrench.transpose() * mu;
+    pbar->oar_force_scale += m.oar_wrench.dot(w_bar);
+    ExplicitWrenchAdjoint(b, tr, m.air_coefficient, dt, w_bar, out);
+    return;
+  }
   // 4. Flow wrench and wetted area at t^{n+1}.
-  FlowStepOutputs fo_bar = m.flow.ZeroOutputs();
+  FlowStepOutputs fo_bar = m.flow->ZeroOutputs();
   fo_bar.u_m_s = bar.u_m_s;
   fo_bar.head_m = bar.head_m;
   fo_bar.eta_m = bar.eta_m;
@@ -381,7 +458,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   fo_bar.body_dofs = Eigen::VectorXd::Zero(m.m());
   for (int a = 0; a < m.m(); ++a) fo_bar.body_dofs[a] = dq_new_bar[m.dofs[a]];
   FlowStepInputs in_bar;
-  m.flow.Adjoint(fo_bar, &in_bar);
+  m.flow->Adjoint(fo_bar, &in_bar);
   out->u_m_s = in_bar.u_m_s;
   out->head_m = in_bar.head_m;
   out->eta_m = in_bar.eta_m;
@@ -419,12 +496,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   pbar->oar_force_scale += m.oar_wrench.dot(dw_fixed_bar);
   out->flow_wrench += tb * dwp_bar;
   // 1. Explicit wrench.
-  const double u = (b.q[0] - b.q_old[0]) / dt;
-  const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = b.q[2];
-  out->q[2] += -std::sin(phi) * fx * dw_fixed_bar[0] + std::cos(phi) * fx * dw_fixed_bar[1];
-  const double du_bar = -2 * m.air_coefficient * std::abs(u) * dw_fixed_bar[0];
-  out->q[0] += du_bar / dt;
-  out->q_old[0] -= du_bar / dt;
+  ExplicitWrenchAdjoint(b, tr, m.air_coefficient, dt, dw_fixed_bar, out);
   out->flow_wrench += (1 - 2 * tb) * dw_fixed_bar;
   const Eigen::Vector2d f_old = b.flow_wrench_old.force_N;
   const Eigen::Vector2d arm = b.q_old.head<2>() - b.q.head<2>();

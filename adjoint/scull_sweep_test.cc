@@ -47,6 +47,60 @@ double ObjectiveAt(const CaseConfig& base, const ScullState& start, const Object
   return objective.Evaluate(sum.outputs);
 }
 
+// The adjoint's derivative along one constant against central differences
+// of whole runs at steps eps, eps/2, eps/4 of the constant's value (Chezy,
+// a, b, k; the relative oar force scale), Richardson-extrapolated twice; the
+// two extrapolations' spread is the differences' own resolution (round-off
+// of whole-run differences), relative to the derivative.
+struct DifferenceCheck {
+  double adjoint = 0, extrapolated = 0, rel = 0, resolution = 0;
+};
+DifferenceCheck CheckByDifferences(const CaseConfig& config, const ScullState& start,
+                                   const Objective& objective, const ScullParameterVector& g,
+                                   const std::string& name, double eps) {
+  ScullParameterVector dir;
+  double scale = 0;
+  DifferenceCheck c;
+  if (name == "chezy") { dir.chezy_m05_s = scale = config.flow.chezy_m05_s; c.adjoint = g.chezy_m05_s; }
+  if (name == "ittc_a") { dir.ittc_a = scale = config.scull->drag.ittc_a; c.adjoint = g.ittc_a; }
+  if (name == "ittc_b") { dir.ittc_b = scale = config.scull->drag.ittc_b; c.adjoint = g.ittc_b; }
+  if (name == "form_factor_k") {
+    dir.form_factor_k = scale = config.scull->drag.form_factor_k;
+    c.adjoint = g.form_factor_k;
+  }
+  if (name == "oar_force_scale") { dir.oar_force_scale = scale = 1.0; c.adjoint = g.oar_force_scale; }
+  auto fd = [&](double e) {
+    return (ObjectiveAt(config, start, objective, dir, e) -
+            ObjectiveAt(config, start, objective, dir, -e)) / (2 * e * scale);
+  };
+  const double d1 = fd(eps), d2 = fd(eps / 2), d3 = fd(eps / 4);
+  const double ex1 = (4 * d2 - d1) / 3;
+  c.extrapolated = (4 * d3 - d2) / 3;
+  c.rel = std::abs(c.extrapolated - c.adjoint) / std::abs(c.adjoint);
+  c.resolution = std::abs(c.extrapolated - ex1) / std::abs(c.adjoint);
+  fmt::print("dJ/d{:<16} adjoint {:.10e}, differences {:.10e} {:.10e} {:.10e}, extrapolated "
+             "{:.10e}: rel {:.2e} (differences' resolution {:.1e})\n",
+             name, c.adjoint, d1, d2, d3, c.extrapolated, c.rel, c.resolution);
+  return c;
+}
+
+// The state after `strokes` strokes of `config` from its initial state.
+ScullState WarmStart(const CaseConfig& config, int strokes) {
+  CaseConfig c = config;
+  c.scull->fixed_strokes = strokes;
+  c.scull->average_strokes = 1;
+  DeriveRowingTime(&c);
+  ScullModel warm(c);
+  ScullState start;
+  EXPECT_TRUE(RunScull(warm, nullptr, &start).ok());
+  return start;
+}
+
+// The mixed objective of both tests: speed, drag, pitch and heave groups.
+Objective MixedObjective() {
+  return Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + 20*heave_rms_m");
+}
+
 double Dot(const ScullParameterVector& a, const ScullParameterVector& b) {
   return a.chezy_m05_s * b.chezy_m05_s + a.ittc_a * b.ittc_a + a.ittc_b * b.ittc_b +
          a.form_factor_k * b.form_factor_k + a.oar_force_scale * b.oar_force_scale;
@@ -54,18 +108,9 @@ double Dot(const ScullParameterVector& a, const ScullParameterVector& b) {
 
 TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
   const CaseConfig config = SweepCase();
-  // The start: a stroke and a half from the case's initial state.
-  ScullState start;
-  {
-    CaseConfig c = config;
-    c.scull->fixed_strokes = 2;
-    c.scull->average_strokes = 1;
-    DeriveRowingTime(&c);
-    ScullModel warm(c);
-    ASSERT_TRUE(RunScull(warm, nullptr, &start).ok());
-  }
-  const Objective objective =
-      Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + 20*heave_rms_m");
+  // The start: two strokes from the case's initial state.
+  const ScullState start = WarmStart(config, 2);
+  const Objective objective = MixedObjective();
   ScullModel model(config);
 
   CheckpointOptions budget;
@@ -114,28 +159,11 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
   //    resolution is coarser than 1e-6 (the cause shown), to twice it and
   //    never worse than 1e-5.
   for (const std::string name : {"chezy", "ittc_a", "ittc_b", "form_factor_k", "oar_force_scale"}) {
-    ScullParameterVector dir;
-    double scale = 0, grad = 0;
-    if (name == "chezy") { dir.chezy_m05_s = scale = 15.0; grad = g.chezy_m05_s; }
-    if (name == "ittc_a") { dir.ittc_a = scale = 0.075; grad = g.ittc_a; }
-    if (name == "ittc_b") { dir.ittc_b = scale = 2.0; grad = g.ittc_b; }
-    if (name == "form_factor_k") { dir.form_factor_k = scale = 0.05; grad = g.form_factor_k; }
-    if (name == "oar_force_scale") { dir.oar_force_scale = scale = 1.0; grad = g.oar_force_scale; }
-    const double eps = name == "chezy" ? 2e-2 : 2.5e-3;
-    auto fd = [&](double e) {
-      return (ObjectiveAt(config, start, objective, dir, e) -
-              ObjectiveAt(config, start, objective, dir, -e)) / (2 * e * scale);
-    };
-    const double d1 = fd(eps), d2 = fd(eps / 2), d3 = fd(eps / 4);
-    const double ex1 = (4 * d2 - d1) / 3, ex2 = (4 * d3 - d2) / 3;
-    const double rel = std::abs(ex2 - grad) / std::abs(grad);
-    const double resolution = std::abs(ex2 - ex1) / std::abs(grad);
-    fmt::print("dJ/d{:<16} adjoint {:.10e}, differences {:.10e} {:.10e} {:.10e}, extrapolated "
-               "{:.10e}: rel {:.2e} (differences' resolution {:.1e})\n",
-               name, grad, d1, d2, d3, ex2, rel, resolution);
-    if (rel >= 1e-6) {
-      EXPECT_LT(rel, 2 * resolution) << name << ": worse than the differences resolve";
-      EXPECT_LT(rel, 1e-5) << name;
+    const DifferenceCheck c =
+        CheckByDifferences(config, start, objective, g, name, name == "chezy" ? 2e-2 : 2.5e-3);
+    if (c.rel >= 1e-6) {
+      EXPECT_LT(c.rel, 2 * c.resolution) << name << ": worse than the differences resolve";
+      EXPECT_LT(c.rel, 1e-5) << name;
     }
   }
 
@@ -166,6 +194,55 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
     }
     fmt::print("Taylor, {}: remainders{} (h = 0.8 / 2^k), rates{}\n", text, remainders, rates);
   }
+}
+
+// The surge-only mode (linear hydrostatic restoring and damping, no flow):
+// the same dot-product, difference and Taylor checks, over two strokes.
+TEST(ScullSweep, SurgeOnlyAdjointMatchesTangentAndDifferences) {
+  CaseConfig config = testing::CaseFromToml(testing::QuadCrewTables("surge_only", 5.8) + R"(
+[run]
+steps_per_stroke = 60
+fixed_strokes = 2
+average_strokes = 2
+)");
+  const ScullState start = WarmStart(config, 3);
+  const Objective objective = MixedObjective();
+  ScullModel model(config);
+  CheckpointOptions budget;
+  budget.budget_states = 10;  // 120 steps: recomputation between checkpoints
+  const SweepResult adj = AdjointSweep(model, start, objective, budget);
+  ASSERT_TRUE(adj.ok) << adj.message;
+  const ScullParameterVector& g = adj.parameter_gradient;
+  ScullParameterVector dp;
+  dp.ittc_a = 0.004;
+  dp.ittc_b = -0.05;
+  dp.form_factor_k = 0.02;
+  dp.oar_force_scale = 0.07;
+  ScullStateVector ds;
+  ds.q = {1e-3, -2e-4, 3e-5};
+  ds.q_old = {-1e-3, 1e-4, -2e-5};
+  const SweepResult tan = TangentSweep(model, start, ds, dp, objective);
+  ASSERT_TRUE(tan.ok) << tan.message;
+  const double via_adjoint = Dot(g, dp) + adj.start_gradient.Dot(ds);
+  fmt::print("surge-only: recompute factor {:.2f}; dot product: tangent {:.15e}, adjoint "
+             "{:.15e}, rel {:.2e}\n",
+             adj.checkpoints.recompute_factor, tan.d_objective, via_adjoint,
+             std::abs(tan.d_objective - via_adjoint) / std::abs(tan.d_objective));
+  EXPECT_LT(std::abs(tan.d_objective - via_adjoint), 1e-10 * std::abs(tan.d_objective));
+  for (const std::string name : {"ittc_a", "ittc_b", "form_factor_k", "oar_force_scale"})
+    EXPECT_LT(CheckByDifferences(config, start, objective, g, name, 2.5e-3).rel, 1e-6) << name;
+  double previous = 0;
+  std::string rates;
+  for (int k = 0; k < 5; ++k) {
+    const double h = 0.8 / (1 << k);
+    const double r = std::abs(ObjectiveAt(config, start, objective, dp, h) - adj.objective - h * Dot(g, dp));
+    if (k > 0) {
+      rates += fmt::format(" {:.2f}", std::log2(previous / r));
+      EXPECT_GT(std::log2(previous / r), 1.8) << "halving " << k;
+    }
+    previous = r;
+  }
+  fmt::print("surge-only Taylor rates:{}\n", rates);
 }
 
 }  // namespace

@@ -382,12 +382,20 @@ TEST_F(SimulateCli, GradientByFiniteDifferences) {
   EXPECT_NEAR(j.at("parameters").at("drag.form_factor_k").at("derivative").get<double>(), 0.0, 1e-6);
   EXPECT_TRUE(Temporaries(out).empty());
 
-  // An objective naming no output, an unknown parameter, the sweeps on the
-  // surge-only mode (not differentiated by them): bad input, nothing written.
+  // The adjoint of the same case (surge-only), checked.
+  const RunResult ra = Run({"gradient", case_path.string(), "--objective", "mean_speed_m_s",
+                            "--out", (dir_ / "ga").string(), "--check", "--quiet"});
+  ASSERT_EQ(ra.exit_code, 0) << ra.err << ra.out;
+  const nlohmann::json ja = nlohmann::json::parse(ReadText(dir_ / "ga" / "gradient.json"));
+  EXPECT_LT(ja.at("check_largest_relative_error").get<double>(), 1e-4) << ra.out;
+
+  // An objective naming no output, an unknown parameter, a parameter the
+  // sweeps do not differentiate named for them: bad input, nothing written.
   for (const std::vector<std::string>& extra :
        {std::vector<std::string>{"--objective", "speed", "--method", "fd"},
         std::vector<std::string>{"--objective", "mean_speed_m_s", "--parameters", "stroke.rate"},
-        std::vector<std::string>{"--objective", "mean_speed_m_s", "--method", "adjoint"}}) {
+        std::vector<std::string>{"--objective", "mean_speed_m_s", "--parameters",
+                                 "stroke.rate_spm"}}) {
     const fs::path bad = dir_ / "bad";
     std::vector<std::string> args = {"gradient", case_path.string(), "--out", bad.string(), "--quiet"};
     args.insert(args.end(), extra.begin(), extra.end());

@@ -157,6 +157,12 @@ class ScullModel {
   Eigen::Vector2d friction_point_m() const;
   // Static equilibrium (deck height, pitch) of boat plus crew at the catch.
   const HydrostaticEquilibrium& equilibrium() const { return equilibrium_; }
+  // Surge-only mode: the restoring wrench's stiffness about the equilibrium
+  // (rows and columns heave, pitch: N/m, N/rad, N, N m/rad) and the heave
+  // and pitch damping coefficients (N s/m, N m s/rad).
+  const Eigen::Matrix2d& surge_only_stiffness() const { return stiffness_; }
+  double heave_damping_N_s_m() const { return heave_damping_N_s_m_; }
+  double pitch_damping_N_m_s() const { return pitch_damping_N_m_s_; }
 
  private:
   Wrench OarWrench(const CrewState& crew, double pitch_rad) const;
