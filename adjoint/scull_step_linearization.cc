@@ -232,8 +232,15 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
                                         tr.explicit_wrench, before.wetted_area_m2);
   // The coupled solve's samples at q^{n+1}, its body block and the arms'
   // dependence on O.
-  m.coupled_hull = tr.coupled_hull;
-  ResampleHull(model.hull_shape(), model.PoseOf(after.q), &m.coupled_hull);
+  // (The state's own samples at q^{n+1} when they cover the same cells, as
+  // in the boat-fixed frame they nearly always do: the same points.)
+  if (after.hull.cells == tr.coupled_hull.cells &&
+      after.hull.samples_per_cell == tr.coupled_hull.samples_per_cell) {
+    m.coupled_hull = after.hull;
+  } else {
+    m.coupled_hull = tr.coupled_hull;
+    ResampleHull(model.hull_shape(), model.PoseOf(after.q), &m.coupled_hull);
+  }
   const Eigen::Vector2d o(m.boat_fixed ? model.config().motion.x0_m : before.q[0], before.q[1]);
   // Only the pressed samples (Psi_q <= H_i, the flow linearization's
   // convention) enter the block.

@@ -17,10 +17,14 @@ BodyPoint SolveBodyPoint(const HullShape& shape, const HullPose& pose, double x_
   BodyPoint b;
   b.x_b = dx / c;
   b.r = shape.Depth(b.x_b, y_b, &b.g);
-  // Fixed point of x_b = (dx + r(x_b) sin) / cos, to round-off (at most six
-  // iterations; contraction |dr/dx_b tan(phi)|).
+  // x_b cos - r(x_b) sin = dx, to round-off: Newton steps (the slope comes
+  // with r), or where the skin is steep (near the deck edge) the fixed point
+  // x_b = (dx + r sin) / cos, a contraction by |dr/dx_b tan(phi)|; at most
+  // six iterations.
   for (int it = 0; it < 6 && s != 0.0; ++it) {
-    const double next = (dx + b.r * s) / c;
+    const double slope = c - b.g.x() * s;
+    const double next =
+        slope > 0.5 ? b.x_b - (b.x_b * c - b.r * s - dx) / slope : (dx + b.r * s) / c;
     const bool settled = std::abs(next - b.x_b) <= 1e-15 * (1.0 + std::abs(b.x_b));
     b.x_b = next;
     b.r = shape.Depth(b.x_b, y_b, &b.g);

@@ -21,9 +21,8 @@ struct HullPose {
 
 // Psi(x, y) = world height of the hull skin above (x, y), with its gradient
 // (dPsi/dx, dPsi/dy). Solves x - S_x = x_b cos(phi) - r_hat(x_b) sin(phi) for
-// x_b by fixed-point iteration (contraction factor |dr/dx_b tan(phi)|; it stops
-// at round-off, at most six iterations, enough for |phi| < 5 deg away from the
-// deck edge), then
+// x_b to round-off by Newton steps (by the fixed point x_b = (dx + r sin) /
+// cos where the skin is steep; at most six iterations), then
 // Psi = S_z + x_b sin(phi) + r_hat cos(phi).
 double EvaluatePsi(const HullShape& shape, const HullPose& pose, double x_m, double y_m,
                    Eigen::Vector2d* gradient);

@@ -150,6 +150,9 @@ T RacingShellHull::DepthT(const T& x, const T& y, T* gx, T* gy) const {
   const double b0_m = parameters_.deck_half_breadth_m;
   const T t = 2.0 * x / parameters_.deck_length_m;
   if (abs(t) >= 1.0) return T(0.0);
+  // Outside the deck's half-breadth b0 >= b(x) the depth is 0 whatever x:
+  // the cheap test first (most samples of the cells near the hull).
+  if ((y / b0_m) * (y / b0_m) >= 1.0) return T(0.0);
   const T at = abs(t), at_p = pow(at, p);  // |2x/L|^p, once per call
   const T g = 1.0 - at_p;
   const T eta2 = (y / b0_m) * (y / b0_m) / g;  // (y / b(x))^2
