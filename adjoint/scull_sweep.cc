@@ -79,7 +79,8 @@ double StateMegabytes(const ScullState& s) {
 }
 
 SweepResult TangentSweep(ScullModel& model, const ScullState& start, const ScullStateVector& d_start,
-                         const ScullParameterVector& dp, const Objective& objective) {
+                         const ScullParameterVector& dp, const Objective& objective,
+                         const TangentObserver& observer) {
   const auto t0 = std::chrono::steady_clock::now();
   const RunShape shape = ShapeOf(model);
   ScullStepLinearization lin(model);
@@ -97,6 +98,7 @@ SweepResult TangentSweep(ScullModel& model, const ScullState& start, const Scull
     lin.Tangent(d, dp, &d_next);
     outs.Record(n, before, after, rec);
     outs.RecordTangent(n, d, d_next, dp);
+    if (observer) observer(n, after, d_next);
     std::swap(d, d_next);
     return true;
   };

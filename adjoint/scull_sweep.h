@@ -18,6 +18,7 @@
 // The case runs run.fixed_strokes strokes from `start` (a stored state).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 
@@ -45,11 +46,17 @@ struct SweepResult {
   double wall_time_s = 0.0;
 };
 
+// Sees the state after every step of a tangent sweep and its perturbation:
+// what probe and field samples (the calibration's observation operator)
+// differentiate, one sweep per parameter direction.
+using TangentObserver = std::function<void(int step, const ScullState& after,
+                                           const ScullStateVector& d_after)>;
+
 // Throws std::invalid_argument for a case or objective the sweeps cannot
 // differentiate; a failed step gives ok = false and the message.
 SweepResult TangentSweep(ScullModel& model, const ScullState& start,
                          const ScullStateVector& d_start, const ScullParameterVector& d_parameters,
-                         const Objective& objective);
+                         const Objective& objective, const TangentObserver& observer = nullptr);
 SweepResult AdjointSweep(ScullModel& model, const ScullState& start, const Objective& objective,
                          const CheckpointOptions& checkpoints);
 

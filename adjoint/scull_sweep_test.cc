@@ -245,5 +245,121 @@ average_strokes = 2
   fmt::print("surge-only Taylor rates:{}\n", rates);
 }
 
+// A step's discrete choices, hashed: which Psi samples are under water at
+// the new pose (the active set) and the cells every characteristic of the
+// semi-Lagrangian term crossed. Equal hashes: the same frozen choices.
+struct Choices {
+  uint64_t contact = 1469598103934665603ull, characteristics = 1469598103934665603ull;
+  bool operator!=(const Choices& o) const {
+    return contact != o.contact || characteristics != o.characteristics;
+  }
+};
+Choices DiscreteChoices(const ScullState& after, const ScullStepTrace& trace) {
+  Choices h;
+  auto mix = [](uint64_t* x, uint64_t v) { *x = (*x ^ v) * 1099511628211ull; };
+  const HullSamples& hs = after.hull;
+  for (size_t slot = 0; slot < hs.cells.size(); ++slot)
+    for (int a = 0; a < hs.samples_per_cell; ++a)
+      mix(&h.contact, hs.psi_m[slot * hs.samples_per_cell + a] < after.flow.head_m[hs.cells[slot]]);
+  for (int c : trace.flow.characteristics.cell) mix(&h.characteristics, static_cast<uint64_t>(c));
+  for (int o : trace.flow.characteristics.offset) mix(&h.characteristics, static_cast<uint64_t>(o));
+  return h;
+}
+
+// The tangent sweep's per-step state perturbation, as the calibration's
+// observation operator will sample it: the heave at every step and the free
+// surface after the last, against central differences of whole runs, for
+// the oar force. The trajectory is piecewise smooth: where a Psi sample
+// changes contact, or a characteristic's foot point crosses into another
+// cell (the P1 velocity's gradient jumps there), within the differences'
+// step, the difference averages the two one-sided slopes. The test finds
+// the first step whose discrete choices differ between the perturbed runs
+// and the base, requires 1e-6 agreement before it, and prints the
+// disagreement after it (the cause shown).
+TEST(ScullSweep, TangentStatesMatchDifferencesOfTheTrajectory) {
+  const CaseConfig config = SweepCase();
+  const ScullState start = WarmStart(config, 2);
+  ScullModel model(config);
+  ScullParameterVector dp;
+  dp.oar_force_scale = 1.0;
+  std::vector<double> d_heave;
+  Eigen::VectorXd d_eta;
+  ScullStepLinearization shape(model);
+  const SweepResult tan = TangentSweep(model, start, shape.Zero(), dp, MixedObjective(),
+                                       [&](int, const ScullState&, const ScullStateVector& d) {
+                                         d_heave.push_back(d.q[1]);
+                                         d_eta = d.eta_m;
+                                       });
+  ASSERT_TRUE(tan.ok) << tan.message;
+  std::vector<Choices> base_choices;
+  {
+    ScullModel base(config);
+    RunScull(base, nullptr, nullptr, &start,
+             [&](int, const ScullState&, const ScullState& after, const ScullStepRecord&,
+                 const ScullStepTrace& trace, std::string*) {
+               base_choices.push_back(DiscreteChoices(after, trace));
+               return true;
+             });
+  }
+  const int steps = static_cast<int>(d_heave.size());
+  // The runs at the force moved by e; first_change: the first step whose
+  // active set differs from the base's.
+  int first_change = steps;
+  std::string what_changed;
+  auto trajectory = [&](double e, std::vector<double>* heave, Eigen::VectorXd* eta) {
+    CaseConfig c = config;
+    c.scull->crew.oars.target_power_W *= 1 + e;
+    ScullModel moved(c);
+    ScullState last;
+    heave->clear();
+    const ScullRunSummary sum = RunScull(
+        moved, nullptr, &last, &start,
+        [&](int n, const ScullState&, const ScullState& after, const ScullStepRecord&,
+            const ScullStepTrace& trace, std::string*) {
+          heave->push_back(after.q[1]);
+          const Choices c = DiscreteChoices(after, trace);
+          if (c != base_choices[n] && n < first_change) {
+            first_change = n;
+            what_changed = c.contact != base_choices[n].contact ? "contact" : "a characteristic's cell";
+          }
+          return true;
+        });
+    ASSERT_TRUE(sum.ok()) << sum.message;
+    *eta = last.flow.eta_m;
+  };
+  auto differences = [&](double e, std::vector<double>* heave, Eigen::VectorXd* eta) {
+    std::vector<double> hp, hm;
+    Eigen::VectorXd ep, em;
+    trajectory(e, &hp, &ep);
+    trajectory(-e, &hm, &em);
+    heave->resize(hp.size());
+    for (size_t k = 0; k < hp.size(); ++k) (*heave)[k] = (hp[k] - hm[k]) / (2 * e);
+    *eta = (ep - em) / (2 * e);
+  };
+  // Central differences at 0.1 % and 0.05 % of the force, Richardson-extrapolated.
+  std::vector<double> h1, h2;
+  Eigen::VectorXd e1, e2;
+  differences(1e-3, &h1, &e1);
+  differences(5e-4, &h2, &e2);
+  double before = 0, after = 0, norm = 0;
+  for (int k = 0; k < steps; ++k) {
+    const double err = std::abs((4 * h2[k] - h1[k]) / 3 - d_heave[k]);
+    norm = std::max(norm, std::abs(d_heave[k]));
+    (k < first_change ? before : after) = std::max(k < first_change ? before : after, err);
+  }
+  const double eta_rel = ((4 * e2 - e1) / 3 - d_eta).norm() / d_eta.norm();
+  fmt::print("tangent heave vs differences: {:.2e} (relative to max |dS_z/ds| {:.3e} m) over "
+             "steps 1-{}; first change of the discrete choices inside the differences' step at "
+             "step {} ({}), {:.2e} after it; final eta field {:.2e} over {} cells\n",
+             before / norm, norm, first_change, first_change + 1,
+             what_changed.empty() ? "none" : what_changed, after / norm, eta_rel, d_eta.size());
+  ASSERT_GT(first_change, 3) << "too few steps before an active-set change to compare";
+  EXPECT_LT(before, 1e-6 * norm);
+  // With no change inside the step over the whole run, the field must agree too.
+  if (first_change == steps) {
+    EXPECT_LT(eta_rel, 1e-6);
+  }
+}
+
 }  // namespace
 }  // namespace rowflow::adjoint
