@@ -64,6 +64,12 @@ struct FlowStepLinearization::Impl {
   struct PassData {
     std::unique_ptr<DualGraphMatrix> k;
     std::unique_ptr<SpdFactorization> factor;
+    // The forward solver's kept factor when it is of exactly this K
+    // (ConstrainedElevationSolver::KeptFactorOf), with its factorization
+    // count then; own_current: `factor` holds K's own factorization.
+    const SpdFactorization* borrowed = nullptr;
+    int borrowed_count = 0;
+    bool own_current = false;
     std::vector<char> pressed;
     Eigen::VectorXd coupling;
   };
@@ -81,6 +87,18 @@ struct FlowStepLinearization::Impl {
   std::vector<std::vector<Eigen::Vector2d>> nodal;
 
   int nl() const { return o.num_layers; }
+  // A factor of pass p's K: the borrowed one while the forward solver has
+  // not refactorized since, else K's own (factorized on first need).
+  const SpdFactorization& FactorOf(int p) {
+    PassData& pd = passes[p];
+    if (pd.borrowed && pd.borrowed->num_factorizations() == pd.borrowed_count) return *pd.borrowed;
+    pd.borrowed = nullptr;
+    if (!pd.own_current) {
+      pd.factor->Factorize(*pd.k);
+      pd.own_current = true;
+    }
+    return *pd.factor;
+  }
   // Undisturbed water relative to the frame at t^{n+1}, and the frame's
   // acceleration over the step (the frame force is minus it).
   Eigen::Vector2d ExteriorVelocity() const { return -frame.velocity_new_m_s; }
@@ -305,11 +323,21 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
       }
     }
     for (int i = 0; i < nc; ++i) k.AddDiagonal(i, diag[i]);
+    // The last pass's K is the forward solver's last Newton matrix: its kept
+    // factor serves when it is of exactly that matrix.
+    pd.borrowed = p + 1 == np ? m.step.contact_solver().KeptFactorOf(k) : nullptr;
+    pd.own_current = false;
+    if (pd.borrowed) {
+      pd.borrowed_count = pd.borrowed->num_factorizations();
+      ++summary.borrowed_factors;
+      continue;
+    }
     ++summary.factorizations;
     if (!pd.factor->Factorize(k)) {
       summary.message = fmt::format("pass {}: the Newton matrix is not positive definite", p);
       return summary;
     }
+    pd.own_current = true;
   }
   if (body) {
     // The body's block about the converged (H, q^{n+1}) of the one pass.
@@ -337,7 +365,7 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
     m.y_cols.resize(nc, mb);
     Eigen::VectorXd col;
     for (int a = 0; a < mb; ++a) {
-      pd.factor->Solve(m.c_cols.col(a), &col);
+      m.FactorOf(0).Solve(m.c_cols.col(a), &col);
       m.y_cols.col(a) = col;
     }
     m.z_ready = false;
@@ -519,7 +547,7 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
         for (int a = 0; a < qn; ++a)
           if (pd.pressed[s * qn + a]) rhs[i] -= area[i] / qn * d.psi_m[s * qn + a];
       }
-    pd.factor->Solve(rhs, &dh);
+    impl_->FactorOf(p).Solve(rhs, &dh);
     // The samples' perturbation: given, plus the body's motion.
     Eigen::VectorXd dpsi = d.psi_m;
     if (m.body) {
@@ -654,7 +682,7 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* 
     in->psi_m += psi_bar;
     h_bar += eta_bar;
     // K mu = h_bar (K symmetric); with a body the transposed coupled system.
-    pd.factor->Solve(h_bar, &mu);
+    impl_->FactorOf(p).Solve(h_bar, &mu);
     if (m.body) {
       const CoupledBodyBlock& b = *m.body;
       if (!m.z_ready) {
@@ -662,7 +690,7 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* 
         lazy.z_cols.resize(nc, b.num_dofs);
         Eigen::VectorXd col;
         for (int a = 0; a < b.num_dofs; ++a) {
-          pd.factor->Solve(m.e_rows.row(a).transpose(), &col);
+          impl_->FactorOf(p).Solve(m.e_rows.row(a).transpose(), &col);
           lazy.z_cols.col(a) = col;
         }
         lazy.z_ready = true;

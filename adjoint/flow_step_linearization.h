@@ -92,7 +92,8 @@ struct FlowLinearizationSummary {
   bool ok = false;
   std::string message;        // why Linearize refused
   int degenerate_samples = 0; // summed over the passes
-  int factorizations = 0;
+  int factorizations = 0;      // of the Newton matrix, one per pass ...
+  int borrowed_factors = 0;    // ... unless the forward solver's kept one is of it
 };
 
 class FlowStepLinearization {

@@ -225,7 +225,7 @@ TEST_P(FlowStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTransp
   FlowStepLinearization lin(fc.step());
   const FlowLinearizationSummary ls = lin.Linearize(dt, state, &hull, frame, trace);
   ASSERT_TRUE(ls.ok) << ls.message;
-  EXPECT_EQ(ls.factorizations, GetParam());
+  EXPECT_EQ(ls.factorizations + ls.borrowed_factors, GetParam());
   fmt::print("passes {}: degenerate samples {}, pressed cells {}\n", GetParam(),
              ls.degenerate_samples, pressed);
   CheckLinearization(fmt::format("passes {}", GetParam()), lin,

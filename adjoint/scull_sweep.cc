@@ -95,6 +95,8 @@ SweepResult TangentSweep(ScullModel& model, const ScullState& start, const Scull
       return false;
     }
     res.degenerate_samples += ls.degenerate_samples;
+    res.factorizations += ls.factorizations;
+    res.borrowed_factors += ls.borrowed_factors;
     lin.Tangent(d, dp, &d_next);
     outs.Record(n, before, after, rec);
     outs.RecordTangent(n, d, d_next, dp);
@@ -161,6 +163,8 @@ SweepResult AdjointSweep(ScullModel& model, const ScullState& start, const Objec
       return;
     }
     res.degenerate_samples += ls.degenerate_samples;
+    res.factorizations += ls.factorizations;
+    res.borrowed_factors += ls.borrowed_factors;
     seed_before = lin.Zero();
     bar_after = lambda;
     outs.AddAdjointSeeds(n, weights, &seed_before, &bar_after, &pbar);

@@ -41,6 +41,9 @@ struct SweepResult {
   ScullStateVector start_gradient;
   int steps = 0;
   int degenerate_samples = 0;  // summed over the steps (one-sided derivatives)
+  // Newton matrices factorized by the linearization, and borrowed from the
+  // forward solver's kept factor instead, summed over the steps.
+  int factorizations = 0, borrowed_factors = 0;
   CheckpointSummary checkpoints;
   double state_megabytes = 0.0;  // one stored state
   double wall_time_s = 0.0;

@@ -172,7 +172,7 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
   //    pitch) over four halvings from h = 0.8, for the mixed objective and
   //    for each group alone (speed, drag, pitch), each with its own adjoint
   //    gradient; a wrong gradient would leave rate 1.
-  for (const std::string text :
+  for (const std::string& text :
        {objective.text(), std::string("mean_speed_m_s"), std::string("mean_drag_N"),
         std::string("pitch_rms_deg")}) {
     const Objective o = Objective::Parse(text);

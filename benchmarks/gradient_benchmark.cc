@@ -75,7 +75,9 @@ int main(int argc, char** argv) {
   const rowflow::adjoint::SweepResult tangent =
       rowflow::adjoint::TangentSweep(model, start, shape.Zero(), direction, objective);
   const double t_tangent = Since(t0);
-  fmt::print("  tangent sweep      {:8.2f} s  (one direction: drag.ittc_a)  {}\n", t_tangent,
+  fmt::print("  tangent sweep      {:8.2f} s  (one direction: drag.ittc_a; Newton matrices "
+             "factorized {}, borrowed from the forward solver {})  {}\n",
+             t_tangent, tangent.factorizations, tangent.borrowed_factors,
              tangent.ok ? "" : "FAILED: " + tangent.message);
 
   rowflow::adjoint::SweepGradientOptions options;

@@ -43,6 +43,14 @@ std::vector<double> ActiveSetSolver::CarriedState() const {
   return {v, v + k_ref_.matrix().nonZeros()};
 }
 
+const SpdFactorization* ActiveSetSolver::KeptFactorOf(const DualGraphMatrix& k) const {
+  if (!have_factor_ || k.matrix().nonZeros() != k_ref_.matrix().nonZeros()) return nullptr;
+  const double *a = k.values(), *b = k_ref_.values();
+  for (Eigen::Index i = 0; i < k.matrix().nonZeros(); ++i)
+    if (a[i] != b[i]) return nullptr;
+  return &factor_;
+}
+
 bool ActiveSetSolver::RestoreCarriedState(const std::vector<double>& values) {
   have_factor_ = factor_is_current_ = false;
   if (values.empty()) return true;

@@ -30,6 +30,7 @@ class ActiveSetSolver final : public ConstrainedElevationSolver {
              Eigen::VectorXd* lambda_m2_s2, ContactStepSummary* summary) override;
   std::vector<double> CarriedState() const override;
   bool RestoreCarriedState(const std::vector<double>& values) override;
+  const SpdFactorization* KeptFactorOf(const DualGraphMatrix& k) const override;
 
  private:
   // Diagonal dW/dH at `head`, and the number of free samples per hull slot.

@@ -87,6 +87,15 @@ class ConstrainedElevationSolver {
   // when it carries nothing. Restore refactorizes from those values (an
   // empty vector: start without a factor); false if they do not fit.
   virtual std::vector<double> CarriedState() const { return {}; }
+  // The kept Cholesky factor when it is a factor of exactly `k` (same
+  // values), else null: the gradients' linearization of the step just taken
+  // (adjoint/flow_step_linearization.h) borrows it instead of factorizing
+  // the same Newton matrix again. Valid until the solver's next solve
+  // (SpdFactorization::num_factorizations tells).
+  virtual const SpdFactorization* KeptFactorOf(const DualGraphMatrix& k) const {
+    (void)k;
+    return nullptr;
+  }
   virtual bool RestoreCarriedState(const std::vector<double>& values) { return values.empty(); }
 };
 
