@@ -7,7 +7,10 @@
 // the checkpoint settings and the process's peak memory.
 //
 //   build/benchmarks/gradient_benchmark [CASE.toml] [--strokes N]
-//       [--objective J] [--memory-mb M]
+//       [--objective J] [--memory-mb M] [--repeat R]
+// With --repeat R > 1 the forward run, tangent sweep and adjoint gradient
+// are timed R times each, interleaved, and the least time of each is
+// reported (this shared machine's timings vary by tens of percent).
 #include <fmt/format.h>
 
 #include <chrono>
@@ -40,10 +43,12 @@ int main(int argc, char** argv) {
   std::string objective_text = "mean_speed_m_s";
   int strokes = 1;
   double memory_mb = 0;
+  int repeat = 1;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--strokes") && i + 1 < argc) strokes = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--objective") && i + 1 < argc) objective_text = argv[++i];
     else if (!std::strcmp(argv[i], "--memory-mb") && i + 1 < argc) memory_mb = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
     else path = argv[i];
   }
   rowflow::CaseConfig config = rowflow::ReadCaseConfig(path);
@@ -58,34 +63,36 @@ int main(int argc, char** argv) {
 
   rowflow::ScullModel model(config);
   const rowflow::ScullState start = model.InitialState();
-  auto t0 = std::chrono::steady_clock::now();
-  const rowflow::ScullRunSummary forward = rowflow::RunScull(model, nullptr, nullptr, &start);
-  const double t_forward = Since(t0);
-  if (!forward.ok()) {
-    fmt::print("forward run failed: {}\n", forward.message);
-    return 1;
-  }
-  fmt::print("  forward run        {:8.2f} s  ({} steps, {:.1f} ms per step)\n", t_forward,
-             forward.steps, 1e3 * t_forward / forward.steps);
-
   rowflow::adjoint::ScullParameterVector direction;
   direction.ittc_a = 1.0;
   rowflow::adjoint::ScullStepLinearization shape(model);
-  t0 = std::chrono::steady_clock::now();
-  const rowflow::adjoint::SweepResult tangent =
-      rowflow::adjoint::TangentSweep(model, start, shape.Zero(), direction, objective);
-  const double t_tangent = Since(t0);
+  rowflow::adjoint::SweepGradientOptions options;
+  options.method = "adjoint";
+  double t_forward = 1e300, t_tangent = 1e300, t_adjoint = 1e300;
+  rowflow::ScullRunSummary forward;
+  rowflow::adjoint::SweepResult tangent;
+  rowflow::adjoint::SweepGradientResult adjoint;
+  for (int r = 0; r < repeat; ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    forward = rowflow::RunScull(model, nullptr, nullptr, &start);
+    t_forward = std::min(t_forward, Since(t0));
+    if (!forward.ok()) {
+      fmt::print("forward run failed: {}\n", forward.message);
+      return 1;
+    }
+    t0 = std::chrono::steady_clock::now();
+    tangent = rowflow::adjoint::TangentSweep(model, start, shape.Zero(), direction, objective);
+    t_tangent = std::min(t_tangent, Since(t0));
+    t0 = std::chrono::steady_clock::now();
+    adjoint = rowflow::adjoint::SweepGradient(fm, objective, {}, options);
+    t_adjoint = std::min(t_adjoint, Since(t0));
+  }
+  fmt::print("  forward run        {:8.2f} s  ({} steps, {:.1f} ms per step)\n", t_forward,
+             forward.steps, 1e3 * t_forward / forward.steps);
   fmt::print("  tangent sweep      {:8.2f} s  (one direction: drag.ittc_a; Newton matrices "
              "factorized {}, borrowed from the forward solver {})  {}\n",
              t_tangent, tangent.factorizations, tangent.borrowed_factors,
              tangent.ok ? "" : "FAILED: " + tangent.message);
-
-  rowflow::adjoint::SweepGradientOptions options;
-  options.method = "adjoint";
-  t0 = std::chrono::steady_clock::now();
-  const rowflow::adjoint::SweepGradientResult adjoint =
-      rowflow::adjoint::SweepGradient(fm, objective, {}, options);
-  const double t_adjoint = Since(t0);
   const int parameters = static_cast<int>(adjoint.gradient.entries.size());
   fmt::print("  adjoint gradient   {:8.2f} s  ({} parameters; checkpoints: {:.0f} MB budget, "
              "{:.2f} MB per state, {} states allowed, {} held, recompute factor {:.2f})  {}\n",
@@ -93,12 +100,13 @@ int main(int argc, char** argv) {
              adjoint.sweep.state_megabytes, adjoint.checkpoint_budget_states,
              adjoint.sweep.checkpoints.max_states_held, adjoint.sweep.checkpoints.recompute_factor,
              adjoint.gradient.ok ? "" : "FAILED: " + adjoint.gradient.message);
+  if (repeat > 1) fmt::print("  (least of {} interleaved runs each)\n", repeat);
 
   std::vector<int> indices;
   for (const auto& e : adjoint.gradient.entries) indices.push_back(fm.parameters().IndexOf(e.name));
   rowflow::adjoint::FiniteDifferenceOptions fd_options;
   fd_options.fixed_strokes = strokes;
-  t0 = std::chrono::steady_clock::now();
+  const auto t0 = std::chrono::steady_clock::now();
   const rowflow::adjoint::GradientResult fd =
       rowflow::adjoint::FiniteDifferenceGradient(fm, objective, indices, fd_options);
   const double t_fd = Since(t0);
