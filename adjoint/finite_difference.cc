@@ -80,6 +80,7 @@ GradientResult FiniteDifferenceGradient(const ForwardModel& model, const Objecti
       Job& job = jobs[k];
       ForwardRunOptions run;
       run.fixed_strokes = result.fixed_strokes;
+      run.start = options.start;
       const ForwardEvaluation ev = model.Evaluate(job.p, run);
       job.ok = ev.ok;
       job.message = ev.message;

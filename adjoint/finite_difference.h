@@ -24,6 +24,9 @@ struct FiniteDifferenceOptions {
   double relative_step = 1e-4;  // of each parameter's range, (0, 0.1]
   int fixed_strokes = 0;        // > 0: this many; 0: the case's (see above)
   int threads = 1;              // >= 1
+  // Start of every run (a stored state, model/scull_checkpoint.h; not
+  // owned); null: the case's initial state.
+  const ScullState* start = nullptr;
   bool IsValid(std::string* error) const;
 };
 

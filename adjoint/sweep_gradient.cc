@@ -84,7 +84,11 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
     }
   }
   ScullModel model(config);
-  const ScullState start = model.InitialState();
+  if (options.start && std::abs(options.start->dt_s - model.dt_s()) > 1e-12 * model.dt_s())
+    throw std::invalid_argument(fmt::format(
+        "the start state's time step {:.9g} s is not the case's {:.9g} s", options.start->dt_s,
+        model.dt_s()));
+  const ScullState start = options.start ? *options.start : model.InitialState();
   GradientResult& g = out.gradient;
   g.objective_unit = objective.unit();
   g.fixed_strokes = strokes;

@@ -2,7 +2,7 @@
 // (model/parameter_registry.h) by the sweeps of adjoint/scull_sweep.h: one
 // adjoint sweep for all parameters (`adjoint`), or one tangent sweep per
 // parameter (`tangent`). The run: the case's fixed length (run.fixed_strokes,
-// or the length asked for) from the case's initial state.
+// or the length asked for) from a stored state or the case's initial state.
 //
 // The sweeps differentiate the coupled flow model's state and these
 // parameters: flow.chezy_m05_s, drag.ittc_a, drag.ittc_b,
@@ -29,6 +29,9 @@ bool SweepDirection(const ParameterInfo& info, const CaseConfig& config, ScullPa
 struct SweepGradientOptions {
   std::string method = "adjoint";  // "adjoint" | "tangent"
   int fixed_strokes = 0;           // > 0: this many; 0: run.fixed_strokes or run.max_strokes
+  // Start (a stored state of this case's time step, not owned); null: the
+  // case's initial state.
+  const ScullState* start = nullptr;
   bool IsValid(std::string* error) const;
 };
 

@@ -13,6 +13,7 @@
 #include "adjoint/finite_difference.h"
 #include "adjoint/sweep_gradient.h"
 #include "solver/io/atomic_file.h"
+#include "solver/model/scull_checkpoint.h"
 
 namespace rowflow::app {
 
@@ -52,6 +53,7 @@ int RunGradient(const GradientArgs& args) {
   adjoint::Objective objective;
   adjoint::FiniteDifferenceOptions options;
   adjoint::SweepGradientOptions sweep_options;
+  ScullState start;
   try {
     if (args.method != "fd" && args.method != "adjoint" && args.method != "tangent")
       throw std::invalid_argument(
@@ -60,6 +62,12 @@ int RunGradient(const GradientArgs& args) {
     if (!config.scull) throw std::invalid_argument("the case has no [boat]: not a scull case");
     config = ApplyParameterAssignments(config, args.sets);
     model = std::make_unique<ForwardModel>(config);
+    if (!args.start_path.empty()) {
+      const ScullModel probe(config);
+      start = ReadScullCheckpoint(args.start_path, probe);
+      options.start = &start;
+      sweep_options.start = &start;
+    }
     for (const std::string& name : args.parameters) indices.push_back(model->parameters().IndexOf(name));
     objective = adjoint::Objective::Parse(args.objective);
     options.relative_step = args.relative_step;
@@ -84,6 +92,7 @@ int RunGradient(const GradientArgs& args) {
   j["case_path"] = args.case_path;
   j["objective"] = objective.text();
   j["sets"] = args.sets;
+  j["start"] = args.start_path.empty() ? "the case's initial state" : args.start_path;
   const bool sweeps = args.method != "fd" || args.check;
   adjoint::SweepGradientResult sg, tangent;
   adjoint::GradientResult fd;

@@ -6,7 +6,9 @@
 // (p / J) dJ/dp and the finite-difference step. Options: --parameters
 // a,b,... (default all), --step (relative to each parameter's range), --strokes
 // (fixed length; default run.fixed_strokes or run.max_strokes), --threads,
-// --set NAME=VALUE (the point). adjoint (one sweep for all parameters) and
+// --set NAME=VALUE (the point), --start CHECKPOINT (the stored state every
+// run starts from, e.g. a periodic state; default the case's initial
+// state). adjoint (one sweep for all parameters) and
 // tangent (one sweep per parameter) cover the parameters the sweeps
 // differentiate (adjoint/sweep_gradient.h; the others are listed as such, or
 // refused when named); fd covers all. --check runs the adjoint, tangent and
@@ -23,6 +25,7 @@ namespace rowflow::app {
 
 struct GradientArgs {
   std::string case_path, out_dir, objective, method = "adjoint";
+  std::string start_path;  // --start: a checkpoint (simulate --checkpoint-out) to start from
   std::vector<std::string> parameters, sets;
   double relative_step = 1e-4;
   int strokes = 0, threads = 1;

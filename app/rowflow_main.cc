@@ -46,6 +46,9 @@ int main(int argc, char** argv) {
   gradient->add_option("--strokes", grad.strokes, "fixed run length in strokes");
   gradient->add_option("--threads", grad.threads, "worker threads");
   gradient->add_option("--set", grad.sets, "parameter NAME=VALUE at the point (repeatable)");
+  gradient->add_option("--start", grad.start_path,
+                       "checkpoint (simulate --checkpoint-out) every run starts from")
+      ->check(CLI::ExistingFile);
   gradient->add_flag("--check", grad.check,
                      "compare adjoint, tangent and fd; last line: the largest relative error");
   gradient->add_flag("--quiet", grad.quiet, "no progress output");

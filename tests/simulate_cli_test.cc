@@ -434,6 +434,23 @@ checkpoint_memory_mb = 1.5
   fmt::print("{}", last);
   EXPECT_LT(j.at("check_largest_relative_error").get<double>(), 1e-4) << r.out;
   EXPECT_TRUE(Temporaries(out).empty());
+
+  // From a stored state (the end of a one-stroke run).
+  const fs::path ckpt = dir_ / "state.ckpt";
+  ASSERT_EQ(Run({"simulate", case_path.string(), "--out", (dir_ / "sim").string(), "--quiet",
+                 "--checkpoint-out", ckpt.string()})
+                .exit_code,
+            0);
+  const fs::path out2 = dir_ / "adj2";
+  const RunResult r2 = Run({"gradient", case_path.string(), "--objective",
+                            "mean_speed_m_s - 0.001*mean_drag_N", "--out", out2.string(), "--check",
+                            "--quiet", "--start", ckpt.string()});
+  ASSERT_EQ(r2.exit_code, 0) << r2.err << r2.out;
+  const nlohmann::json j2 = nlohmann::json::parse(ReadText(out2 / "gradient.json"));
+  EXPECT_EQ(j2.at("start"), ckpt.string());
+  EXPECT_LT(j2.at("check_largest_relative_error").get<double>(), 1e-4) << r2.out;
+  // Another start, another run of the same objective.
+  EXPECT_GT(std::abs(j2.at("value").get<double>() - j.at("value").get<double>()), 1e-6);
 }
 
 }  // namespace
