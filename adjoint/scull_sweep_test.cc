@@ -121,6 +121,10 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
              "{:.2f} MB per state, degenerate samples {}\n",
              adj.objective, adj.steps, adj.checkpoints.max_states_held,
              adj.checkpoints.recompute_factor, adj.state_megabytes, adj.degenerate_samples);
+  // The sweeps' reductions reproduce the forward model's outputs.
+  const double j_forward = ObjectiveAt(config, start, objective, {}, 0.0);
+  fmt::print("objective: forward model {:.15g}, adjoint sweep {:.15g}\n", j_forward, adj.objective);
+  EXPECT_NEAR(adj.objective, j_forward, 1e-12 * std::abs(j_forward));
   const ScullParameterVector& g = adj.parameter_gradient;
   fmt::print("dJ/d(chezy, a, b, k, oar scale) = ({:.6e}, {:.6e}, {:.6e}, {:.6e}, {:.6e})\n",
              g.chezy_m05_s, g.ittc_a, g.ittc_b, g.form_factor_k, g.oar_force_scale);
@@ -197,21 +201,25 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
 }
 
 // The surge-only mode (linear hydrostatic restoring and damping, no flow):
-// the same dot-product, difference and Taylor checks, over two strokes.
+// the same dot-product, difference and Taylor checks, over three strokes
+// averaged with the Hann^2 window.
 TEST(ScullSweep, SurgeOnlyAdjointMatchesTangentAndDifferences) {
   CaseConfig config = testing::CaseFromToml(testing::QuadCrewTables("surge_only", 5.8) + R"(
 [run]
 steps_per_stroke = 60
-fixed_strokes = 2
-average_strokes = 2
+fixed_strokes = 3
+average_strokes = 3
+average_window = "hann2"
 )");
   const ScullState start = WarmStart(config, 3);
   const Objective objective = MixedObjective();
   ScullModel model(config);
   CheckpointOptions budget;
-  budget.budget_states = 10;  // 120 steps: recomputation between checkpoints
+  budget.budget_states = 10;  // 180 steps: recomputation between checkpoints
   const SweepResult adj = AdjointSweep(model, start, objective, budget);
   ASSERT_TRUE(adj.ok) << adj.message;
+  EXPECT_NEAR(adj.objective, ObjectiveAt(config, start, objective, {}, 0.0),
+              1e-12 * std::abs(adj.objective));
   const ScullParameterVector& g = adj.parameter_gradient;
   ScullParameterVector dp;
   dp.ittc_a = 0.004;
