@@ -36,9 +36,10 @@ BodyStepLinearization LinearizeBodyStep(const PlanarBody& body, const BodyStepIn
     qo[c] = Jet(in.q_old[c], 6 + c);
     w[c] = Jet(wrench[c], 9 + c);
   }
-  const Eigen::Matrix<Jet, 3, 1> r =
+  Eigen::Matrix<Jet, 3, 1> r =
       MomentumResidual<Jet>(body.boat().pitch_inertia_kg_m2, in.dt_s, body.options().gravity_m_s2,
                             a0, a1, a2, qo, qc, qn, w);
+  HoldFixedDofs(body, qn, &r);
   BodyStepLinearization l;
   for (int row = 0; row < 3; ++row) {
     l.dr_dq_new.row(row) = r[row].v.segment<3>(0).transpose();
@@ -46,15 +47,6 @@ BodyStepLinearization LinearizeBodyStep(const PlanarBody& body, const BodyStepIn
     l.dr_dq_old.row(row) = r[row].v.segment<3>(6).transpose();
     l.dr_dwrench.row(row) = r[row].v.segment<3>(9).transpose();
   }
-  // Fixed degrees of freedom: q_j^{n+1} = prescribed.
-  for (int d = 0; d < 3; ++d)
-    if (!body.dof_free(d)) {
-      l.dr_dq_new.row(d).setZero();
-      l.dr_dq_new(d, d) = 1.0;
-      l.dr_dq.row(d).setZero();
-      l.dr_dq_old.row(d).setZero();
-      l.dr_dwrench.row(d).setZero();
-    }
   return l;
 }
 

@@ -31,6 +31,16 @@ struct BodyStepLinearization {
                Eigen::Vector3d* lambda_q_old, Eigen::Vector3d* lambda_wrench) const;
 };
 
+// The rows of fixed degrees of freedom, q_j^{n+1} = prescribed, in a
+// forward-mode (ceres::Jet) residual: their derivative is that of q_j^{n+1}
+// alone (the prescribed value is a constant).
+template <typename Jet>
+void HoldFixedDofs(const PlanarBody& body, const Eigen::Matrix<Jet, 3, 1>& q_new,
+                   Eigen::Matrix<Jet, 3, 1>* r) {
+  for (int d = 0; d < 3; ++d)
+    if (!body.dof_free(d)) (*r)[d] = q_new[d];
+}
+
 // At (q^{n-1}, q^n, q^{n+1}, W) for the crew positions of `in` (its
 // explicit wrench and implicit callbacks are not used: W is the whole
 // applied wrench).

@@ -18,8 +18,8 @@ enum Quantity { kSpeed, kPitchDeg, kHeave, kWave, kViscous, kAir, kArea, kPropul
 enum class Reduction { kMean, kRms, kDragSum, kEnergyPerDistance };
 
 struct OutputSpec {
-  Reduction reduction;
-  int quantity;
+  Reduction reduction = Reduction::kMean;
+  int quantity = 0;
 };
 
 bool Spec(const std::string& name, int num_rowers, OutputSpec* s) {
@@ -70,7 +70,9 @@ RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
       num_rowers_(model.crew().num_rowers()) {
   for (const std::string& o : outputs) {
     OutputSpec s;
-    if (!Spec(o, num_rowers_, &s)) {
+    const bool known = Spec(o, num_rowers_, &s);
+    reduced_.push_back({static_cast<int>(s.reduction), s.quantity});
+    if (!known) {
       std::string list;
       for (const std::string& n : Differentiable(model)) list += (list.empty() ? "" : ", ") + n;
       throw std::invalid_argument(fmt::format(
@@ -133,9 +135,9 @@ void RunOutputsLinearization::Finish() {
     rms_ += weights_[k] * (q_.row(k).transpose() - mean_).cwiseAbs2();
   rms_ = rms_.cwiseSqrt();
   values_.clear();
-  for (const std::string& o : outputs_) {
-    OutputSpec s;
-    Spec(o, num_rowers_, &s);
+  for (size_t i = 0; i < outputs_.size(); ++i) {
+    const std::string& o = outputs_[i];
+    const OutputSpec s{static_cast<Reduction>(reduced_[i].reduction), reduced_[i].quantity};
     switch (s.reduction) {
       case Reduction::kMean: values_[o] = mean_[s.quantity]; break;
       case Reduction::kRms: values_[o] = rms_[s.quantity]; break;
@@ -146,8 +148,7 @@ void RunOutputsLinearization::Finish() {
 }
 
 double RunOutputsLinearization::OutputGradient(int i, int k, int quantity) const {
-  OutputSpec s;
-  Spec(outputs_[i], num_rowers_, &s);
+  const OutputSpec s{static_cast<Reduction>(reduced_[i].reduction), reduced_[i].quantity};
   const double w = weights_[k];
   switch (s.reduction) {
     case Reduction::kMean: return quantity == s.quantity ? w : 0.0;
@@ -179,9 +180,7 @@ void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
   dq_(k, kViscous) = s.d_viscous_du * (a.q[0] - b.q_old[0]) / (2 * dt) +
                      s.d_viscous_darea * b.wetted_area_m2 + s.d_viscous_da * dp.ittc_a +
                      s.d_viscous_db * dp.ittc_b + s.d_viscous_dk * dp.form_factor_k;
-  const ScullConfig& sc = model_.scull();
-  const double c_air =
-      0.5 * sc.air_density_kg_m3 * sc.air_drag_area_m2_per_rower * model_.crew().num_rowers();
+  const double c_air = model_.air_drag_coefficient_kg_m();
   dq_(k, kAir) = 2 * c_air * std::abs(s.u_half) * (b.q[0] - b.q_old[0]) / dt;
   dq_(k, kArea) = a.wetted_area_m2;
   for (int j = kPropulsive; j < q_.cols(); ++j)
@@ -221,9 +220,7 @@ void RunOutputsLinearization::AddAdjointSeeds(int n, const std::vector<double>& 
   p->ittc_a += gv * s.d_viscous_da;
   p->ittc_b += gv * s.d_viscous_db;
   p->form_factor_k += gv * s.d_viscous_dk;
-  const ScullConfig& sc = model_.scull();
-  const double c_air =
-      0.5 * sc.air_density_kg_m3 * sc.air_drag_area_m2_per_rower * model_.crew().num_rowers();
+  const double c_air = model_.air_drag_coefficient_kg_m();
   const double ga = g[kAir] * 2 * c_air * std::abs(s.u_half) / dt;
   b->q[0] += ga;
   b->q_old[0] -= ga;

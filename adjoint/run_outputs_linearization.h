@@ -55,6 +55,11 @@ class RunOutputsLinearization {
 
   const ScullModel& model_;
   std::vector<std::string> outputs_;
+  // Per output, how it reduces which quantity (read once from its name).
+  struct Reduced {
+    int reduction = 0, quantity = 0;
+  };
+  std::vector<Reduced> reduced_;
   int num_steps_, first_;
   int num_rowers_;
   std::vector<double> weights_;   // window weights, per window step

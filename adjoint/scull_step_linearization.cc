@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "adjoint/body_step_linearization.h"
 #include "adjoint/hull_coupling_linearization.h"
 #include "solver/body/friction_drag_law.h"
 #include "solver/body/momentum_residual.h"
@@ -104,8 +105,9 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     jw[c] = Jet(wrench[c], 9 + c);
   }
   const Jet ja(area, 12);
-  const Eigen::Matrix<Jet, 3, 1> r =
+  Eigen::Matrix<Jet, 3, 1> r =
       BodyResidual<Jet>(model, a0, a1, a2, jo, jq, jn, jw, ja, jf, surge_only);
+  HoldFixedDofs(model.body(), jn, &r);
   BodyResidualPartials p;
   for (int row = 0; row < 3; ++row) {
     p.q_new.row(row) = r[row].v.segment<3>(0).transpose();
@@ -115,17 +117,6 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     p.area[row] = r[row].v[12];
     p.friction.row(row) = r[row].v.segment<3>(13).transpose();
   }
-  // Fixed degrees of freedom: q_j^{n+1} = prescribed.
-  for (int d = 0; d < 3; ++d)
-    if (!model.body().dof_free(d)) {
-      p.q_new.row(d).setZero();
-      p.q_new(d, d) = 1.0;
-      p.q.row(d).setZero();
-      p.q_old.row(d).setZero();
-      p.wrench.row(d).setZero();
-      p.area[d] = 0.0;
-      p.friction.row(d).setZero();
-    }
   return p;
 }
 
@@ -206,8 +197,7 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   m.dofs.clear();
   for (int d = 0; d < 3; ++d)
     if (model.body().dof_free(d)) m.dofs.push_back(d);
-  m.air_coefficient = 0.5 * sc.air_density_kg_m3 * sc.air_drag_area_m2_per_rower *
-                      model.crew().num_rowers();
+  m.air_coefficient = model.air_drag_coefficient_kg_m();
   {
     const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = before.q[2];
     m.oar_wrench = {std::cos(phi) * fx, std::sin(phi) * fx, tr.crew.oar_wrench_body.moment_Nm};

@@ -108,9 +108,12 @@ int RunGradient(const GradientArgs& args) {
       }
     }
     if (args.method == "fd" || args.check) {
+      // --check: the sweeps' parameters (those listed, or all they cover).
       std::vector<int> fd_indices = indices;
-      if (args.check)
+      if (args.check) {
+        fd_indices.clear();
         for (const auto& e : sg.gradient.entries) fd_indices.push_back(model->parameters().IndexOf(e.name));
+      }
       if (!args.quiet && args.method == "fd")
         say(fmt::format("rowflow gradient: {} of '{}' ({}) by central differences, relative step "
                         "{}, {} thread(s)",

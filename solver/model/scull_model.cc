@@ -85,11 +85,14 @@ Wrench ScullModel::OarWrench(const CrewState& crew, double pitch) const {
   return w;
 }
 
-Wrench ScullModel::AirDrag(double u) const {
+double ScullModel::air_drag_coefficient_kg_m() const {
   const ScullConfig& s = *config_.scull;
+  return 0.5 * s.air_density_kg_m3 * s.air_drag_area_m2_per_rower * crew_.num_rowers();
+}
+
+Wrench ScullModel::AirDrag(double u) const {
   Wrench w;
-  w.force_N.x() = -0.5 * s.air_density_kg_m3 * s.air_drag_area_m2_per_rower * crew_.num_rowers() *
-                  u * std::abs(u);
+  w.force_N.x() = -air_drag_coefficient_kg_m() * u * std::abs(u);
   return w;
 }
 
@@ -443,10 +446,10 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
       // Newton on the nonlinear coupled equations (contact/body_coupling.h):
       // renewed about q0 + delta at the same samples.
       const Eigen::Vector3d q0 = q_new;
-      renewed = hull;
-      coupling.relinearize = [this, &renewed, linearize_about, q0, dofs, m](
+      coupling.relinearize = [this, &renewed, &hull, linearize_about, q0, dofs, m](
                                  const Eigen::VectorXd& delta, std::vector<double>* psi,
                                  BodyCoupling* c) {
+        if (renewed.cells.empty()) renewed = hull;  // the same cells and points
         Eigen::Vector3d q_lin = q0;
         for (int a = 0; a < m; ++a) q_lin[dofs[a]] += delta[a];
         ResampleHull(*hull_shape_, PoseOf(q_lin), &renewed);

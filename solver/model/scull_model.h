@@ -161,6 +161,8 @@ class ScullModel {
   // (rows and columns heave, pitch: N/m, N/rad, N, N m/rad) and the heave
   // and pitch damping coefficients (N s/m, N m s/rad).
   const Eigen::Matrix2d& surge_only_stiffness() const { return stiffness_; }
+  // Air drag -c u |u| on the crew and boat: c = 1/2 rho_air A n_rowers, kg/m.
+  double air_drag_coefficient_kg_m() const;
   double heave_damping_N_s_m() const { return heave_damping_N_s_m_; }
   double pitch_damping_N_m_s() const { return pitch_damping_N_m_s_; }
 
