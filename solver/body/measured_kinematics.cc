@@ -128,29 +128,6 @@ MeasuredKinematics::MeasuredKinematics(const std::string& path) : source_(path) 
                     path, above_catch_m, catch_phase));
 }
 
-std::array<Eigen::Vector2d, kNumSegments> MeasuredKinematics::SegmentsAt(double phase) const {
-  std::array<Eigen::Vector2d, kNumSegments> segments_m;
-  for (int s = 0; s < kNumSegments; ++s)
-    segments_m[s] = {Spline(2 * s, phase, 0), Spline(2 * s + 1, phase, 0)};
-  return segments_m;
-}
-
-double MeasuredKinematics::Spline(int series, double phase, int derivative) const {
-  const int n = num_samples();
-  double p = phase - std::floor(phase);
-  if (p < phase_[0]) p += 1;
-  const int i =
-      static_cast<int>(std::upper_bound(phase_.begin(), phase_.end(), p) - phase_.begin()) - 1;
-  const int next = (i + 1) % n;
-  const double h = (i == n - 1 ? phase_[0] + 1 : phase_[next]) - phase_[i];
-  const double b = (p - phase_[i]) / h, a = 1 - b;
-  const double y0 = value_m_(i, series), y1 = value_m_(next, series);
-  const double m0 = curvature_m_(i, series), m1 = curvature_m_(next, series);
-  if (derivative == 0)
-    return a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6;
-  return (y1 - y0) / h + ((3 * b * b - 1) * m1 - (3 * a * a - 1) * m0) * h / 6;
-}
-
 double MeasuredKinematics::Extremum(int series, double sign) const {
   // A local extremum is a sign change of the slope; the scan covers one
   // period from knot 0 and bisects every change from rising to falling.

@@ -18,11 +18,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <array>
 #include <string>
 #include <vector>
 
 #include "solver/body/anthropometry.h"
+#include "solver/linalg/scalar.h"
 
 namespace rowflow {
 
@@ -36,7 +39,14 @@ class MeasuredKinematics {
 
   // Segment centres of mass (x_b, z_b) in metres, by Segment, relative to the
   // seat reference, at a cycle phase (any real number, wrapped into [0, 1)).
-  std::array<Eigen::Vector2d, kNumSegments> SegmentsAt(double phase) const;
+  // Any scalar (double, ceres::Jet: derivatives in the phase).
+  template <typename T>
+  std::array<Eigen::Matrix<T, 2, 1>, kNumSegments> SegmentsAt(const T& phase) const {
+    std::array<Eigen::Matrix<T, 2, 1>, kNumSegments> segments_m;
+    for (int s = 0; s < kNumSegments; ++s)
+      segments_m[s] = {Spline(2 * s, phase, 0), Spline(2 * s + 1, phase, 0)};
+    return segments_m;
+  }
   // Phase in [0, 1) of the largest (most bowward) hands x on the spline; the
   // drive is [0, finish_phase()).
   double finish_phase() const { return finish_phase_; }
@@ -47,7 +57,24 @@ class MeasuredKinematics {
   // Spline of one series (column 2s: x_b of segment s, 2s + 1: z_b) at a
   // phase: the value in metres, or with derivative = 1 its slope in metres
   // per cycle.
-  double Spline(int series, double phase, int derivative) const;
+  template <typename T>
+  T Spline(int series, const T& phase, int derivative) const {
+    using std::floor;
+    const int n = num_samples();
+    T p = phase - floor(phase);
+    if (p < phase_[0]) p += 1;
+    const double pv = ValueOf(p);
+    const int i =
+        static_cast<int>(std::upper_bound(phase_.begin(), phase_.end(), pv) - phase_.begin()) - 1;
+    const int next = (i + 1) % n;
+    const double h = (i == n - 1 ? phase_[0] + 1 : phase_[next]) - phase_[i];
+    const T b = (p - phase_[i]) / h, a = 1.0 - b;
+    const double y0 = value_m_(i, series), y1 = value_m_(next, series);
+    const double m0 = curvature_m_(i, series), m1 = curvature_m_(next, series);
+    if (derivative == 0)
+      return a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+    return (y1 - y0) / h + ((3.0 * b * b - 1.0) * m1 - (3.0 * a * a - 1.0) * m0) * h / 6.0;
+  }
   // Phase in [0, 1) of the largest sign * Spline(series), sign = +1 or -1.
   double Extremum(int series, double sign) const;
 

@@ -85,23 +85,4 @@ HandleForceCurve::HandleForceCurve(const std::string& source) : source_(source) 
   for (double& s : shape_) s /= peak;
 }
 
-double HandleForceCurve::Shape(double tau) const {
-  if (tau <= 0 || tau >= 1) return 0.0;
-  if (progress_.empty()) {
-    // s^1.5 with s = sin(pi tau^g), tau^g = 1/2 at tau = 0.4 (peak at 40 %
-    // of the drive, as in measured sculling curves), its ends rounded by a
-    // quintic smooth step of s / 0.3 so that the curve is C2 at the catch
-    // and the finish (the gradients' time sums need that; s^1.5 alone is
-    // only C1 there).
-    const double g = std::log(0.5) / std::log(0.4);
-    const double s = std::sin(M_PI * std::pow(tau, g));
-    return std::pow(s, 1.5) * SmoothStep5(s / 0.3);
-  }
-  if (tau <= progress_.front() || tau >= progress_.back()) return 0.0;
-  const auto it = std::upper_bound(progress_.begin(), progress_.end(), tau);
-  const size_t k = it - progress_.begin();
-  const double s = (tau - progress_[k - 1]) / (progress_[k] - progress_[k - 1]);
-  return (1 - s) * shape_[k - 1] + s * shape_[k];
-}
-
 }  // namespace rowflow

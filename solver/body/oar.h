@@ -37,10 +37,14 @@
 // it can no longer push.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "solver/body/oar_blade.h"
+#include "solver/linalg/scalar.h"
+#include "solver/linalg/smooth_step.h"
 
 namespace rowflow {
 
@@ -71,13 +75,37 @@ class HandleForceCurve {
  public:
   // Throws std::invalid_argument naming the file and line on bad CSV.
   explicit HandleForceCurve(const std::string& source);
-  // In [0, 1]; 0 outside the drive.
-  double Shape(double drive_progress) const;
+  // In [0, 1]; 0 outside the drive. Any scalar (double, ceres::Jet).
+  template <typename T>
+  T Shape(const T& drive_progress) const;
   const std::string& source() const { return source_; }
 
  private:
   std::string source_;
   std::vector<double> progress_, shape_;  // CSV samples; empty for builtin
 };
+
+template <typename T>
+T HandleForceCurve::Shape(const T& tau) const {
+  using std::log;
+  using std::pow;
+  using std::sin;
+  if (tau <= 0.0 || tau >= 1.0) return T(0.0);
+  if (progress_.empty()) {
+    // s^1.5 with s = sin(pi tau^g), tau^g = 1/2 at tau = 0.4 (peak at 40 %
+    // of the drive, as in measured sculling curves), its ends rounded by a
+    // quintic smooth step of s / 0.3 so that the curve is C2 at the catch
+    // and the finish (the gradients' time sums need that; s^1.5 alone is
+    // only C1 there).
+    const double g = std::log(0.5) / std::log(0.4);
+    const T s = sin(M_PI * pow(tau, g));
+    return pow(s, 1.5) * SmoothStep5(T(s / 0.3));
+  }
+  if (tau <= progress_.front() || tau >= progress_.back()) return T(0.0);
+  const auto it = std::upper_bound(progress_.begin(), progress_.end(), ValueOf(tau));
+  const size_t k = it - progress_.begin();
+  const T s = (tau - progress_[k - 1]) / (progress_[k] - progress_[k - 1]);
+  return (1.0 - s) * shape_[k - 1] + s * shape_[k];
+}
 
 }  // namespace rowflow

@@ -34,20 +34,25 @@
 namespace rowflow {
 
 // World force (N) and moment about a stated reference point (N m, bow-up).
-struct Wrench {
-  Eigen::Vector2d force_N = Eigen::Vector2d::Zero();  // (x, z)
-  double moment_Nm = 0.0;
-  Wrench& operator+=(const Wrench& o) {
+// T: double, or a ceres::Jet where the gradients differentiate it.
+template <typename T>
+struct WrenchT {
+  Eigen::Matrix<T, 2, 1> force_N = Eigen::Matrix<T, 2, 1>::Zero();  // (x, z)
+  T moment_Nm{0.0};
+  WrenchT& operator+=(const WrenchT& o) {
     force_N += o.force_N;
     moment_Nm += o.moment_Nm;
     return *this;
   }
 };
+using Wrench = WrenchT<double>;
 
-struct PointMass {
-  double mass_kg = 0.0;
-  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();  // body frame (x_b, z_b)
+template <typename T>
+struct PointMassT {
+  T mass_kg{0.0};
+  Eigen::Matrix<T, 2, 1> position_m = Eigen::Matrix<T, 2, 1>::Zero();  // body frame (x_b, z_b)
 };
+using PointMass = PointMassT<double>;
 
 struct BoatMassProperties {
   double mass_kg = 400.0;  // the boat alone (paper table 4.1: 400 kg)
@@ -135,6 +140,10 @@ class PlanarBody {
 // World position of body point p at pose q, and d/dphi of it.
 Eigen::Vector2d BodyToWorld(const Eigen::Vector3d& q, const Eigen::Vector2d& p);
 inline double Cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+template <typename T>
+T Cross2(const Eigen::Matrix<T, 2, 1>& a, const Eigen::Matrix<T, 2, 1>& b) {
   return a.x() * b.y() - a.y() * b.x();
 }
 

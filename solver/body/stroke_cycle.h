@@ -17,29 +17,34 @@
 
 #include "solver/body/anthropometry.h"
 #include "solver/body/measured_kinematics.h"
+#include "solver/linalg/scalar.h"
 #include "solver/linalg/smooth_step.h"
 
 namespace rowflow {
 
-struct StrokeCycleOptions {
+// T is double in the forward model, a ceres::Jet for the gradients'
+// derivatives in the cycle's shape (adjoint/crew_linearization.h); the
+// stroke rate stays a double, since it sets the time step.
+template <typename T>
+struct StrokeCycleOptionsT {
   double stroke_rate_spm = 40.0;  // strokes per minute (period 1.5 s, paper 4.3)
-  double drive_fraction = 0.45;   // drive time / cycle time
+  T drive_fraction{0.45};         // drive time / cycle time
   // Windows within the drive (fractions of the drive time) in which legs,
   // trunk and arms move from catch to finish: legs [0, drive_legs_end],
   // trunk [drive_trunk_start, drive_trunk_end], arms [drive_arms_start, 1].
-  double drive_legs_end = 0.65;
-  double drive_trunk_start = 0.2, drive_trunk_end = 0.85;
-  double drive_arms_start = 0.5;
+  T drive_legs_end{0.65};
+  T drive_trunk_start{0.2}, drive_trunk_end{0.85};
+  T drive_arms_start{0.5};
   // Windows within the recovery: arms [0, recovery_arms_end], trunk
   // [recovery_trunk_start, recovery_trunk_end], legs [recovery_legs_start, 1].
-  double recovery_arms_end = 0.3;
-  double recovery_trunk_start = 0.1, recovery_trunk_end = 0.5;
-  double recovery_legs_start = 0.3;
-  double seat_travel_m = 0.62;  // hip travel, catch to finish
+  T recovery_arms_end{0.3};
+  T recovery_trunk_start{0.1}, recovery_trunk_end{0.5};
+  T recovery_legs_start{0.3};
+  T seat_travel_m{0.62};  // hip travel, catch to finish
   // Trunk angle from the vertical, positive leaning toward the bow (back).
-  double trunk_angle_catch_deg = -28.0, trunk_angle_finish_deg = 22.0;
+  T trunk_angle_catch_deg{-28.0}, trunk_angle_finish_deg{22.0};
   // Horizontal distance of the hands sternward of the shoulders.
-  double arm_reach_catch_m = 0.62, arm_reach_finish_m = 0.22;
+  T arm_reach_catch_m{0.62}, arm_reach_finish_m{0.22};
   // Measured kinematics (body/measured_kinematics.h): a CSV path (absolute,
   // or relative to the working directory; the case reader resolves it
   // against the case file) replacing the parametric cycle above. Then the
@@ -50,20 +55,52 @@ struct StrokeCycleOptions {
   std::string kinematics_csv;
 
   double period_s() const { return 60.0 / stroke_rate_spm; }
-  bool IsValid(std::string* error) const;
+  bool IsValid(std::string* error) const;  // double only
+  // The same options in scalar U (values only; derivatives zero).
+  template <typename U>
+  StrokeCycleOptionsT<U> Cast() const {
+    StrokeCycleOptionsT<U> o;
+    o.stroke_rate_spm = stroke_rate_spm;
+    o.kinematics_csv = kinematics_csv;
+    auto c = [](const T& x) { return U(ValueOf(x)); };
+    o.drive_fraction = c(drive_fraction);
+    o.drive_legs_end = c(drive_legs_end);
+    o.drive_trunk_start = c(drive_trunk_start);
+    o.drive_trunk_end = c(drive_trunk_end);
+    o.drive_arms_start = c(drive_arms_start);
+    o.recovery_arms_end = c(recovery_arms_end);
+    o.recovery_trunk_start = c(recovery_trunk_start);
+    o.recovery_trunk_end = c(recovery_trunk_end);
+    o.recovery_legs_start = c(recovery_legs_start);
+    o.seat_travel_m = c(seat_travel_m);
+    o.trunk_angle_catch_deg = c(trunk_angle_catch_deg);
+    o.trunk_angle_finish_deg = c(trunk_angle_finish_deg);
+    o.arm_reach_catch_m = c(arm_reach_catch_m);
+    o.arm_reach_finish_m = c(arm_reach_finish_m);
+    return o;
+  }
 };
+using StrokeCycleOptions = StrokeCycleOptionsT<double>;
+template <>
+bool StrokeCycleOptionsT<double>::IsValid(std::string* error) const;
 
 // One rower: body mass and stature set the segment masses (de Leva 1996)
 // and lengths (Winter 2009, Fig. 4.1 ratios); seat_x_m places the hip at
 // mid seat travel; phase_offset delays this rower's cycle by that fraction
 // of the period (0 = in time with the stroke).
-struct RowerBody {
-  double mass_kg = 90.0;
+template <typename T>
+struct RowerBodyT {
+  T mass_kg{90.0};
   double stature_m = 1.90;
   Sex sex = Sex::kMale;
-  double seat_x_m = 0.0;
-  double phase_offset = 0.0;
+  T seat_x_m{0.0};
+  T phase_offset{0.0};
+  template <typename U>
+  RowerBodyT<U> Cast() const {
+    return {U(ValueOf(mass_kg)), stature_m, sex, U(ValueOf(seat_x_m)), U(ValueOf(phase_offset))};
+  }
 };
+using RowerBody = RowerBodyT<double>;
 
 // Where the rower sits relative to the hull's deck plane, metres.
 struct RowerMounting {
@@ -74,38 +111,44 @@ struct RowerMounting {
 };
 
 // Segment centres of mass and hands of one rower at one instant, boat frame.
-struct RowerPose {
-  std::array<Eigen::Vector2d, kNumSegments> segment_m;  // (x_b, z_b), by Segment
-  Eigen::Vector2d hands_m = Eigen::Vector2d::Zero();
-  double cycle_phase = 0.0;     // [0, 1): 0 at the catch
+template <typename T>
+struct RowerPoseT {
+  std::array<Eigen::Matrix<T, 2, 1>, kNumSegments> segment_m;  // (x_b, z_b), by Segment
+  Eigen::Matrix<T, 2, 1> hands_m = Eigen::Matrix<T, 2, 1>::Zero();
+  T cycle_phase{0.0};     // [0, 1): 0 at the catch
   bool drive = false;
-  double drive_progress = 0.0;  // [0, 1] through the drive; 0 in the recovery
+  T drive_progress{0.0};  // [0, 1] through the drive; 0 in the recovery
 };
+using RowerPose = RowerPoseT<double>;
 
-class StrokeCycle {
+template <typename T>
+class StrokeCycleT {
  public:
   // Throws std::invalid_argument naming the option when options or body are
   // invalid, the legs cannot reach the stretcher, or the kinematics file is
-  // unreadable (body/measured_kinematics.h).
-  StrokeCycle(const StrokeCycleOptions& options, const RowerMounting& mounting,
-              const RowerBody& body);
-  RowerPose PoseAt(double t_s) const;
-  const std::array<double, kNumSegments>& segment_masses_kg() const { return masses_kg_; }
-  const StrokeCycleOptions& options() const { return options_; }
-  const RowerBody& body() const { return body_; }
+  // unreadable (body/measured_kinematics.h). The checks run for T = double
+  // only (a Jet-valued cycle is built from options already checked).
+  StrokeCycleT(const StrokeCycleOptionsT<T>& options, const RowerMounting& mounting,
+               const RowerBodyT<T>& body);
+  RowerPoseT<T> PoseAt(double t_s) const;
+  const std::array<T, kNumSegments>& segment_masses_kg() const { return masses_kg_; }
+  const StrokeCycleOptionsT<T>& options() const { return options_; }
+  const RowerBodyT<T>& body() const { return body_; }
 
  private:
   // Extension of legs, trunk and arms in [0, 1] (0 at the catch) at a phase.
-  Eigen::Vector3d Extension(double phase, bool* drive, double* drive_progress) const;
+  Eigen::Matrix<T, 3, 1> Extension(const T& phase, bool* drive, T* drive_progress) const;
 
-  StrokeCycleOptions options_;
+  StrokeCycleOptionsT<T> options_;
   RowerMounting mounting_;
-  RowerBody body_;
-  std::array<double, kNumSegments> masses_kg_;
+  RowerBodyT<T> body_;
+  std::array<T, kNumSegments> masses_kg_;
   std::shared_ptr<const MeasuredKinematics> measured_;  // null: parametric
-  double thigh_m_, shank_m_, trunk_m_, head_m_;
-  Eigen::Vector2d ankle_m_;  // fixed on the stretcher
+  double thigh_m_ = 0, shank_m_ = 0, trunk_m_ = 0, head_m_ = 0;
+  Eigen::Matrix<T, 2, 1> ankle_m_;  // fixed on the stretcher
 };
-
+using StrokeCycle = StrokeCycleT<double>;
 
 }  // namespace rowflow
+
+#include "solver/body/stroke_cycle_impl.h"

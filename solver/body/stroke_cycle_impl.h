@@ -1,0 +1,141 @@
+// Definitions of StrokeCycleT (body/stroke_cycle.h), for any scalar type.
+#pragma once
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <type_traits>
+
+namespace rowflow {
+
+namespace stroke_cycle_internal {
+template <typename T>
+T Window(const T& tau, const T& start, const T& end) {
+  return SmoothStep5(T((tau - start) / (end - start)));
+}
+}  // namespace stroke_cycle_internal
+
+template <typename T>
+StrokeCycleT<T>::StrokeCycleT(const StrokeCycleOptionsT<T>& o, const RowerMounting& mount,
+                              const RowerBodyT<T>& body)
+    : options_(o), mounting_(mount), body_(body) {
+  using std::hypot;
+  using std::sqrt;
+  constexpr bool checked = std::is_same_v<T, double>;
+  if constexpr (checked) {
+    std::string error;
+    if (!o.IsValid(&error)) throw std::invalid_argument(error);
+    if (!(body.mass_kg >= 30 && body.mass_kg <= 150))
+      throw std::invalid_argument(fmt::format("rower mass_kg = {}: allowed [30, 150]", body.mass_kg));
+    if (!(body.stature_m >= 1.4 && body.stature_m <= 2.2))
+      throw std::invalid_argument(
+          fmt::format("rower stature_m = {}: allowed [1.4, 2.2]", body.stature_m));
+  }
+  const auto fractions = SegmentMassFractions(body.sex);
+  for (int k = 0; k < kNumSegments; ++k) masses_kg_[k] = fractions[k] * body.mass_kg;
+  if (!o.kinematics_csv.empty()) {
+    measured_ = std::make_shared<const MeasuredKinematics>(o.kinematics_csv);
+    return;
+  }
+  // Winter (2009) Fig. 4.1: thigh 0.245 H, shank 0.246 H, hip to shoulder
+  // 0.288 H (0.818 H - 0.530 H), shoulder to head centre 0.118 H.
+  const double h = body.stature_m;
+  thigh_m_ = 0.245 * h;
+  shank_m_ = 0.246 * h;
+  trunk_m_ = 0.288 * h;
+  head_m_ = 0.118 * h;
+  // Stretcher: at the finish the hip is seat_travel/2 bowward of seat_x and
+  // the legs are extended to leg_extension_finish of their length.
+  const double reach = mount.leg_extension_finish * (thigh_m_ + shank_m_);
+  const double dz = mount.heel_drop_m;
+  if (reach <= dz) throw std::invalid_argument("rower legs too short for the heel drop");
+  const double dx = std::sqrt(reach * reach - dz * dz);
+  ankle_m_ = {body.seat_x_m + 0.5 * o.seat_travel_m - dx, T(mount.hip_height_m - dz)};
+  if constexpr (checked) {
+    const double catch_dist =
+        std::hypot(dx - o.seat_travel_m, dz);  // hip-ankle distance at the catch
+    if (catch_dist < 0.25 * (thigh_m_ + shank_m_))
+      throw std::invalid_argument(fmt::format(
+          "stroke.seat_travel_m = {}: the knees would fold beyond the body's range (hip-ankle "
+          "distance {:.3f} m at the catch)",
+          o.seat_travel_m, catch_dist));
+  }
+}
+
+template <typename T>
+Eigen::Matrix<T, 3, 1> StrokeCycleT<T>::Extension(const T& phase, bool* drive, T* progress) const {
+  using stroke_cycle_internal::Window;
+  const StrokeCycleOptionsT<T>& o = options_;
+  const T zero(0.0), one(1.0);
+  if (phase < o.drive_fraction) {
+    const T tau = phase / o.drive_fraction;
+    *drive = true;
+    *progress = tau;
+    return {Window(tau, zero, o.drive_legs_end), Window(tau, o.drive_trunk_start, o.drive_trunk_end),
+            Window(tau, o.drive_arms_start, one)};
+  }
+  const T tau = (phase - o.drive_fraction) / (1.0 - o.drive_fraction);
+  *drive = false;
+  *progress = zero;
+  return {1.0 - Window(tau, o.recovery_legs_start, one),
+          1.0 - Window(tau, o.recovery_trunk_start, o.recovery_trunk_end),
+          1.0 - Window(tau, zero, o.recovery_arms_end)};
+}
+
+template <typename T>
+RowerPoseT<T> StrokeCycleT<T>::PoseAt(double t_s) const {
+  using std::acos;
+  using std::atan2;
+  using std::cos;
+  using std::floor;
+  using std::sin;
+  using std::sqrt;
+  using V2 = Eigen::Matrix<T, 2, 1>;
+  const StrokeCycleOptionsT<T>& o = options_;
+  RowerPoseT<T> pose;
+  T phase = t_s / o.period_s() - body_.phase_offset;
+  phase -= floor(phase);
+  pose.cycle_phase = phase;
+  if (measured_) {
+    pose.segment_m = measured_->SegmentsAt(phase);
+    for (auto& s : pose.segment_m) s.x() += body_.seat_x_m;
+    pose.hands_m = pose.segment_m[static_cast<int>(Segment::kHands)];
+    pose.drive = phase < measured_->finish_phase();
+    pose.drive_progress = pose.drive ? T(phase / measured_->finish_phase()) : T(0.0);
+    return pose;
+  }
+  const Eigen::Matrix<T, 3, 1> e = Extension(phase, &pose.drive, &pose.drive_progress);
+  // Hip on the seat; knee from the two-link leg, bent upward.
+  const V2 hip(body_.seat_x_m + o.seat_travel_m * (e[0] - 0.5), T(mounting_.hip_height_m));
+  const V2 d = hip - ankle_m_;
+  const T dist = sqrt(d.x() * d.x() + d.y() * d.y());
+  T cos_a = (shank_m_ * shank_m_ + dist * dist - thigh_m_ * thigh_m_) / (2 * shank_m_ * dist);
+  if (cos_a < -1.0) cos_a = T(-1.0);
+  if (cos_a > 1.0) cos_a = T(1.0);
+  const T ang = atan2(d.y(), d.x()) + acos(cos_a);
+  const V2 knee = ankle_m_ + shank_m_ * V2(cos(ang), sin(ang));
+  const T trunk_rad =
+      (o.trunk_angle_catch_deg + (o.trunk_angle_finish_deg - o.trunk_angle_catch_deg) * e[1]) *
+      M_PI / 180.0;
+  const V2 along(sin(trunk_rad), cos(trunk_rad));
+  const V2 shoulder = hip + trunk_m_ * along;
+  const T reach = o.arm_reach_catch_m + (o.arm_reach_finish_m - o.arm_reach_catch_m) * e[2];
+  pose.hands_m = {shoulder.x() - reach, T(mounting_.handle_height_m)};
+  // Centres of mass along the segments (Winter 2009 Table 4.1: thigh and
+  // shank 0.433 from the proximal joint; trunk at mid length). The arms have
+  // no elbow in this model: upper arms and forearms sit at 0.25 and 0.70 of
+  // the way from shoulder to hands.
+  auto& s = pose.segment_m;
+  s[static_cast<int>(Segment::kHead)] = shoulder + head_m_ * along;
+  s[static_cast<int>(Segment::kTrunk)] = 0.5 * (hip + shoulder);
+  s[static_cast<int>(Segment::kUpperArms)] = shoulder + 0.25 * (pose.hands_m - shoulder);
+  s[static_cast<int>(Segment::kForearms)] = shoulder + 0.70 * (pose.hands_m - shoulder);
+  s[static_cast<int>(Segment::kHands)] = pose.hands_m;
+  s[static_cast<int>(Segment::kThighs)] = hip + 0.433 * (knee - hip);
+  s[static_cast<int>(Segment::kShanks)] = knee + 0.433 * (ankle_m_ - knee);
+  s[static_cast<int>(Segment::kFeet)] = ankle_m_;
+  return pose;
+}
+
+}  // namespace rowflow
