@@ -71,7 +71,14 @@ GradientResult FiniteDifferenceGradient(const ForwardModel& model, const Objecti
     minus[parameters[e]] = lo;
     jobs.push_back({plus, static_cast<int>(e), 0.0, false, {}});
     jobs.push_back({minus, static_cast<int>(e), 0.0, false, {}});
+    if (options.richardson) {
+      plus[parameters[e]] = std::min(g.value + 0.5 * g.step, info.upper);
+      minus[parameters[e]] = std::max(g.value - 0.5 * g.step, info.lower);
+      jobs.push_back({plus, static_cast<int>(e), 0.0, false, {}});
+      jobs.push_back({minus, static_cast<int>(e), 0.0, false, {}});
+    }
   }
+  const size_t per_entry = options.richardson ? 4 : 2;
 
   std::atomic<size_t> next{1};
   std::mutex mutex;
@@ -129,9 +136,17 @@ GradientResult FiniteDifferenceGradient(const ForwardModel& model, const Objecti
   result.objective = jobs[0].value;
   for (size_t e = 0; e < result.entries.size(); ++e) {
     GradientEntry& g = result.entries[e];
-    const Job &plus = jobs[1 + 2 * e], &minus = jobs[2 + 2 * e];
-    const double dp = plus.p[parameters[e]] - minus.p[parameters[e]];
-    g.derivative = (plus.value - minus.value) / dp;
+    auto quotient = [&](size_t first) {
+      const Job &plus = jobs[first], &minus = jobs[first + 1];
+      return (plus.value - minus.value) / (plus.p[parameters[e]] - minus.p[parameters[e]]);
+    };
+    const double d_h = quotient(1 + per_entry * e);
+    g.derivative = d_h;
+    if (options.richardson) {
+      const double d_half = quotient(3 + per_entry * e);
+      g.richardson_change = std::abs(d_half - d_h);
+      g.derivative = g.one_sided ? 2 * d_half - d_h : (4 * d_half - d_h) / 3;
+    }
     g.elasticity = result.objective != 0 ? g.value / result.objective * g.derivative
                                          : std::numeric_limits<double>::quiet_NaN();
   }

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,11 @@ namespace rowflow::adjoint {
 
 struct FiniteDifferenceOptions {
   double relative_step = 1e-4;  // of each parameter's range, (0, 0.1]
+  // Richardson extrapolation: differences at the step and at half of it,
+  // combined to cancel the leading truncation error (central: (4 D_h/2 -
+  // D_h) / 3, error O(h^4); off-centre: 2 D_h/2 - D_h, O(h^2)); twice the
+  // runs. The check of the sweeps (rowflow gradient --check) uses it.
+  bool richardson = false;
   int fixed_strokes = 0;        // > 0: this many; 0: the case's (see above)
   int threads = 1;              // >= 1
   // Start of every run (a stored state, model/scull_checkpoint.h; not
@@ -37,6 +43,9 @@ struct GradientEntry {
   double elasticity = 0.0;  // (p / J) dJ/dp, dimensionless (NaN when J = 0)
   double step = 0.0;        // finite-difference step used, `unit`
   bool one_sided = false;   // a step cut at a bound: off-centre difference
+  // Richardson: |D_h/2 - D_h|, the plain difference's truncation error's
+  // size (objective unit per `unit`); NaN without it.
+  double richardson_change = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct GradientResult {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "solver/body/friction_drag.h"
+#include "solver/body/friction_drag_law.h"
 #include "solver/model/scull_run.h"
 
 namespace rowflow::adjoint {
@@ -62,12 +63,14 @@ std::vector<std::string> RunOutputsLinearization::Differentiable(const ScullMode
 
 RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
                                                  const std::vector<std::string>& outputs,
-                                                 int num_steps, int first_step)
+                                                 int num_steps, int first_step,
+                                                 const CrewLinearization* crew)
     : model_(model),
       outputs_(outputs),
       num_steps_(num_steps),
       first_(first_step),
-      num_rowers_(model.crew().num_rowers()) {
+      num_rowers_(model.crew().num_rowers()),
+      crew_(crew) {
   for (const std::string& o : outputs) {
     OutputSpec s;
     const bool known = Spec(o, num_rowers_, &s);
@@ -89,6 +92,7 @@ RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
   q_ = Eigen::MatrixXd::Zero(n, kRowerPower + num_rowers_);
   dq_ = Eigen::MatrixXd::Zero(n, kRowerPower + num_rowers_);
   steps_.assign(n, {});
+  if (crew_) crew_dq_.assign(n, Eigen::MatrixXd());
 }
 
 void RunOutputsLinearization::Record(int n, const ScullState& before, const ScullState& after,
@@ -123,6 +127,38 @@ void RunOutputsLinearization::Record(int n, const ScullState& before, const Scul
     s.d_viscous_da = d.d_ittc_a_N;
     s.d_viscous_db = d.d_ittc_b_N;
     s.d_viscous_dk = d.d_form_factor_k_N;
+  }
+  if (crew_) {
+    // Powers and propulsive force at t^n; the viscous drag through the
+    // friction line's length.
+    Eigen::MatrixXd& dq = crew_dq_[k];
+    dq = Eigen::MatrixXd::Zero(q_.cols(), crew_->num_parameters());
+    double dviscous_dlength = 0.0;
+    if (sc.friction_drag) {
+      using J1 = ceres::Jet<double, 1>;
+      const FrictionDragOptions& o = sc.drag;
+      const J1 drag = FrictionDragLaw<J1>(
+          o, J1(o.ittc_a), J1(o.ittc_b), J1(o.form_factor_k), model_.config().flow.density_kg_m3,
+          J1(model_.friction_length_m(), 0), J1(before.wetted_area_m2),
+          J1((after.q[0] - before.q_old[0]) / (2 * dt)));
+      dviscous_dlength = drag.v[0];
+    }
+    for (int c = 0; c < crew_->num_chunks(); ++c) {
+      const CrewStateT<CrewJet> st = crew_->StateAt(c, before.time_s);
+      Eigen::VectorXd row = Eigen::VectorXd::Zero(crew_->num_parameters());
+      for (int j = 0; j < num_rowers_; ++j) {
+        row.setZero();
+        crew_->AddDerivatives(c, st.oars[j].power_W, 1.0, &row);
+        dq.row(kRowerPower + j) += row.transpose();
+        dq.row(kPower) += row.transpose();
+        row.setZero();
+        crew_->AddDerivatives(c, st.oars[j].propulsive_force_N, 1.0, &row);
+        dq.row(kPropulsive) += row.transpose();
+      }
+      row.setZero();
+      crew_->AddDerivatives(c, crew_->constants(c).friction_length_m, dviscous_dlength, &row);
+      dq.row(kViscous) += row.transpose();
+    }
   }
 }
 
@@ -185,6 +221,7 @@ void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
   dq_(k, kArea) = a.wetted_area_m2;
   for (int j = kPropulsive; j < q_.cols(); ++j)
     if (j == kPropulsive || j >= kPower) dq_(k, j) = q_(k, j) * dp.oar_force_scale;
+  if (crew_ && dp.crew.size() > 0) dq_.row(k) += (crew_dq_[k] * dp.crew).transpose();
 }
 
 std::map<std::string, double> RunOutputsLinearization::TangentOutputs() const {
@@ -227,6 +264,10 @@ void RunOutputsLinearization::AddAdjointSeeds(int n, const std::vector<double>& 
   a->wetted_area_m2 += g[kArea];
   for (int j = kPropulsive; j < q_.cols(); ++j)
     if (j == kPropulsive || j >= kPower) p->oar_force_scale += g[j] * q_(k, j);
+  if (crew_) {
+    if (p->crew.size() == 0) p->crew = Eigen::VectorXd::Zero(crew_->num_parameters());
+    p->crew += crew_dq_[k].transpose() * g;
+  }
 }
 
 }  // namespace rowflow::adjoint

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "adjoint/crew_linearization.h"
 #include "adjoint/scull_step_linearization.h"
 
 namespace rowflow::adjoint {
@@ -28,8 +29,12 @@ class RunOutputsLinearization {
   // Throws std::invalid_argument naming an output it cannot differentiate
   // and listing those it can. num_steps: the run's; first: the first step
   // of the averaging window.
+  // crew (optional, not owned, outlives this): the crew parameters'
+  // derivatives of the powers, propulsive force and viscous drag (its
+  // friction length).
   RunOutputsLinearization(const ScullModel& model, const std::vector<std::string>& outputs,
-                          int num_steps, int first_step);
+                          int num_steps, int first_step,
+                          const CrewLinearization* crew = nullptr);
   static std::vector<std::string> Differentiable(const ScullModel& model);
 
   // Forward pass: step n's quantities; then Finish (means, rms, values).
@@ -73,6 +78,9 @@ class RunOutputsLinearization {
            d_viscous_dk = 0.0;
   };
   std::vector<StepData> steps_;
+  const CrewLinearization* crew_;
+  // Per window step: d Q / d(crew parameters), quantities x parameters.
+  std::vector<Eigen::MatrixXd> crew_dq_;
   std::map<std::string, double> values_;
 };
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "adjoint/body_step_linearization.h"
+#include "adjoint/crew_linearization.h"
 #include "adjoint/hull_coupling_linearization.h"
 #include "solver/body/friction_drag_law.h"
 #include "solver/body/momentum_residual.h"
@@ -40,11 +41,13 @@ struct BodyResidualPartials {
 // surge_only adds that mode's linear hydrostatic restoring, weighted
 // theta_b, 1 - 2 theta_b, theta_b over q^{n+1}, q^n, q^{n-1} (moments moved
 // to O), and its heave and pitch damping on the central velocity
-// (ScullModel::Step).
+// (ScullModel::Step). a0, a1, a2: all masses at the three levels (the
+// body's order); k: the model's equilibrium constants.
 template <typename T>
-Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<PointMass>& a0,
-                                    const std::vector<PointMass>& a1,
-                                    const std::vector<PointMass>& a2,
+Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const EquilibriumConstantsT<T>& k,
+                                    const std::vector<PointMassT<T>>& a0,
+                                    const std::vector<PointMassT<T>>& a1,
+                                    const std::vector<PointMassT<T>>& a2,
                                     const Eigen::Matrix<T, 3, 1>& q_old,
                                     const Eigen::Matrix<T, 3, 1>& q,
                                     const Eigen::Matrix<T, 3, 1>& q_new,
@@ -56,34 +59,46 @@ Eigen::Matrix<T, 3, 1> BodyResidual(const ScullModel& model, const std::vector<P
   const double dt = model.dt_s();
   Eigen::Matrix<T, 3, 1> w = wrench;
   if (surge_only) {
-    const HydrostaticEquilibrium& eq = model.equilibrium();
-    const Eigen::Matrix2d& k = model.surge_only_stiffness();
     const double tb = model.body().options().implicit_weight;
     // Restoring at q_x (force z, moment about its own reference), moved to
     // O: Cross2(X_x - O, (0, f_z)) = (x_x - x_O) f_z.
     auto restoring = [&](const Eigen::Matrix<T, 3, 1>& qx) {
-      const T dz = qx[1] - eq.deck_height_m, dphi = qx[2] - eq.pitch_rad;
-      const T fz = eq.state.heave_force_N - (k(0, 0) * dz + k(0, 1) * dphi);
-      const T m = eq.state.pitch_moment_Nm - (k(1, 0) * dz + k(1, 1) * dphi);
+      const T dz = qx[1] - k.deck_height_m, dphi = qx[2] - k.pitch_rad;
+      const T fz = k.heave_force_N - (k.stiffness(0, 0) * dz + k.stiffness(0, 1) * dphi);
+      const T m = k.pitch_moment_Nm - (k.stiffness(1, 0) * dz + k.stiffness(1, 1) * dphi);
       return Eigen::Matrix<T, 3, 1>(T(0.0), fz, m + (qx[0] - q[0]) * fz);
     };
     w += (1 - 2 * tb) * restoring(q) + tb * restoring(q_old) + tb * restoring(q_new);
     const Eigen::Matrix<T, 3, 1> v = (q_new - q_old) / (2 * dt);
-    w[1] -= model.heave_damping_N_s_m() * v[1];
-    w[2] -= model.pitch_damping_N_m_s() * v[2];
+    w[1] -= k.heave_damping_N_s_m * v[1];
+    w[2] -= k.pitch_damping_N_m_s * v[2];
   }
   if (s.friction_drag) {
     const T v = (q_new[0] - q_old[0]) / (2 * dt);
     const T drag = FrictionDragLaw<T>(s.drag, friction[0], friction[1], friction[2],
-                                      model.config().flow.density_kg_m3,
-                                      T(model.friction_length_m()), area, v);
+                                      model.config().flow.density_kg_m3, k.friction_length_m,
+                                      area, v);
     const Eigen::Vector2d p = model.friction_point_m();
     const T arm_z = sin(q[2]) * p.x() + cos(q[2]) * p.y();
     w[0] -= drag;
     w[2] += arm_z * drag;  // Cross2(R(phi) p, (-D, 0))
   }
-  return MomentumResidual<T>(model.body().boat().pitch_inertia_kg_m2, dt,
+  Eigen::Matrix<T, 3, 1> r =
+      MomentumResidual<T, T>(model.body().boat().pitch_inertia_kg_m2, dt,
                              model.body().options().gravity_m_s2, a0, a1, a2, q_old, q, q_new, w);
+  // Held DOFs: q_j^{n+1} - q_j^0.
+  for (int d = 0; d < 3; ++d)
+    if (!model.body().dof_free(d)) r[d] = q_new[d] - k.q_initial[d];
+  return r;
+}
+
+template <typename T>
+std::vector<PointMassT<T>> AsScalar(const std::vector<PointMass>& masses) {
+  std::vector<PointMassT<T>> out;
+  out.reserve(masses.size());
+  for (const PointMass& p : masses)
+    out.push_back({T(p.mass_kg), {T(p.position_m.x()), T(p.position_m.y())}});
+  return out;
 }
 
 BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const ScullStepTrace& tr,
@@ -105,9 +120,9 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     jw[c] = Jet(wrench[c], 9 + c);
   }
   const Jet ja(area, 12);
-  Eigen::Matrix<Jet, 3, 1> r =
-      BodyResidual<Jet>(model, a0, a1, a2, jo, jq, jn, jw, ja, jf, surge_only);
-  HoldFixedDofs(model.body(), jn, &r);
+  const Eigen::Matrix<Jet, 3, 1> r =
+      BodyResidual<Jet>(model, ModelConstants<Jet>(model), AsScalar<Jet>(a0), AsScalar<Jet>(a1),
+                        AsScalar<Jet>(a2), jo, jq, jn, jw, ja, jf, surge_only);
   BodyResidualPartials p;
   for (int row = 0; row < 3; ++row) {
     p.q_new.row(row) = r[row].v.segment<3>(0).transpose();
@@ -118,6 +133,46 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     p.friction.row(row) = r[row].v.segment<3>(13).transpose();
   }
   return p;
+}
+
+// d(residual)/d(crew parameters) (3 x CrewParameterNames) at the same
+// point: the masses at the three levels of the step from before.time_s, the
+// oars' wrench at t^n (turned by phi^n) and the equilibrium constants, each
+// chunk of `crew` in turn. `wrench` is the rest of the applied wrench (as
+// DifferentiateBodyResidual's); the oars' part of it is replaced by its Jet.
+Eigen::MatrixXd DifferentiateCrew(const ScullModel& model, const CrewLinearization& crew,
+                                  double t_s, const Vec3& q_old, const Vec3& q, const Vec3& q_new,
+                                  const Vec3& wrench, const Vec3& oar_wrench, double area,
+                                  bool surge_only) {
+  using std::cos;
+  using std::sin;
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(3, crew.num_parameters());
+  const double dt = model.dt_s();
+  const FrictionDragOptions& drag = model.scull().drag;
+  using J = CrewJet;
+  auto constant = [](const Vec3& v) { return Eigen::Matrix<J, 3, 1>(J(v[0]), J(v[1]), J(v[2])); };
+  const Eigen::Matrix<J, 3, 1> jf(J(drag.ittc_a), J(drag.ittc_b), J(drag.form_factor_k));
+  for (int c = 0; c < crew.num_chunks(); ++c) {
+    const CrewStateT<J> now = crew.StateAt(c, t_s);
+    std::vector<PointMassT<J>> a1 = crew.GatheredMassesAt(c, t_s);
+    // (GatheredMassesAt(t) is the fixed masses followed by now.masses.)
+    const std::vector<PointMassT<J>> a0 = crew.GatheredMassesAt(c, t_s - dt),
+                                     a2 = crew.GatheredMassesAt(c, t_s + dt);
+    const J fx = now.oar_wrench_body.force_N.x();
+    Eigen::Matrix<J, 3, 1> w = constant(wrench - oar_wrench);
+    w[0] += cos(q[2]) * fx;
+    w[1] += sin(q[2]) * fx;
+    w[2] += now.oar_wrench_body.moment_Nm;
+    const Eigen::Matrix<J, 3, 1> r =
+        BodyResidual<J>(model, crew.constants(c), a0, a1, a2, constant(q_old), constant(q),
+                        constant(q_new), w, J(area), jf, surge_only);
+    for (int row = 0; row < 3; ++row) {
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(crew.num_parameters());
+      crew.AddDerivatives(c, r[row], 1.0, &d);
+      out.row(row) += d.transpose();
+    }
+  }
+  return out;
 }
 
 Vec3 AsVector(const Wrench& w) { return {w.force_N.x(), w.force_N.y(), w.moment_Nm}; }
@@ -137,11 +192,16 @@ void ExplicitWrenchAdjoint(const ScullState& b, const ScullStepTrace& tr, double
 }  // namespace
 
 struct ScullStepLinearization::Impl {
-  explicit Impl(const ScullModel& m)
+  Impl(const ScullModel& m, const CrewLinearization* c)
       : model(m),
+        crew(c),
         flow(m.has_flow() ? std::make_unique<FlowStepLinearization>(m.flow_case()->step()) : nullptr) {}
   const ScullModel& model;
+  const CrewLinearization* crew;                 // null: no crew derivatives
   std::unique_ptr<FlowStepLinearization> flow;  // null in the surge-only mode
+  // d(predictor's, coupled solve's residual)/d(crew parameters), 3 x n
+  // (surge-only: the predictor's is the step's).
+  Eigen::MatrixXd predictor_crew, coupled_crew;
   const ScullState* before = nullptr;
   const ScullState* after = nullptr;
   const ScullStepTrace* trace = nullptr;
@@ -170,14 +230,15 @@ struct ScullStepLinearization::Impl {
   Vec3 PoseOf(const Vec3& dq) const { return {boat_fixed ? 0.0 : dq[0], dq[1], dq[2]}; }
 };
 
-ScullStepLinearization::ScullStepLinearization(const ScullModel& model) {
+ScullStepLinearization::ScullStepLinearization(const ScullModel& model,
+                                               const CrewLinearization* crew) {
   if (model.has_flow() && model.scull().coupling != "implicit")
     throw std::invalid_argument(
         "the scull step's linearization needs dynamics.coupling = \"implicit\" in the flow mode");
   if (model.scull().crew.oars.model != "prescribed")
     throw std::invalid_argument(
         "the scull step's linearization does not differentiate oars.model = \"blade\" yet");
-  impl_ = std::make_unique<Impl>(model);
+  impl_ = std::make_unique<Impl>(model, crew);
 }
 
 ScullStepLinearization::~ScullStepLinearization() = default;
@@ -208,6 +269,10 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
     m.predictor = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
                                             tr.explicit_wrench, before.wetted_area_m2, true);
     m.predictor_lu.compute(m.predictor.q_new);
+    if (m.crew)
+      m.predictor_crew = DifferentiateCrew(model, *m.crew, before.time_s, before.q_old, before.q,
+                                           after.q, tr.explicit_wrench, m.oar_wrench,
+                                           before.wetted_area_m2, true);
     FlowLinearizationSummary fs;
     fs.ok = true;
     return fs;
@@ -220,6 +285,14 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   m.predictor_lu.compute(m.predictor.q_new);
   m.coupled = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
                                         tr.explicit_wrench, before.wetted_area_m2);
+  if (m.crew) {
+    m.predictor_crew = DifferentiateCrew(model, *m.crew, before.time_s, before.q_old, before.q,
+                                         tr.q_predicted, tr.explicit_wrench + m.theta_b * w_n,
+                                         m.oar_wrench, before.wetted_area_m2, false);
+    m.coupled_crew = DifferentiateCrew(model, *m.crew, before.time_s, before.q_old, before.q,
+                                       after.q, tr.explicit_wrench, m.oar_wrench,
+                                       before.wetted_area_m2, false);
+  }
   // The coupled solve's samples at q^{n+1}, its body block and the arms'
   // dependence on O.
   // (The state's own samples at q^{n+1} when they cover the same cells, as
@@ -321,13 +394,18 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   }
   dw_fixed += dp.oar_force_scale * m.oar_wrench;
   const Vec3 dfriction(dp.ittc_a, dp.ittc_b, dp.form_factor_k);
+  // The crew parameters' part of each residual.
+  const bool with_crew = m.crew && dp.crew.size() > 0;
+  const Vec3 crew_pred = with_crew ? Vec3(m.predictor_crew * dp.crew) : Vec3::Zero();
+  const Vec3 crew_coupled =
+      with_crew && m.flow ? Vec3(m.coupled_crew * dp.crew) : Vec3::Zero();
   if (!m.flow) {
     // Surge-only: the body's solve is the step; no flow, no wrench carried.
     const BodyResidualPartials& p = m.predictor;
     *out = Zero();
     out->q_old = d.q;
     out->q = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old + p.wrench * dw_fixed +
-                                   p.area * d.wetted_area_m2 + p.friction * dfriction);
+                                   p.area * d.wetted_area_m2 + p.friction * dfriction + crew_pred);
     out->wetted_area_m2 = d.wetted_area_m2;
     out->frame_velocity_m_s = d.frame_velocity_m_s;
     return;
@@ -336,12 +414,13 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   const BodyResidualPartials& p = m.predictor;
   const Vec3 dq0 = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old +
                                          p.wrench * (dw_fixed + tb * d.flow_wrench) +
-                                         p.area * d.wetted_area_m2 + p.friction * dfriction);
+                                         p.area * d.wetted_area_m2 + p.friction * dfriction +
+                                         crew_pred);
   const double dv_new = m.boat_fixed ? (dq0[0] - d.q[0]) / dt : 0.0;
   // 3. The coupled solve.
   const BodyResidualPartials& c = m.coupled;
   const Vec3 r_in = c.q * d.q + c.q_old * d.q_old + c.wrench * dw_fixed +
-                   c.area * d.wetted_area_m2 + c.friction * dfriction;
+                   c.area * d.wetted_area_m2 + c.friction * dfriction + crew_coupled;
   const Eigen::Vector2d d_origin(m.boat_fixed ? 0.0 : d.q[0], d.q[1]);
   FlowStepInputs in = m.flow->ZeroInputs();
   in.u_m_s = d.u_m_s;
@@ -392,6 +471,14 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   out->eta_m = fo.eta_m;
 }
 
+// pbar->crew += partials^T residual_bar.
+static void AddCrewAdjoint(const CrewLinearization* crew, const Eigen::MatrixXd& partials,
+                           const Vec3& residual_bar, ScullParameterVector* pbar) {
+  if (!crew) return;
+  if (pbar->crew.size() == 0) pbar->crew = Eigen::VectorXd::Zero(crew->num_parameters());
+  pbar->crew += partials.transpose() * residual_bar;
+}
+
 void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVector* out,
                                      ScullParameterVector* pbar) const {
   const Impl& m = *impl_;
@@ -408,6 +495,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
     out->wetted_area_m2 = bar.wetted_area_m2 - p.area.dot(mu);
     out->frame_velocity_m_s = bar.frame_velocity_m_s;
     const Vec3 friction_bar = -p.friction.transpose() * mu;
+    AddCrewAdjoint(m.crew, m.predictor_crew, -mu, pbar);
     pbar->ittc_a += friction_bar[0];
     pbar->ittc_b += friction_bar[1];
     pbar->form_factor_k += friction_bar[2];
@@ -475,6 +563,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   Vec3 dw_fixed_bar = c.wrench.transpose() * r_in_bar;
   out->wetted_area_m2 += c.area.dot(r_in_bar);
   Vec3 friction_bar = c.friction.transpose() * r_in_bar;
+  AddCrewAdjoint(m.crew, m.coupled_crew, r_in_bar, pbar);
   // 2. Predictor and the frame's velocity.
   Vec3 dq0_bar = Vec3::Zero();
   dq0_bar[0] = dv_new_bar / dt;
@@ -486,6 +575,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   const Vec3 dwp_bar = -p.wrench.transpose() * mu;
   out->wetted_area_m2 -= p.area.dot(mu);
   friction_bar -= p.friction.transpose() * mu;
+  AddCrewAdjoint(m.crew, m.predictor_crew, -mu, pbar);
   pbar->ittc_a += friction_bar[0];
   pbar->ittc_b += friction_bar[1];
   pbar->form_factor_k += friction_bar[2];

@@ -17,8 +17,10 @@
 //     and the pressure's arms at q^{n+1} (adjoint/hull_coupling_linearization.h);
 //  4. the flow wrench and wetted area at t^{n+1} (hull/hull_forces.h) from
 //     H^{n+1} and the samples at q^{n+1}.
-// The crew's kinematics and oar forces are data here (prescribed oar
-// model; their parameter derivatives enter through the same residual).
+// The crew's kinematics, oar forces, masses and the constants of the static
+// equilibrium enter through the same residuals: their parameter
+// derivatives (adjoint/crew_linearization.h) when a CrewLinearization is
+// given (prescribed oar model).
 //
 // Ownership: keeps references to the model and to what Linearize is given.
 #pragma once
@@ -48,14 +50,21 @@ struct ScullStateVector {
 // relative scale of the oar forces (prescribed oars: every oar force is
 // proportional to the peak handle force, itself to oars.target_power_W when
 // that is set, so d(oar forces) = oar_force_scale (oar forces)).
+// crew: the crew parameters (adjoint/crew_linearization.h), indexed as
+// CrewParameterNames(model); empty means zero.
 struct ScullParameterVector {
   double chezy_m05_s = 0.0, ittc_a = 0.0, ittc_b = 0.0, form_factor_k = 0.0;
   double oar_force_scale = 0.0;
+  Eigen::VectorXd crew;
 };
+
+class CrewLinearization;
 
 class ScullStepLinearization {
  public:
-  explicit ScullStepLinearization(const ScullModel& model);
+  // crew (optional, not owned, outlives this): the crew parameters'
+  // derivatives, for those it carries; null: the crew is data.
+  explicit ScullStepLinearization(const ScullModel& model, const CrewLinearization* crew = nullptr);
   ~ScullStepLinearization();
 
   // At the step `before` -> `after` that filled `trace`.

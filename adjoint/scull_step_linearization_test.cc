@@ -5,6 +5,9 @@
 // time, and the dot-product test.
 #include "adjoint/scull_step_linearization.h"
 
+#include "adjoint/crew_linearization.h"
+#include "solver/model/parameter_registry.h"
+
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
@@ -60,6 +63,24 @@ ScullStateVector Combine(double a, const ScullStateVector& x, double b, const Sc
   return r;
 }
 
+// Central differences of `step` (the state after a step at parameter
+// offset e) at eps and eps/2 and their extrapolation, each against the
+// tangent t: relative errors (eps, eps/2, extrapolated).
+struct DifferenceErrors {
+  double e1 = 0, e2 = 0, extrapolated = 0;
+};
+DifferenceErrors AgainstDifferences(const std::function<ScullStateVector(double)>& step,
+                                    const ScullStateVector& t, double eps) {
+  auto difference = [&](double e) { return Combine(0.5 / e, step(e), -0.5 / e, step(-e)); };
+  const ScullStateVector d1 = difference(eps), d2 = difference(eps / 2);
+  const ScullStateVector ex = Combine(4.0 / 3, d2, -1.0 / 3, d1);
+  auto error = [&](const ScullStateVector& fd) {
+    const ScullStateVector r = Combine(1.0, fd, -1.0, t);
+    return std::sqrt(r.Dot(r) / t.Dot(t));
+  };
+  return {error(d1), error(d2), error(ex)};
+}
+
 TEST(ScullStepLinearization, TangentMatchesDifferencesAndAdjointIsItsTranspose) {
   CaseConfig config = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) +
                                             testing::QuadCiMeshTables() + R"(
@@ -90,7 +111,8 @@ average_strokes = 1
   ScullStepTrace trace;
   model.CaptureSolverState(&after);
   ASSERT_TRUE(model.Step(&after, &rec, &message, &trace)) << message;
-  ScullStepLinearization lin(model);
+  const CrewLinearization crew(model);
+  ScullStepLinearization lin(model, &crew);
   const FlowLinearizationSummary ls = lin.Linearize(before, after, trace);
   ASSERT_TRUE(ls.ok) << ls.message;
   int pressed = 0;
@@ -176,13 +198,8 @@ average_strokes = 1
   dp.ittc_b = 0.05;
   dp.form_factor_k = 0.02;
   dp.oar_force_scale = 1.0;
-  auto step_at = [&](const ScullParameterVector& dir, double e) {
-    CaseConfig c = config;
-    c.flow.chezy_m05_s += e * dir.chezy_m05_s;
-    c.scull->drag.ittc_a += e * dir.ittc_a;
-    c.scull->drag.ittc_b += e * dir.ittc_b;
-    c.scull->drag.form_factor_k += e * dir.form_factor_k;
-    c.scull->crew.oars.target_power_W *= 1 + e * dir.oar_force_scale;
+  // The step from `before` of a model built from c (the same kept factor).
+  auto step_of = [&](const CaseConfig& c) {
     ScullModel moved(c);
     moved.RestoreSolverState(after);
     ScullState s = before;
@@ -190,6 +207,15 @@ average_strokes = 1
     std::string msg;
     EXPECT_TRUE(moved.Step(&s, &r, &msg)) << msg;
     return FromState(s);
+  };
+  auto step_at = [&](const ScullParameterVector& dir, double e) {
+    CaseConfig c = config;
+    c.flow.chezy_m05_s += e * dir.chezy_m05_s;
+    c.scull->drag.ittc_a += e * dir.ittc_a;
+    c.scull->drag.ittc_b += e * dir.ittc_b;
+    c.scull->drag.form_factor_k += e * dir.form_factor_k;
+    c.scull->crew.oars.target_power_W *= 1 + e * dir.oar_force_scale;
+    return step_of(c);
   };
   for (const std::string group : {"chezy", "ittc_a", "ittc_b", "form_factor_k", "oar_force_scale"}) {
     ScullParameterVector dir;
@@ -200,15 +226,9 @@ average_strokes = 1
     if (group == "oar_force_scale") dir.oar_force_scale = dp.oar_force_scale;
     ScullStateVector t;
     lin.Tangent(lin.Zero(), dir, &t);
-    auto difference = [&](double e) {
-      return Combine(0.5 / e, step_at(dir, e), -0.5 / e, step_at(dir, -e));
-    };
-    const ScullStateVector d1 = difference(eps), d2 = difference(eps / 2);
-    const ScullStateVector ex = Combine(4.0 / 3, d2, -1.0 / 3, d1);
-    const ScullStateVector r1 = Combine(1.0, d1, -1.0, t), r2 = Combine(1.0, d2, -1.0, t),
-                           rx = Combine(1.0, ex, -1.0, t);
-    const double e1 = std::sqrt(r1.Dot(r1) / t.Dot(t)), e2 = std::sqrt(r2.Dot(r2) / t.Dot(t)),
-                 er = std::sqrt(rx.Dot(rx) / t.Dot(t));
+    const DifferenceErrors de =
+        AgainstDifferences([&](double e) { return step_at(dir, e); }, t, eps);
+    const double e1 = de.e1, e2 = de.e2, er = de.extrapolated;
     fmt::print("d{:<16}: |FD - tangent| / |tangent| = {:.2e} (eps), {:.2e} (eps/2), ratio {:.2f}, "
                "extrapolated {:.2e}\n",
                group, e1, e2, e1 / e2, er);
@@ -216,6 +236,36 @@ average_strokes = 1
     if (e2 > 1e-7) {
       EXPECT_GT(e1 / e2, 3.0) << group;
     }
+  }
+
+  // The crew parameters: a model built at the moved registry value.
+  const std::vector<std::string>& names = crew.names();
+  const ParameterRegistry registry(config);
+  const std::map<std::string, double> crew_steps = {
+      {"crew.rower_2.mass_kg", 1.0},         {"crew.rower_1.seat_x_m", 0.01},
+      {"crew.rower_3.phase_offset", 0.002},  {"stroke.drive_fraction", 0.002},
+      {"stroke.seat_travel_m", 0.005},       {"stroke.drive_trunk_start", 0.2},
+      {"boat.center_of_mass_x_m", 0.01},     {"crew.rower_4.mass_kg", 1.0}};
+  dp.crew = Eigen::VectorXd::Zero(names.size());
+  for (const auto& [name, scale] : crew_steps) {
+    const int i = static_cast<int>(std::find(names.begin(), names.end(), name) - names.begin());
+    ASSERT_LT(i, static_cast<int>(names.size())) << name;
+    dp.crew[i] = scale;
+    ScullParameterVector dir;
+    dir.crew = Eigen::VectorXd::Zero(names.size());
+    dir.crew[i] = scale;
+    ScullStateVector t;
+    lin.Tangent(lin.Zero(), dir, &t);
+    const double value = registry[registry.IndexOf(name)].get(config);
+    auto step_crew = [&](double e) {
+      return step_of(registry.Apply(config, {{name, value + e * scale}}));
+    };
+    const DifferenceErrors de = AgainstDifferences(step_crew, t, eps);
+    fmt::print("d{:<26}: |FD - tangent| / |tangent| = {:.2e} (eps), {:.2e} (eps/2), ratio {:.2f}, "
+               "extrapolated {:.2e}\n",
+               name, de.e1, de.e2, de.e1 / de.e2, de.extrapolated);
+    const double er = de.extrapolated;
+    EXPECT_LT(er, 1e-6) << name;
   }
 
   ScullStateVector tangent, w = lin.Zero(), adj;
@@ -234,7 +284,7 @@ average_strokes = 1
   const double lhs = tangent.Dot(w),
                rhs = d.Dot(adj) + dp.chezy_m05_s * pbar.chezy_m05_s + dp.ittc_a * pbar.ittc_a +
                      dp.ittc_b * pbar.ittc_b + dp.form_factor_k * pbar.form_factor_k +
-                     dp.oar_force_scale * pbar.oar_force_scale;
+                     dp.oar_force_scale * pbar.oar_force_scale + dp.crew.dot(pbar.crew);
   fmt::print("dot-product test <J d, w> = {:.15e}, <d, J^T w> = {:.15e}, rel {:.2e}\n", lhs, rhs,
              std::abs(lhs - rhs) / std::abs(lhs));
   EXPECT_LT(std::abs(lhs - rhs), 1e-10 * std::abs(lhs));

@@ -83,8 +83,14 @@ SweepResult TangentSweep(ScullModel& model, const ScullState& start, const Scull
                          const TangentObserver& observer) {
   const auto t0 = std::chrono::steady_clock::now();
   const RunShape shape = ShapeOf(model);
-  ScullStepLinearization lin(model);
-  RunOutputsLinearization outs(model, OutputNames(objective), shape.steps, shape.first);
+  // The crew parameters the direction moves, if any.
+  std::vector<int> moved;
+  for (int i = 0; i < dp.crew.size(); ++i)
+    if (dp.crew[i] != 0.0) moved.push_back(i);
+  std::unique_ptr<CrewLinearization> crew;
+  if (!moved.empty()) crew = std::make_unique<CrewLinearization>(model, moved);
+  ScullStepLinearization lin(model, crew.get());
+  RunOutputsLinearization outs(model, OutputNames(objective), shape.steps, shape.first, crew.get());
   SweepResult res;
   ScullStateVector d = d_start, d_next;
   auto hook = [&](int n, const ScullState& before, const ScullState& after,
@@ -118,8 +124,11 @@ SweepResult AdjointSweep(ScullModel& model, const ScullState& start, const Objec
   const RunShape shape = ShapeOf(model);
   std::string error;
   if (!checkpoints.IsValid(&error)) throw std::invalid_argument(error);
-  ScullStepLinearization lin(model);
-  RunOutputsLinearization outs(model, OutputNames(objective), shape.steps, shape.first);
+  // Every crew parameter (the blade oar model has none).
+  std::unique_ptr<CrewLinearization> crew;
+  if (!CrewParameterNames(model.config()).empty()) crew = std::make_unique<CrewLinearization>(model);
+  ScullStepLinearization lin(model, crew.get());
+  RunOutputsLinearization outs(model, OutputNames(objective), shape.steps, shape.first, crew.get());
   const std::vector<double> weights = OutputWeights(objective);
   SweepResult res;
   // 1. Forward: the outputs and their window's means (the rms' seeds need

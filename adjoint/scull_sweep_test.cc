@@ -11,6 +11,8 @@
 
 #include <random>
 
+#include "adjoint/crew_linearization.h"
+#include "solver/model/parameter_registry.h"
 #include "solver/model/scull_run.h"
 #include "tests/test_support.h"
 
@@ -41,6 +43,15 @@ double ObjectiveAt(const CaseConfig& base, const ScullState& start, const Object
   c.scull->drag.ittc_b += e * dp.ittc_b;
   c.scull->drag.form_factor_k += e * dp.form_factor_k;
   c.scull->crew.oars.target_power_W *= 1 + e * dp.oar_force_scale;
+  if (dp.crew.size() > 0) {
+    const std::vector<std::string> names = CrewParameterNames(base);
+    const ParameterRegistry registry(base);
+    std::map<std::string, double> moved;
+    for (size_t i = 0; i < names.size(); ++i)
+      if (dp.crew[i] != 0)
+        moved[names[i]] = registry[registry.IndexOf(names[i])].get(base) + e * dp.crew[i];
+    c = registry.Apply(c, moved);
+  }
   ScullModel model(c);
   const ScullRunSummary sum = RunScull(model, nullptr, nullptr, &start);
   EXPECT_TRUE(sum.ok()) << sum.message;
@@ -69,6 +80,16 @@ DifferenceCheck CheckByDifferences(const CaseConfig& config, const ScullState& s
     c.adjoint = g.form_factor_k;
   }
   if (name == "oar_force_scale") { dir.oar_force_scale = scale = 1.0; c.adjoint = g.oar_force_scale; }
+  const std::vector<std::string> crew = CrewParameterNames(config);
+  const auto it = std::find(crew.begin(), crew.end(), name);
+  if (it != crew.end()) {
+    // A tenth of the registry range.
+    const ParameterRegistry registry(config);
+    const ParameterInfo& info = registry[registry.IndexOf(name)];
+    dir.crew = Eigen::VectorXd::Zero(crew.size());
+    dir.crew[it - crew.begin()] = scale = 0.1 * (info.upper - info.lower);
+    c.adjoint = g.crew[it - crew.begin()];
+  }
   auto fd = [&](double e) {
     return (ObjectiveAt(config, start, objective, dir, e) -
             ObjectiveAt(config, start, objective, dir, -e)) / (2 * e * scale);
@@ -103,7 +124,8 @@ Objective MixedObjective() {
 
 double Dot(const ScullParameterVector& a, const ScullParameterVector& b) {
   return a.chezy_m05_s * b.chezy_m05_s + a.ittc_a * b.ittc_a + a.ittc_b * b.ittc_b +
-         a.form_factor_k * b.form_factor_k + a.oar_force_scale * b.oar_force_scale;
+         a.form_factor_k * b.form_factor_k + a.oar_force_scale * b.oar_force_scale +
+         (a.crew.size() > 0 && b.crew.size() > 0 ? a.crew.dot(b.crew) : 0.0);
 }
 
 TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
@@ -139,6 +161,16 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
   dp.ittc_b = 0.1 * uni(rng);
   dp.form_factor_k = 0.05 * uni(rng);
   dp.oar_force_scale = 0.1 * uni(rng);
+  // Every crew parameter, a few thousandths of its range.
+  {
+    const std::vector<std::string> crew = CrewParameterNames(config);
+    const ParameterRegistry registry(config);
+    dp.crew.resize(crew.size());
+    for (size_t i = 0; i < crew.size(); ++i) {
+      const ParameterInfo& info = registry[registry.IndexOf(crew[i])];
+      dp.crew[i] = 3e-4 * (info.upper - info.lower) * uni(rng);
+    }
+  }
   ScullStepLinearization shape(model);
   ScullStateVector ds = shape.Zero();
   ds.q[1] = 1e-3 * uni(rng);
@@ -157,14 +189,25 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
   // 2. Against central differences of whole runs, one constant at a time:
   //    steps of 0.25, 0.125 and 0.0625 % of each constant (2, 1, 0.5 % for
   //    the Chezy coefficient, whose effect on J here is a few parts in 1e9
-  //    per percent), Richardson-extrapolated twice. The two extrapolations'
+  //    per percent), Richardson-extrapolated twice. The crew parameters
+  //    move by 2.5e-5 of their registry range (larger steps change the
+  //    characteristics' cells and the hull's samples inside the difference:
+  //    at 2.5e-4 the legs' window and the boat's centre of mass resolve only
+  //    to 2e-3), the bow seat, whose effect is small, by 2e-3 of its range. The two extrapolations'
   //    spread is the differences' own resolution (round-off of whole-run
   //    differences): the adjoint must agree to 1e-6, or, where that
   //    resolution is coarser than 1e-6 (the cause shown), to twice it and
   //    never worse than 1e-5.
-  for (const std::string name : {"chezy", "ittc_a", "ittc_b", "form_factor_k", "oar_force_scale"}) {
+  for (const std::string name :
+       {"chezy", "ittc_a", "ittc_b", "form_factor_k", "oar_force_scale", "crew.rower_2.mass_kg",
+        "crew.rower_1.seat_x_m", "crew.rower_3.phase_offset", "stroke.drive_fraction",
+        "stroke.drive_legs_end", "stroke.seat_travel_m", "stroke.trunk_angle_finish_deg",
+        "boat.center_of_mass_x_m"}) {
     const DifferenceCheck c =
-        CheckByDifferences(config, start, objective, g, name, name == "chezy" ? 2e-2 : 2.5e-3);
+        CheckByDifferences(config, start, objective, g, name,
+                           name == "chezy" || name == "crew.rower_1.seat_x_m" ? 2e-2
+                           : name.find('.') != std::string::npos              ? 2.5e-4
+                                                                              : 2.5e-3);
     if (c.rel >= 1e-6) {
       EXPECT_LT(c.rel, 2 * c.resolution) << name << ": worse than the differences resolve";
       EXPECT_LT(c.rel, 1e-5) << name;

@@ -1,5 +1,7 @@
 #include "adjoint/sweep_gradient.h"
 
+#include "adjoint/crew_linearization.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -29,10 +31,30 @@ bool SweepDirection(const ParameterInfo& info, const CaseConfig& config, ScullPa
       dir->oar_force_scale = 1.0 / oars.peak_handle_force_N;
     }
   } else {
-    return false;
+    const std::vector<std::string> crew = CrewParameterNames(config);
+    const auto it = std::find(crew.begin(), crew.end(), n);
+    if (it == crew.end()) return false;
+    dir->crew = Eigen::VectorXd::Zero(crew.size());
+    dir->crew[it - crew.begin()] = 1.0;
   }
   return true;
 }
+
+namespace {
+// The start state's derivative in crew parameter i (of the case's
+// CrewParameterNames): the surge-only initial state moves with the static
+// equilibrium (pose and wetted area); a stored start does not move.
+ScullStateVector CrewStartDirection(const ScullModel& model, const ScullStepLinearization& shape,
+                                    int i) {
+  ScullStateVector d = shape.Zero();
+  const CrewLinearization crew(model, {i});
+  const EquilibriumConstantsT<CrewJet>& k = crew.constants(0);
+  for (int a = 0; a < 3; ++a) d.q[a] = k.q_initial[a].v[0];
+  d.q_old = d.q;
+  d.wetted_area_m2 = k.wetted_area_m2.v[0];
+  return d;
+}
+}  // namespace
 
 bool SweepGradientOptions::IsValid(std::string* error) const {
   if (method != "adjoint" && method != "tangent") {
@@ -70,15 +92,23 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
     const bool listed = parameters_in.empty() ||
                         std::find(parameters_in.begin(), parameters_in.end(), i) != parameters_in.end();
     if (!listed) continue;
-    if (SweepDirection(reg[i], config, &dir)) {
+    // From the flow mode's still-water start the crew's parameters would
+    // move the start itself (the hull's rest state), which is not
+    // differentiated: they need a stored start.
+    if (SweepDirection(reg[i], config, &dir) &&
+        !(dir.crew.size() > 0 && !options.start && sc.mode == "flow")) {
       parameters.push_back(i);
       directions.push_back(dir);
     } else if (!parameters_in.empty()) {
       throw std::invalid_argument(fmt::format(
-          "parameter '{}' is not differentiated by the tangent and adjoint sweeps yet (they "
-          "cover flow.chezy_m05_s, drag.ittc_a, drag.ittc_b, drag.form_factor_k and the "
-          "prescribed oars' force); use --method fd for it",
-          reg[i].name));
+          "parameter '{}' is not differentiated by the tangent and adjoint sweeps{}; use "
+          "--method fd for it",
+          reg[i].name,
+          dir.crew.size() > 0 ? " from the flow mode's still-water start (start from a stored "
+                                "state: --start CHECKPOINT)"
+                              : " (they cover the Chezy coefficient, the friction line, the "
+                                "prescribed oars' force and the crew's kinematics and masses "
+                                "except the stroke rate)"));
     } else {
       out.skipped.push_back(reg[i].name);
     }
@@ -109,15 +139,30 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
       return out;
     }
     const ScullParameterVector& p = out.sweep.parameter_gradient;
+    ScullStepLinearization shape(model);
     for (size_t k = 0; k < parameters.size(); ++k) {
       const ScullParameterVector& d = directions[k];
       derivative[k] = p.chezy_m05_s * d.chezy_m05_s + p.ittc_a * d.ittc_a + p.ittc_b * d.ittc_b +
                       p.form_factor_k * d.form_factor_k + p.oar_force_scale * d.oar_force_scale;
+      if (d.crew.size() > 0) {
+        if (p.crew.size() > 0) derivative[k] += p.crew.dot(d.crew);
+        if (!options.start) {
+          int i = 0;
+          d.crew.maxCoeff(&i);
+          derivative[k] += out.sweep.start_gradient.Dot(CrewStartDirection(model, shape, i));
+        }
+      }
     }
   } else {
     ScullStepLinearization shape(model);
     for (size_t k = 0; k < parameters.size(); ++k) {
-      out.sweep = TangentSweep(model, start, shape.Zero(), directions[k], objective);
+      ScullStateVector d_start = shape.Zero();
+      if (directions[k].crew.size() > 0 && !options.start) {
+        int i = 0;
+        directions[k].crew.maxCoeff(&i);
+        d_start = CrewStartDirection(model, shape, i);
+      }
+      out.sweep = TangentSweep(model, start, d_start, directions[k], objective);
       ++g.evaluations;
       if (!out.sweep.ok) {
         g.message = fmt::format("{}: {}", reg[parameters[k]].name, out.sweep.message);

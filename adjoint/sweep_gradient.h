@@ -6,10 +6,14 @@
 //
 // The sweeps differentiate the coupled flow model's state and these
 // parameters: flow.chezy_m05_s, drag.ittc_a, drag.ittc_b,
-// drag.form_factor_k, and the prescribed oars' force (oars.target_power_W,
-// or oars.peak_handle_force_N without a target). The crew's kinematics and
-// masses, the stroke rate, the ballast and the surge-only mode are not
-// differentiated by the sweeps yet (finite differences cover them).
+// drag.form_factor_k, the prescribed oars' force (oars.target_power_W, or
+// oars.peak_handle_force_N without a target), and the crew parameters
+// (adjoint/crew_linearization.h: the stroke's shape, each rower's phase
+// offset, mass and seat, the ballast and the boat's centre of mass). Not
+// differentiated (finite differences cover them): the stroke rate (it sets
+// the time step), the blade oar model's parameters, and the crew
+// parameters in the flow mode from the case's still-water start (the
+// hull's rest state would move with them; start from a stored state).
 #pragma once
 
 #include <functional>

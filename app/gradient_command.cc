@@ -73,6 +73,8 @@ int RunGradient(const GradientArgs& args) {
     options.relative_step = args.relative_step;
     options.fixed_strokes = args.strokes;
     options.threads = args.threads;
+    // The check's differences are extrapolated (adjoint/finite_difference.h).
+    options.richardson = args.check;
     sweep_options.method = args.method == "tangent" ? "tangent" : "adjoint";
     sweep_options.fixed_strokes = args.strokes;
     std::string error;
@@ -155,16 +157,23 @@ int RunGradient(const GradientArgs& args) {
   if (args.check && sg.gradient.ok && tangent.gradient.ok && fd.ok) {
     nlohmann::json c = nlohmann::json::object();
     for (const auto& a : sg.gradient.entries) {
-      double t = 0, f = 0;
+      double t = 0, f = 0, change = 0;
       for (const auto& e : tangent.gradient.entries)
         if (e.name == a.name) t = e.derivative;
       for (const auto& e : fd.entries)
-        if (e.name == a.name) f = e.derivative;
+        if (e.name == a.name) {
+          f = e.derivative;
+          change = e.richardson_change;
+        }
       const double scale = std::max(std::abs(a.derivative), 1e-300);
       const double rt = std::abs(t - a.derivative) / scale, rf = std::abs(f - a.derivative) / scale;
       worst = std::max({worst, rt, rf});
+      // fd_step_change: |D_h/2 - D_h| relative to the adjoint, the size of
+      // the plain difference's truncation error (large where the
+      // differences are unresolved, e.g. an active-set change in the step).
       c[a.name] = {{"adjoint", a.derivative}, {"tangent", t}, {"fd", f},
-                   {"tangent_relative_error", rt}, {"fd_relative_error", rf}};
+                   {"tangent_relative_error", rt}, {"fd_relative_error", rf},
+                   {"fd_step_change", change / scale}};
     }
     j["check"] = c;
     j["check_largest_relative_error"] = worst;
@@ -187,10 +196,12 @@ int RunGradient(const GradientArgs& args) {
   }
   if (args.check) {
     if (ok) {
-      fmt::print("{:<32} {:>16} {:>16} {:>16}\n", "parameter", "adjoint", "tangent", "fd");
+      fmt::print("{:<32} {:>16} {:>16} {:>16} {:>10} {:>10}\n", "parameter", "adjoint", "tangent",
+                 "fd", "fd error", "h->h/2");
       for (const auto& [name, v] : j["check"].items())
-        fmt::print("{:<32} {:>16.9g} {:>16.9g} {:>16.9g}\n", name, v["adjoint"].get<double>(),
-                   v["tangent"].get<double>(), v["fd"].get<double>());
+        fmt::print("{:<32} {:>16.9g} {:>16.9g} {:>16.9g} {:>10.2e} {:>10.2e}\n", name,
+                   v["adjoint"].get<double>(), v["tangent"].get<double>(), v["fd"].get<double>(),
+                   v["fd_relative_error"].get<double>(), v["fd_step_change"].get<double>());
       fmt::print("largest relative error (tangent and fd against adjoint): {:.3e}\n", worst);
     } else {
       fmt::print("largest relative error: not available (a run failed: {})\n",

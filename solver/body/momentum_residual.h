@@ -21,8 +21,9 @@
 
 namespace rowflow {
 
-template <typename T>
-Eigen::Matrix<T, 2, 1> BodyPointToWorld(const Eigen::Matrix<T, 3, 1>& q, const Eigen::Vector2d& p) {
+template <typename T, typename M = double>
+Eigen::Matrix<T, 2, 1> BodyPointToWorld(const Eigen::Matrix<T, 3, 1>& q,
+                                        const Eigen::Matrix<M, 2, 1>& p) {
   using std::cos;
   using std::sin;
   const T c = cos(q[2]), s = sin(q[2]);
@@ -30,13 +31,14 @@ Eigen::Matrix<T, 2, 1> BodyPointToWorld(const Eigen::Matrix<T, 3, 1>& q, const E
 }
 
 // masses_*: all point masses (boat centre of mass, fixed masses, crew) in
-// the body frame at t^{n-1}, t^n, t^{n+1}, same order and masses.
+// the body frame at t^{n-1}, t^n, t^{n+1}, same order and masses; their
+// scalar M is double, or T where the masses themselves are differentiated.
 // wrench: (F_x, F_z, M about O), gravity excluded.
-template <typename T>
+template <typename T, typename M = double>
 Eigen::Matrix<T, 3, 1> MomentumResidual(double pitch_inertia_kg_m2, double dt_s, double gravity_m_s2,
-                                        const std::vector<PointMass>& masses_old,
-                                        const std::vector<PointMass>& masses,
-                                        const std::vector<PointMass>& masses_new,
+                                        const std::vector<PointMassT<M>>& masses_old,
+                                        const std::vector<PointMassT<M>>& masses,
+                                        const std::vector<PointMassT<M>>& masses_new,
                                         const Eigen::Matrix<T, 3, 1>& q_old,
                                         const Eigen::Matrix<T, 3, 1>& q,
                                         const Eigen::Matrix<T, 3, 1>& q_new,
@@ -47,13 +49,13 @@ Eigen::Matrix<T, 3, 1> MomentumResidual(double pitch_inertia_kg_m2, double dt_s,
   const double dt2 = dt_s * dt_s;
   V2 lin = V2::Zero();
   T ang = pitch_inertia_kg_m2 * (q_new[2] - 2.0 * q[2] + q_old[2]);
-  double mass = 0;
+  M mass(0.0);
   T gravity_moment = T(0.0);
   for (size_t k = 0; k < masses.size(); ++k) {
-    const double m = masses[k].mass_kg;
-    const V2 p0 = BodyPointToWorld(q_old, masses_old[k].position_m) - o;
-    const V2 p1 = BodyPointToWorld(q, masses[k].position_m) - o;
-    const V2 p2 = BodyPointToWorld(q_new, masses_new[k].position_m) - o;
+    const M m = masses[k].mass_kg;
+    const V2 p0 = BodyPointToWorld<T, M>(q_old, masses_old[k].position_m) - o;
+    const V2 p1 = BodyPointToWorld<T, M>(q, masses[k].position_m) - o;
+    const V2 p2 = BodyPointToWorld<T, M>(q_new, masses_new[k].position_m) - o;
     lin += m * (p2 - 2.0 * p1 + p0);
     ang += m * (cross(p1, p2) - cross(p0, p1));
     mass += m;

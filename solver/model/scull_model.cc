@@ -48,10 +48,8 @@ ScullModel::ScullModel(const CaseConfig& config)
   for (const auto& p : at_catch.masses) inertia += p.mass_kg * p.position_m.squaredNorm();
   inertia += s.boat.mass_kg * s.boat.center_of_mass_m.squaredNorm();
   for (const auto& p : s.ballast) inertia += p.mass_kg * p.position_m.squaredNorm();
-  heave_damping_N_s_m_ =
-      2 * s.heave_damping_ratio * std::sqrt(std::max(stiffness_(0, 0), 0.0) * total_mass_kg());
-  pitch_damping_N_m_s_ =
-      2 * s.pitch_damping_ratio * std::sqrt(std::max(stiffness_(1, 1), 0.0) * inertia);
+  SurgeOnlyDamping(s, stiffness_(0, 0), stiffness_(1, 1), total_mass_kg(), inertia,
+                   &heave_damping_N_s_m_, &pitch_damping_N_m_s_);
   q_initial_ = {config_.motion.x0_m,
                 s.initial_equilibrium ? equilibrium_.deck_height_m : s.initial_z_m,
                 s.initial_equilibrium ? equilibrium_.pitch_rad : s.initial_pitch_deg * M_PI / 180.0};

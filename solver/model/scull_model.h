@@ -117,6 +117,20 @@ struct ScullStepTrace {
   FlowStepTrace flow;
 };
 
+// Surge-only damping c = 2 zeta sqrt(k m): heave from the stiffness K_zz
+// (N/m) and the total mass, pitch from K_phiphi (N m/rad) and the pitch
+// inertia about the reference point (kg m^2); any scalar (the gradients
+// differentiate it in the crew's masses).
+template <typename T>
+void SurgeOnlyDamping(const ScullConfig& s, T k_zz, T k_pp, const T& mass_kg,
+                      const T& inertia_kg_m2, T* heave_N_s_m, T* pitch_N_m_s) {
+  using std::sqrt;
+  if (k_zz < 0.0) k_zz = T(0.0);
+  if (k_pp < 0.0) k_pp = T(0.0);
+  *heave_N_s_m = 2 * s.heave_damping_ratio * sqrt(k_zz * mass_kg);
+  *pitch_N_m_s = 2 * s.pitch_damping_ratio * sqrt(k_pp * inertia_kg_m2);
+}
+
 class ScullModel {
  public:
   // Throws std::invalid_argument / io::ConfigError on a case it cannot run.
@@ -164,6 +178,9 @@ class ScullModel {
   // Air drag -c u |u| on the crew and boat: c = 1/2 rho_air A n_rowers, kg/m.
   double air_drag_coefficient_kg_m() const;
   double heave_damping_N_s_m() const { return heave_damping_N_s_m_; }
+  // The initial pose q^0 (the static equilibrium, or the case's initial
+  // heave and pitch), also the held DOFs' values.
+  const Eigen::Vector3d& initial_pose() const { return q_initial_; }
   double pitch_damping_N_m_s() const { return pitch_damping_N_m_s_; }
 
  private:
