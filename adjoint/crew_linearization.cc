@@ -71,7 +71,25 @@ CrewLinearization::CrewLinearization(const ScullModel& model, const std::vector<
     c.crew = std::make_unique<CrewT<CrewJet>>(c.options);
     chunks_.push_back(std::move(c));
   }
-  for (Chunk& c : chunks_) DifferentiateEquilibrium(&c);
+  // The pose's functions' derivatives at the equilibrium (d/dZ, d/dphi),
+  // shared by the chunks: central differences with one Richardson step.
+  Eigen::Matrix<double, 8, 2> pose_derivatives = Eigen::Matrix<double, 8, 2>::Zero();
+  const HydrostaticEquilibrium& eq = model.equilibrium();
+  if (eq.termination == HydrostaticEquilibrium::Termination::kConverged) {
+    const double rho = model.config().flow.density_kg_m3, g = model.config().flow.gravity_m_s2;
+    const HullHydrostatics hydro(model.hull_shape());
+    const double hz = 1e-5, hp = 1e-6;  // m, rad
+    // Difference quotient along (dz, dp) of length h.
+    auto quotient = [&](double dz, double dp, double h) {
+      return Eigen::Matrix<double, 8, 1>(
+          (PoseFunctions(hydro, eq.deck_height_m + dz, eq.pitch_rad + dp, rho, g) -
+           PoseFunctions(hydro, eq.deck_height_m - dz, eq.pitch_rad - dp, rho, g)) /
+          (2 * h));
+    };
+    pose_derivatives.col(0) = (4.0 * quotient(0.5 * hz, 0, 0.5 * hz) - quotient(hz, 0, hz)) / 3.0;
+    pose_derivatives.col(1) = (4.0 * quotient(0, 0.5 * hp, 0.5 * hp) - quotient(0, hp, hp)) / 3.0;
+  }
+  for (Chunk& c : chunks_) DifferentiateEquilibrium(pose_derivatives, &c);
 }
 
 void CrewLinearization::Seed(const std::string& n, int k, Chunk* c) const {
@@ -105,10 +123,11 @@ void CrewLinearization::Seed(const std::string& n, int k, Chunk* c) const {
   field->v[k] = 1.0;
 }
 
-void CrewLinearization::DifferentiateEquilibrium(Chunk* c) const {
+void CrewLinearization::DifferentiateEquilibrium(
+    const Eigen::Matrix<double, 8, 2>& pose_derivatives, Chunk* c) const {
   const ScullModel& m = model_;
   const ScullConfig& s = m.scull();
-  const double rho = m.config().flow.density_kg_m3, g = m.config().flow.gravity_m_s2;
+  const double g = m.config().flow.gravity_m_s2;
   EquilibriumConstantsT<CrewJet>& k = c->constants;
   k = ModelConstants<CrewJet>(m);
   // Mass, centre of mass and pitch inertia of boat, ballast and crew at the
@@ -136,22 +155,8 @@ void CrewLinearization::DifferentiateEquilibrium(Chunk* c) const {
   dr.row(0) = -g * mass.v.transpose();
   dr.row(1) = -g * (xv * mass.v + mv * com_x.v).transpose();
   const Eigen::Matrix<double, 2, kCrewChunk> dpose = -jinv * dr;
-  // The pose's functions: central differences with one Richardson step.
-  const HullHydrostatics hydro(m.hull_shape());
-  const double hz = 1e-5, hp = 1e-6;  // m, rad
-  // Difference quotient along (dz, dp) of length h, and its extrapolation.
-  auto quotient = [&](double dz, double dp, double h) {
-    return Eigen::Matrix<double, 8, 1>(
-        (PoseFunctions(hydro, eq.deck_height_m + dz, eq.pitch_rad + dp, rho, g) -
-         PoseFunctions(hydro, eq.deck_height_m - dz, eq.pitch_rad - dp, rho, g)) /
-        (2 * h));
-  };
-  const Eigen::Matrix<double, 8, 1> df_dz =
-      (4.0 * quotient(0.5 * hz, 0, 0.5 * hz) - quotient(hz, 0, hz)) / 3.0;
-  const Eigen::Matrix<double, 8, 1> df_dp =
-      (4.0 * quotient(0, 0.5 * hp, 0.5 * hp) - quotient(0, hp, hp)) / 3.0;
   const Eigen::Matrix<double, 8, kCrewChunk> df =
-      df_dz * dpose.row(0) + df_dp * dpose.row(1);
+      pose_derivatives.col(0) * dpose.row(0) + pose_derivatives.col(1) * dpose.row(1);
   auto with = [&](double value, int row) {
     CrewJet x(value);
     x.v = df.row(row).transpose();

@@ -83,7 +83,11 @@ class CrewLinearization {
     EquilibriumConstantsT<CrewJet> constants;
   };
   void Seed(const std::string& name, int k, Chunk* chunk) const;
-  void DifferentiateEquilibrium(Chunk* chunk) const;
+  // pose_derivatives: d/dZ and d/dphi of the pose's functions (waterline
+  // length, wetted area, heave force, pitch moment, stiffness) at the
+  // equilibrium, the same for every chunk.
+  void DifferentiateEquilibrium(const Eigen::Matrix<double, 8, 2>& pose_derivatives,
+                                Chunk* chunk) const;
 
   const ScullModel& model_;
   std::vector<std::string> names_;

@@ -140,31 +140,44 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
 // oars' wrench at t^n (turned by phi^n) and the equilibrium constants, each
 // chunk of `crew` in turn. `wrench` is the rest of the applied wrench (as
 // DifferentiateBodyResidual's); the oars' part of it is replaced by its Jet.
+// The crew with one chunk's derivatives at the step's three levels.
+struct CrewLevels {
+  std::vector<PointMassT<CrewJet>> a0, a1, a2;  // all masses, body order
+  CrewStateT<CrewJet> now;                      // t^n: segments and oars
+};
+std::vector<CrewLevels> CrewLevelsOf(const CrewLinearization& crew, double t_s, double dt) {
+  std::vector<CrewLevels> levels(crew.num_chunks());
+  for (int c = 0; c < crew.num_chunks(); ++c) {
+    CrewLevels& l = levels[c];
+    l.now = crew.StateAt(c, t_s);
+    l.a0 = crew.GatheredMassesAt(c, t_s - dt);
+    l.a1 = crew.GatheredMassesAt(c, t_s);
+    l.a2 = crew.GatheredMassesAt(c, t_s + dt);
+  }
+  return levels;
+}
+
 Eigen::MatrixXd DifferentiateCrew(const ScullModel& model, const CrewLinearization& crew,
-                                  double t_s, const Vec3& q_old, const Vec3& q, const Vec3& q_new,
-                                  const Vec3& wrench, const Vec3& oar_wrench, double area,
-                                  bool surge_only) {
+                                  const std::vector<CrewLevels>& levels, const Vec3& q_old,
+                                  const Vec3& q, const Vec3& q_new, const Vec3& wrench,
+                                  const Vec3& oar_wrench, double area, bool surge_only) {
   using std::cos;
   using std::sin;
   Eigen::MatrixXd out = Eigen::MatrixXd::Zero(3, crew.num_parameters());
-  const double dt = model.dt_s();
   const FrictionDragOptions& drag = model.scull().drag;
   using J = CrewJet;
   auto constant = [](const Vec3& v) { return Eigen::Matrix<J, 3, 1>(J(v[0]), J(v[1]), J(v[2])); };
   const Eigen::Matrix<J, 3, 1> jf(J(drag.ittc_a), J(drag.ittc_b), J(drag.form_factor_k));
   for (int c = 0; c < crew.num_chunks(); ++c) {
-    const CrewStateT<J> now = crew.StateAt(c, t_s);
-    std::vector<PointMassT<J>> a1 = crew.GatheredMassesAt(c, t_s);
-    // (GatheredMassesAt(t) is the fixed masses followed by now.masses.)
-    const std::vector<PointMassT<J>> a0 = crew.GatheredMassesAt(c, t_s - dt),
-                                     a2 = crew.GatheredMassesAt(c, t_s + dt);
+    const CrewStateT<J>& now = levels[c].now;
     const J fx = now.oar_wrench_body.force_N.x();
     Eigen::Matrix<J, 3, 1> w = constant(wrench - oar_wrench);
     w[0] += cos(q[2]) * fx;
     w[1] += sin(q[2]) * fx;
     w[2] += now.oar_wrench_body.moment_Nm;
     const Eigen::Matrix<J, 3, 1> r =
-        BodyResidual<J>(model, crew.constants(c), a0, a1, a2, constant(q_old), constant(q),
+        BodyResidual<J>(model, crew.constants(c), levels[c].a0, levels[c].a1, levels[c].a2,
+                        constant(q_old), constant(q),
                         constant(q_new), w, J(area), jf, surge_only);
     for (int row = 0; row < 3; ++row) {
       Eigen::VectorXd d = Eigen::VectorXd::Zero(crew.num_parameters());
@@ -270,9 +283,9 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
                                             tr.explicit_wrench, before.wetted_area_m2, true);
     m.predictor_lu.compute(m.predictor.q_new);
     if (m.crew)
-      m.predictor_crew = DifferentiateCrew(model, *m.crew, before.time_s, before.q_old, before.q,
-                                           after.q, tr.explicit_wrench, m.oar_wrench,
-                                           before.wetted_area_m2, true);
+      m.predictor_crew = DifferentiateCrew(model, *m.crew, CrewLevelsOf(*m.crew, before.time_s, m.dt),
+                                           before.q_old, before.q, after.q, tr.explicit_wrench,
+                                           m.oar_wrench, before.wetted_area_m2, true);
     FlowLinearizationSummary fs;
     fs.ok = true;
     return fs;
@@ -286,12 +299,14 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   m.coupled = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
                                         tr.explicit_wrench, before.wetted_area_m2);
   if (m.crew) {
-    m.predictor_crew = DifferentiateCrew(model, *m.crew, before.time_s, before.q_old, before.q,
+    // The crew evaluated once for both residuals.
+    const std::vector<CrewLevels> levels = CrewLevelsOf(*m.crew, before.time_s, m.dt);
+    m.predictor_crew = DifferentiateCrew(model, *m.crew, levels, before.q_old, before.q,
                                          tr.q_predicted, tr.explicit_wrench + m.theta_b * w_n,
                                          m.oar_wrench, before.wetted_area_m2, false);
-    m.coupled_crew = DifferentiateCrew(model, *m.crew, before.time_s, before.q_old, before.q,
-                                       after.q, tr.explicit_wrench, m.oar_wrench,
-                                       before.wetted_area_m2, false);
+    m.coupled_crew = DifferentiateCrew(model, *m.crew, levels, before.q_old, before.q, after.q,
+                                       tr.explicit_wrench, m.oar_wrench, before.wetted_area_m2,
+                                       false);
   }
   // The coupled solve's samples at q^{n+1}, its body block and the arms'
   // dependence on O.
