@@ -35,6 +35,7 @@ endfunction()
 
 add_subdirectory(solver)
 add_subdirectory(adjoint)
+add_subdirectory(optimize)
 add_subdirectory(app)
 add_subdirectory(tests)
 add_subdirectory(benchmarks)

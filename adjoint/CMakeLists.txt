@@ -1,6 +1,6 @@
 # rowflow_adjoint: gradients of the forward model (issue 4). So far the
-# objective parser, central finite differences and the checkpointed reverse
-# sweep; the tangent-linear and adjoint steps of the model come next.
+# objective parser, central finite differences, the checkpointed reverse
+# sweep, and the tangent-linear and adjoint steps of the coupled model.
 add_library(rowflow_adjoint STATIC objective.cc finite_difference.cc checkpointed_sweep.cc
   body_step_linearization.cc flow_step_linearization.cc
   hull_coupling_linearization.cc scull_step_linearization.cc run_outputs_linearization.cc
@@ -9,7 +9,7 @@ target_link_libraries(rowflow_adjoint PUBLIC rowflow_solver)
 
 foreach(name objective_test finite_difference_test checkpointed_sweep_test
     body_step_linearization_test flow_step_linearization_test
-    scull_step_linearization_test scull_sweep_test crew_linearization_test)
+    scull_step_linearization_test scull_sweep_test crew_linearization_test sweep_gradient_test)
   rowflow_add_test(${name} ${name}.cc unit)
   target_link_libraries(${name} PRIVATE rowflow_adjoint)
 endforeach()

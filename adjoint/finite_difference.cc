@@ -88,6 +88,7 @@ GradientResult FiniteDifferenceGradient(const ForwardModel& model, const Objecti
       ForwardRunOptions run;
       run.fixed_strokes = result.fixed_strokes;
       run.start = options.start;
+      run.start_com_velocity_m_s = options.start_com_velocity_m_s;
       const ForwardEvaluation ev = model.Evaluate(job.p, run);
       job.ok = ev.ok;
       job.message = ev.message;

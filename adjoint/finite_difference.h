@@ -33,6 +33,8 @@ struct FiniteDifferenceOptions {
   // Start of every run (a stored state, model/scull_checkpoint.h; not
   // owned); null: the case's initial state.
   const ScullState* start = nullptr;
+  // ForwardRunOptions::start_com_velocity_m_s of every run (NaN: none).
+  double start_com_velocity_m_s = std::numeric_limits<double>::quiet_NaN();
   bool IsValid(std::string* error) const;
 };
 

@@ -7,7 +7,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <stdexcept>
+
+#include "solver/model/start_momentum.h"
 
 namespace rowflow::adjoint {
 
@@ -54,6 +57,32 @@ ScullStateVector CrewStartDirection(const ScullModel& model, const ScullStepLine
   d.wetted_area_m2 = k.wetted_area_m2.v[0];
   return d;
 }
+
+// The stored start's derivative in the crew parameters `indices` when it
+// keeps the centre of mass's surge velocity V (model/start_momentum.h):
+// S_x^{n-1} and, boat-fixed, the frame's velocity move with the masses.
+std::map<int, ScullStateVector> KeptVelocityStartDirections(const ScullModel& model,
+                                                            const ScullStepLinearization& shape,
+                                                            const ScullState& start, double velocity_m_s,
+                                                            const std::vector<int>& indices) {
+  std::map<int, ScullStateVector> out;
+  if (indices.empty()) return out;
+  const CrewLinearization crew(model, indices);
+  const Eigen::Matrix<CrewJet, 3, 1> q_old = start.q_old.cast<CrewJet>(), q = start.q.cast<CrewJet>();
+  for (int c = 0; c < crew.num_chunks(); ++c) {
+    const CrewJet x = SurgeOldForVelocity<CrewJet, CrewJet>(
+        crew.GatheredMassesAt(c, start.time_s - start.dt_s), crew.GatheredMassesAt(c, start.time_s), q_old,
+        q, start.dt_s, velocity_m_s);
+    for (size_t k = 0; k < crew.chunk(c).size(); ++k) {
+      ScullStateVector d = shape.Zero();
+      d.q_old[0] = x.v[k];
+      if (model.config().frame == "boat_fixed") d.frame_velocity_m_s = -x.v[k] / start.dt_s;
+      out[crew.chunk(c)[k]] = d;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 bool SweepGradientOptions::IsValid(std::string* error) const {
@@ -118,7 +147,23 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
     throw std::invalid_argument(fmt::format(
         "the start state's time step {:.9g} s is not the case's {:.9g} s", options.start->dt_s,
         model.dt_s()));
-  const ScullState start = options.start ? *options.start : model.InitialState();
+  const bool keep_velocity = options.start && std::isfinite(options.start_com_velocity_m_s);
+  const ScullState start =
+      !options.start ? model.InitialState()
+      : keep_velocity ? WithCentreOfMassSurgeVelocity(model, *options.start, options.start_com_velocity_m_s)
+                      : *options.start;
+  std::map<int, ScullStateVector> kept;  // crew index -> d start / d parameter
+  if (keep_velocity) {
+    std::vector<int> crew_indices;
+    for (const ScullParameterVector& d : directions)
+      if (d.crew.size() > 0) {
+        int i = 0;
+        d.crew.maxCoeff(&i);
+        crew_indices.push_back(i);
+      }
+    kept = KeptVelocityStartDirections(model, ScullStepLinearization(model), start,
+                                       options.start_com_velocity_m_s, crew_indices);
+  }
   GradientResult& g = out.gradient;
   g.objective_unit = objective.unit();
   g.fixed_strokes = strokes;
@@ -146,21 +191,21 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
                       p.form_factor_k * d.form_factor_k + p.oar_force_scale * d.oar_force_scale;
       if (d.crew.size() > 0) {
         if (p.crew.size() > 0) derivative[k] += p.crew.dot(d.crew);
-        if (!options.start) {
-          int i = 0;
-          d.crew.maxCoeff(&i);
-          derivative[k] += out.sweep.start_gradient.Dot(CrewStartDirection(model, shape, i));
-        }
+        int i = 0;
+        d.crew.maxCoeff(&i);
+        if (!options.start) derivative[k] += out.sweep.start_gradient.Dot(CrewStartDirection(model, shape, i));
+        if (keep_velocity) derivative[k] += out.sweep.start_gradient.Dot(kept.at(i));
       }
     }
   } else {
     ScullStepLinearization shape(model);
     for (size_t k = 0; k < parameters.size(); ++k) {
       ScullStateVector d_start = shape.Zero();
-      if (directions[k].crew.size() > 0 && !options.start) {
+      if (directions[k].crew.size() > 0) {
         int i = 0;
         directions[k].crew.maxCoeff(&i);
-        d_start = CrewStartDirection(model, shape, i);
+        if (!options.start) d_start = CrewStartDirection(model, shape, i);
+        if (keep_velocity) d_start = kept.at(i);
       }
       out.sweep = TangentSweep(model, start, d_start, directions[k], objective);
       ++g.evaluations;

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,11 @@ struct SweepGradientOptions {
   // Start (a stored state of this case's time step, not owned); null: the
   // case's initial state.
   const ScullState* start = nullptr;
+  // With a start: keep this centre-of-mass surge velocity, as
+  // ForwardRunOptions::start_com_velocity_m_s does (the start then moves
+  // with the crew's masses and kinematics, and is differentiated so). NaN:
+  // the start as stored.
+  double start_com_velocity_m_s = std::numeric_limits<double>::quiet_NaN();
   bool IsValid(std::string* error) const;
 };
 

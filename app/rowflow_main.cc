@@ -6,9 +6,11 @@
 //   rowflow parameters experiments/quad_scull.toml
 //   rowflow gradient experiments/quad_measured_kinematics.toml --objective mean_speed_m_s --out out/g
 //   rowflow simulate experiments/quad_scull.toml --set stroke.rate_spm=36 --out out/q36
+//   rowflow optimize experiments/quad_study.toml --out out/quad_study
 #include <CLI/CLI.hpp>
 
 #include "app/gradient_command.h"
+#include "app/optimize_command.h"
 #include "app/simulate_command.h"
 
 int main(int argc, char** argv) {
@@ -53,6 +55,15 @@ int main(int argc, char** argv) {
                      "compare adjoint, tangent and fd; last line: the largest relative error");
   gradient->add_flag("--quiet", grad.quiet, "no progress output");
 
+  rowflow::app::OptimizeArgs opt;
+  CLI::App* optimize = app.add_subcommand(
+      "optimize", "run a study: optimize design variables of a case with NLopt or Ipopt");
+  optimize->add_option("study", opt.study_path, "study file (TOML)")->required()->check(CLI::ExistingFile);
+  optimize->add_option("--out", opt.out_dir, "output directory")->required();
+  optimize->add_flag("--resume", opt.resume, "continue DIR/history.csv without repeating its evaluations");
+  optimize->add_flag("--quiet", opt.quiet, "no progress output");
+  for (int i = 0; i < argc; ++i) opt.command_line += (i ? " " : "") + std::string(argv[i]);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -66,5 +77,6 @@ int main(int argc, char** argv) {
   if (simulate->parsed()) return rowflow::app::RunSimulate(sim);
   if (parameters->parsed()) return rowflow::app::RunParameters(par);
   if (gradient->parsed()) return rowflow::app::RunGradient(grad);
+  if (optimize->parsed()) return rowflow::app::RunOptimize(opt);
   return 2;
 }

@@ -17,8 +17,6 @@
 
 #include "tests/test_support.h"
 
-#include "tests/test_support.h"
-
 #ifndef ROWFLOW_BINARY
 #error "ROWFLOW_BINARY (path of the rowflow executable) must be defined by CMake"
 #endif
@@ -49,24 +47,9 @@ end_time_s = 0.3
 probes_m = [[1.0, 1.0], [3.0, 0.5]]
 )";
 
-std::string Quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void WriteText(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  std::ofstream f(path, std::ios::binary);
-  f << text;
-}
+using testing::ReadText;
+using testing::WriteText;
+using testing::ShellQuote;
 
 struct RunResult {
   int exit_code = -1;  // -1: did not exit normally
@@ -100,9 +83,9 @@ class SimulateCli : public ::testing::Test {
     const fs::path out = dir_ / ("run" + std::to_string(runs_) + ".stdout");
     const fs::path err = dir_ / ("run" + std::to_string(runs_) + ".stderr");
     ++runs_;
-    std::string cmd = Quote(ROWFLOW_BINARY);
-    for (const std::string& a : args) cmd += " " + Quote(a);
-    cmd += " >" + Quote(out.string()) + " 2>" + Quote(err.string()) + " </dev/null";
+    std::string cmd = ShellQuote(ROWFLOW_BINARY);
+    for (const std::string& a : args) cmd += " " + ShellQuote(a);
+    cmd += " >" + ShellQuote(out.string()) + " 2>" + ShellQuote(err.string()) + " </dev/null";
     const int status = std::system(cmd.c_str());
     RunResult r;
     if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
@@ -464,7 +447,9 @@ checkpoint_memory_mb = 1.5
     EXPECT_LT(c.at("tangent_relative_error").get<double>(), 1e-10) << name;
     const bool constant = name.rfind("drag.", 0) == 0 || name.rfind("oars.", 0) == 0 ||
                           name.rfind("flow.", 0) == 0;
-    if (constant) EXPECT_LT(c.at("fd_relative_error").get<double>(), 1e-4) << name;
+    if (constant) {
+      EXPECT_LT(c.at("fd_relative_error").get<double>(), 1e-4) << name;
+    }
     crew += !constant;
   }
   EXPECT_GE(crew, 20);

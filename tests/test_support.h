@@ -6,7 +6,10 @@
 #include <cstdio>
 #include <fmt/format.h>
 
+#include <filesystem>
+#include <fstream>
 #include <functional>
+#include <sstream>
 #include <memory>
 #include <string>
 
@@ -15,6 +18,27 @@
 #include "solver/model/flow_run.h"
 
 namespace rowflow::testing {
+
+// `s` single-quoted for /bin/sh.
+inline std::string ShellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// A whole file's bytes ("" when it cannot be read).
+inline std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Writes `text` to `path`, creating its directory.
+inline void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::filesystem::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary) << text;
+}
 
 inline CaseConfig CaseFromToml(const std::string& toml) {
   return ParseCaseConfig(toml, "test.toml");

@@ -1,5 +1,9 @@
 #include "solver/model/forward_model.h"
 
+#include <cmath>
+
+#include "solver/model/start_momentum.h"
+
 #include <algorithm>
 #include <exception>
 #include <optional>
@@ -32,8 +36,13 @@ ForwardEvaluation ForwardModel::Evaluate(const Eigen::VectorXd& p,
                                      : options.start->dt_s * c.scull->steps_per_stroke;
       retimed = RetimeScullState(*options.start, period_from, model.dt_s(), model.crew().period_s());
     }
-    ev.summary = RunScull(model, options.observer, options.final_state,
-                          retimed ? &*retimed : options.start);
+    const ScullState* start = retimed ? &*retimed : options.start;
+    std::optional<ScullState> kept;
+    if (start && std::isfinite(options.start_com_velocity_m_s)) {
+      kept = WithCentreOfMassSurgeVelocity(model, *start, options.start_com_velocity_m_s);
+      start = &*kept;
+    }
+    ev.summary = RunScull(model, options.observer, options.final_state, start);
   } catch (const std::exception& e) {
     ev.message = e.what();
     return ev;

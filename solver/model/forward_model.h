@@ -17,6 +17,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <map>
 #include <string>
 
@@ -43,6 +44,12 @@ struct ForwardRunOptions {
   // state's time step times this case's steps per stroke).
   const ScullState* start = nullptr;
   double start_period_s = 0.0;
+  // Finite: the start is first given this centre-of-mass surge velocity
+  // for this case's crew and masses (model/start_momentum.h), the one the
+  // run that stored it had (CentreOfMassSurgeVelocity of that run's model
+  // and state), so that a design change does not restart with a jump of
+  // the crew's momentum. NaN: the start's boat velocity as stored.
+  double start_com_velocity_m_s = std::numeric_limits<double>::quiet_NaN();
   // Force a fixed number of strokes (> 0), overriding run.fixed_strokes.
   int fixed_strokes = 0;
   ScullState* final_state = nullptr;  // receives the last state if not null

@@ -1,0 +1,135 @@
+// SweepGradient from a stored start that keeps the centre of mass's surge
+// velocity (model/start_momentum.h), as the optimizer's fixed-length
+// evaluations do: the start then moves with the crew's parameters, and the
+// adjoint and tangent gradients include that motion. Checked against
+// extrapolated central differences of the forward model run the same way.
+#include "adjoint/sweep_gradient.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <cstring>
+
+#include "solver/model/start_momentum.h"
+#include "solver/model/scull_run.h"
+#include "tests/test_support.h"
+
+namespace rowflow::adjoint {
+namespace {
+
+CaseConfig Case() {
+  CaseConfig c = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) +
+                                       testing::QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 30
+fixed_strokes = 1
+average_strokes = 1
+)");
+  c.scull->coupling_tolerance = 1e-11;
+  c.contact.pcg_relative_tolerance = 1e-15;
+  return c;
+}
+
+ScullState StoredStart(const CaseConfig& config) {
+  ScullModel warm(config);
+  ScullState start;
+  EXPECT_TRUE(RunScull(warm, nullptr, &start).ok());
+  return start;
+}
+
+TEST(KeptVelocityStart, IsTheIdentityForTheSameCrewAndKeepsVForAnother) {
+  const CaseConfig config = Case();
+  const ScullState start = StoredStart(config);
+  const ScullModel model(config);
+  const double v = CentreOfMassSurgeVelocity(model, start);
+  const ScullState same = WithCentreOfMassSurgeVelocity(model, start, v);
+  EXPECT_EQ(std::memcmp(same.q_old.data(), start.q_old.data(), sizeof(double) * 3), 0);
+  EXPECT_EQ(same.frame_velocity_m_s, start.frame_velocity_m_s);
+  const ParameterRegistry registry(config);
+  const CaseConfig moved = registry.Apply(config, {{"crew.rower_3.phase_offset", 0.08},
+                                                   {"crew.rower_2.mass_kg", 80.0}});
+  const ScullModel other(moved);
+  const double v_other = CentreOfMassSurgeVelocity(other, start);
+  const ScullState kept = WithCentreOfMassSurgeVelocity(other, start, v);
+  fmt::print("centre-of-mass surge velocity: stored {:.6f} m/s; with the other crew {:.6f} m/s as "
+             "stored, {:.12f} m/s kept (boat {:.4f} -> {:.4f} m/s)\n",
+             v, v_other, CentreOfMassSurgeVelocity(other, kept), (start.q[0] - start.q_old[0]) / start.dt_s,
+             (kept.q[0] - kept.q_old[0]) / kept.dt_s);
+  EXPECT_GT(std::abs(v_other - v), 1e-3);
+  EXPECT_NEAR(CentreOfMassSurgeVelocity(other, kept), v, 1e-12);
+  // The frame's velocity moves with the boat's.
+  EXPECT_NEAR(kept.frame_velocity_m_s - start.frame_velocity_m_s,
+              (kept.q[0] - kept.q_old[0] - start.q[0] + start.q_old[0]) / kept.dt_s, 1e-9);
+}
+
+// The gradients at `velocity` (NaN: the start as stored); prints each
+// parameter's agreement and returns the largest relative error against
+// the differences.
+double CheckGradients(const CaseConfig& config, const ScullState& start, double velocity) {
+  const ForwardModel fm(config);
+  const Objective objective = Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N");
+  std::vector<int> indices;
+  for (const char* n : {"crew.rower_3.phase_offset", "crew.rower_2.mass_kg", "stroke.drive_fraction",
+                        "drag.ittc_a"})
+    indices.push_back(fm.parameters().IndexOf(n));
+  SweepGradientOptions so;
+  so.start = &start;
+  so.start_com_velocity_m_s = velocity;
+  const SweepGradientResult adj = SweepGradient(fm, objective, indices, so);
+  so.method = "tangent";
+  const SweepGradientResult tan = SweepGradient(fm, objective, indices, so);
+  // Differences at two steps; per parameter, the one whose h -> h/2 change
+  // (its own resolution) is smaller. The kept start moves the boat's
+  // velocity with the crew, so larger steps move characteristics' cells
+  // and hull samples inside the step (measured: the phase offset agrees to
+  // 5.8e-5 at 1e-4 of its range, 1.4e-5 at 2.5e-5, 7.5e-6 at 1e-6, 8.3e-7
+  // at 2.5e-7: the forward model is piecewise smooth there).
+  std::vector<GradientResult> fds;
+  for (double step : {1e-6, 2.5e-7}) {
+    FiniteDifferenceOptions fo;
+    fo.start = &start;
+    fo.start_com_velocity_m_s = velocity;
+    fo.relative_step = step;
+    fo.richardson = true;
+    fo.threads = 2;
+    fds.push_back(FiniteDifferenceGradient(fm, objective, indices, fo));
+    EXPECT_TRUE(fds.back().ok) << fds.back().message;
+  }
+  const GradientResult& fd = fds[0];
+  EXPECT_TRUE(adj.gradient.ok && tan.gradient.ok) << adj.gradient.message;
+  // The sweep's objective is the forward model's.
+  EXPECT_NEAR(adj.gradient.objective, fd.objective, 1e-13 * std::abs(fd.objective));
+  double worst = 0;
+  fmt::print("start {}:\n", std::isnan(velocity) ? "as stored" : fmt::format("keeping V = {:.6f} m/s", velocity));
+  for (const auto& a : adj.gradient.entries) {
+    double t = 0, f = 0, change = 0;
+    for (const auto& e : tan.gradient.entries)
+      if (e.name == a.name) t = e.derivative;
+    change = std::numeric_limits<double>::infinity();
+    for (const GradientResult& r : fds)
+      for (const auto& e : r.entries)
+        if (e.name == a.name && e.richardson_change < change) f = e.derivative, change = e.richardson_change;
+    const double scale = std::abs(a.derivative);
+    fmt::print("  {:<28} adjoint {:+.10e}  tangent rel {:.1e}  differences rel {:.1e} (h->h/2 {:.1e})\n",
+               a.name, a.derivative, std::abs(t - a.derivative) / scale, std::abs(f - a.derivative) / scale,
+               change / scale);
+    EXPECT_LT(std::abs(t - a.derivative), 1e-10 * scale) << a.name;
+    worst = std::max(worst, std::abs(f - a.derivative) / scale);
+  }
+  return worst;
+}
+
+TEST(KeptVelocityStart, AdjointAndTangentMatchDifferences) {
+  const CaseConfig config = Case();
+  const ScullState start = StoredStart(config);
+  const double v = CentreOfMassSurgeVelocity(ScullModel(config), start);
+  const double as_stored = CheckGradients(config, start, std::nan(""));
+  const double kept = CheckGradients(config, start, v);
+  EXPECT_LT(kept, 2e-6);
+  EXPECT_LT(as_stored, 2e-6);
+}
+
+}  // namespace
+}  // namespace rowflow::adjoint

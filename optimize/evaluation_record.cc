@@ -1,0 +1,309 @@
+#include "optimize/evaluation_record.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace rowflow::optimize {
+
+namespace {
+
+[[noreturn]] void Fail(const std::filesystem::path& path, const std::string& what, int err) {
+  throw std::runtime_error(
+      fmt::format("evaluation record '{}': {}: {}", path.string(), what, std::strerror(err)));
+}
+
+std::string Hex(double v) { return fmt::format("{:a}", v); }
+
+std::string Key(const Eigen::VectorXd& x) {
+  return std::string(reinterpret_cast<const char*>(x.data()), sizeof(double) * x.size());
+}
+
+std::string Quote(const std::string& s) {
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += "\"\"";
+    else if (c == '\n' || c == '\r') q += ' ';
+    else q += c;
+  }
+  return q + "\"";
+}
+
+// Splits one CSV line (fields separated by commas, the last may be quoted).
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> fields;
+  std::string cur;
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') cur += '"', ++i;
+      else if (c == '"') quoted = false;
+      else cur += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  fields.push_back(cur);
+  return fields;
+}
+
+std::string FirstLine(const std::string& fingerprint) {
+  return "# rowflow evaluation record v1 fingerprint=" + fingerprint;
+}
+
+}  // namespace
+
+std::string Fingerprint(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return fmt::format("{:016x}", h);
+}
+
+std::vector<std::string> EvaluationRecord::ColumnNames(const Problem& problem) {
+  std::vector<std::string> c = {"eval",           "ok",           "gradient",
+                                "forward_runs",   "adjoint_sweeps", "tangent_sweeps",
+                                "wall_time_s"};
+  for (const auto& v : problem.variables()) c.push_back("x:" + v.name);
+  c.push_back("objective");
+  for (const auto& k : problem.constraints()) c.push_back("c:" + k.name);
+  for (const auto& v : problem.variables()) c.push_back("dJ/d:" + v.name);
+  for (int i = 0; i < problem.num_constraints(); ++i)
+    for (const auto& v : problem.variables()) c.push_back(fmt::format("dc{}/d:{}", i, v.name));
+  c.push_back("message");
+  return c;
+}
+
+EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Problem& problem,
+                                   const std::string& fingerprint, bool resume)
+    : path_(path), n_(problem.num_variables()), m_(problem.num_constraints()) {
+  if (path.empty()) return;
+  std::string header;
+  {
+    const auto names = ColumnNames(problem);
+    for (size_t i = 0; i < names.size(); ++i) {
+      // Names are written as they are; a comma or quote would break the header.
+      if (names[i].find_first_of(",\"\n") != std::string::npos)
+        throw std::invalid_argument(fmt::format(
+            "evaluation record '{}': column name '{}' contains a comma, quote or newline",
+            path.string(), names[i]));
+      header += (i ? "," : "") + names[i];
+    }
+  }
+  const std::string first = FirstLine(fingerprint);
+  if (!resume) {
+    if (std::filesystem::exists(path))
+      throw std::invalid_argument(fmt::format(
+          "evaluation record '{}' exists: resume it (--resume) or choose another output "
+          "directory",
+          path.string()));
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
+    if (fd_ < 0) Fail(path, "create", errno);
+    const std::string text = first + "\n" + header + "\n";
+    if (::write(fd_, text.data(), text.size()) != static_cast<ssize_t>(text.size()))
+      Fail(path, "write header", errno);
+    if (::fsync(fd_) != 0) Fail(path, "fsync", errno);
+    return;
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw std::invalid_argument(
+        fmt::format("evaluation record '{}' to resume does not exist", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  size_t pos = 0, good_end = 0;
+  int line_number = 0;
+  while (pos < text.size()) {
+    const size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) {
+      dropped_torn_line_ = true;  // killed mid-write: no final newline
+      break;
+    }
+    const std::string line = text.substr(pos, nl - pos);
+    ++line_number;
+    if (line_number == 1) {
+      if (line != first)
+        throw std::invalid_argument(fmt::format(
+            "evaluation record '{}' belongs to another study or code version: first line '{}', "
+            "expected '{}'",
+            path.string(), line, first));
+    } else if (line_number == 2) {
+      if (line != header)
+        throw std::invalid_argument(fmt::format(
+            "evaluation record '{}': header differs from this study's columns", path.string()));
+    } else {
+      auto e = std::make_unique<EvaluationEntry>(ParseLine(line, line_number));
+      by_point_.emplace(Key(e->x), e.get());
+      entries_.push_back(std::move(e));
+    }
+    pos = nl + 1;
+    good_end = pos;
+  }
+  if (line_number < 2)
+    throw std::invalid_argument(
+        fmt::format("evaluation record '{}' has no header", path.string()));
+  resumed_ = static_cast<int>(entries_.size());
+  fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd_ < 0) Fail(path, "open for append", errno);
+  if (dropped_torn_line_) {
+    if (::ftruncate(fd_, static_cast<off_t>(good_end)) != 0) Fail(path, "truncate torn line", errno);
+    if (::fsync(fd_) != 0) Fail(path, "fsync", errno);
+  }
+}
+
+EvaluationRecord::~EvaluationRecord() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::string EvaluationRecord::FormatLine(const EvaluationEntry& e) const {
+  const PointValues& v = e.values;
+  std::string s = fmt::format("{},{},{},{},{},{},{}", e.index, v.ok ? 1 : 0, v.has_gradient ? 1 : 0,
+                              v.forward_runs, v.adjoint_sweeps, v.tangent_sweeps, Hex(v.wall_time_s));
+  for (int j = 0; j < n_; ++j) s += "," + Hex(e.x[j]);
+  s += "," + Hex(v.objective);
+  for (int i = 0; i < m_; ++i) s += "," + (i < v.constraints.size() ? Hex(v.constraints[i]) : "");
+  const bool g = v.has_gradient;
+  for (int j = 0; j < n_; ++j) s += "," + (g ? Hex(v.objective_gradient[j]) : std::string());
+  for (int i = 0; i < m_; ++i)
+    for (int j = 0; j < n_; ++j) s += "," + (g ? Hex(v.constraint_jacobian(i, j)) : std::string());
+  s += "," + Quote(v.message);
+  return s + "\n";
+}
+
+EvaluationEntry EvaluationRecord::ParseLine(const std::string& line, int line_number) const {
+  const std::vector<std::string> f = SplitCsv(line);
+  const size_t expected = 7 + 2 * n_ + 1 + m_ + m_ * n_ + 1;
+  auto bad = [&](const std::string& what) {
+    return std::invalid_argument(
+        fmt::format("evaluation record '{}' line {}: {}", path_.string(), line_number, what));
+  };
+  if (f.size() != expected)
+    throw bad(fmt::format("{} fields, expected {}", f.size(), expected));
+  auto num = [&](size_t k) {
+    if (f[k].empty()) throw bad(fmt::format("field {} is empty", k + 1));
+    char* end = nullptr;
+    const double d = std::strtod(f[k].c_str(), &end);
+    if (end != f[k].c_str() + f[k].size()) throw bad(fmt::format("field {} '{}' is not a number", k + 1, f[k]));
+    return d;
+  };
+  EvaluationEntry e;
+  e.index = static_cast<int>(num(0));
+  PointValues& v = e.values;
+  v.ok = num(1) != 0;
+  v.has_gradient = num(2) != 0;
+  v.forward_runs = static_cast<int>(num(3));
+  v.adjoint_sweeps = static_cast<int>(num(4));
+  v.tangent_sweeps = static_cast<int>(num(5));
+  v.wall_time_s = num(6);
+  size_t k = 7;
+  e.x.resize(n_);
+  for (int j = 0; j < n_; ++j) e.x[j] = num(k++);
+  v.objective = num(k++);
+  v.constraints.resize(m_);
+  for (int i = 0; i < m_; ++i) v.constraints[i] = f[k].empty() ? 0.0 : num(k), ++k;
+  if (v.has_gradient) {
+    v.objective_gradient.resize(n_);
+    v.constraint_jacobian.resize(m_, n_);
+    for (int j = 0; j < n_; ++j) v.objective_gradient[j] = num(k++);
+    for (int i = 0; i < m_; ++i)
+      for (int j = 0; j < n_; ++j) v.constraint_jacobian(i, j) = num(k++);
+  } else {
+    k += n_ + m_ * n_;
+  }
+  v.message = f[k];
+  return e;
+}
+
+const EvaluationEntry* EvaluationRecord::Find(const Eigen::VectorXd& x, bool gradient) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const EvaluationEntry* found = nullptr;
+  auto [lo, hi] = by_point_.equal_range(Key(x));
+  for (auto it = lo; it != hi; ++it) {
+    const EvaluationEntry* e = it->second;
+    if ((!gradient || e->values.has_gradient || !e->values.ok) && (!found || e->index < found->index))
+      found = e;
+  }
+  return found;
+}
+
+const EvaluationEntry& EvaluationRecord::Append(const Eigen::VectorXd& x, const PointValues& values) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto e = std::make_unique<EvaluationEntry>();
+  e->index = static_cast<int>(entries_.size());
+  e->x = x;
+  e->values = values;
+  if (fd_ >= 0) {
+    const std::string line = FormatLine(*e);
+    if (::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
+      Fail(path_, "append", errno);
+    if (::fsync(fd_) != 0) Fail(path_, "fsync", errno);
+  }
+  by_point_.emplace(Key(x), e.get());
+  entries_.push_back(std::move(e));
+  return *entries_.back();
+}
+
+int EvaluationRecord::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<int>(entries_.size());
+}
+
+std::vector<const EvaluationEntry*> EvaluationRecord::entries() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<const EvaluationEntry*> out;
+  for (const auto& e : entries_) out.push_back(e.get());
+  return out;
+}
+
+CachedEvaluator::CachedEvaluator(const Problem& problem, EvaluationRecord& record)
+    : problem_(problem), record_(record) {}
+
+const PointValues& CachedEvaluator::At(const Eigen::VectorXd& x, bool gradient) {
+  if (const EvaluationEntry* e = record_.Find(x, gradient)) {
+    bool first_use = true;
+    for (const EvaluationEntry* u : used_) first_use &= (u != e);
+    if (!first_use) {
+      ++answered_;
+      return e->values;
+    }
+    // An entry of the resumed part, used for the first time in this run.
+    used_.push_back(e);
+    ++replayed_;
+    forward_runs_ += e->values.forward_runs;
+    adjoint_sweeps_ += e->values.adjoint_sweeps;
+    tangent_sweeps_ += e->values.tangent_sweeps;
+    if (on_entry) on_entry(*e, true);
+    return e->values;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  PointValues v = problem_.Evaluate(x, gradient);
+  if (v.wall_time_s == 0.0)
+    v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const EvaluationEntry& e = record_.Append(x, v);
+  used_.push_back(&e);
+  ++new_evaluations_;
+  forward_runs_ += v.forward_runs;
+  adjoint_sweeps_ += v.adjoint_sweeps;
+  tangent_sweeps_ += v.tangent_sweeps;
+  if (on_entry) on_entry(e, false);
+  return e.values;
+}
+
+}  // namespace rowflow::optimize

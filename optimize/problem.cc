@@ -1,0 +1,44 @@
+#include "optimize/problem.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rowflow::optimize {
+
+double ConstraintSpec::Violation(double c) const {
+  switch (kind) {
+    case ConstraintKind::kEqual: return std::abs(c - bound);
+    case ConstraintKind::kAtMost: return std::max(0.0, c - bound);
+    case ConstraintKind::kAtLeast: return std::max(0.0, bound - c);
+  }
+  return 0.0;
+}
+
+const char* KindText(ConstraintKind kind) {
+  switch (kind) {
+    case ConstraintKind::kEqual: return "=";
+    case ConstraintKind::kAtMost: return "<=";
+    case ConstraintKind::kAtLeast: return ">=";
+  }
+  return "?";
+}
+
+Eigen::VectorXd Problem::initial_point() const {
+  Eigen::VectorXd x(num_variables());
+  for (int i = 0; i < num_variables(); ++i) x[i] = variables()[i].initial;
+  return x;
+}
+
+Eigen::VectorXd Problem::lower_bounds() const {
+  Eigen::VectorXd x(num_variables());
+  for (int i = 0; i < num_variables(); ++i) x[i] = variables()[i].lower;
+  return x;
+}
+
+Eigen::VectorXd Problem::upper_bounds() const {
+  Eigen::VectorXd x(num_variables());
+  for (int i = 0; i < num_variables(); ++i) x[i] = variables()[i].upper;
+  return x;
+}
+
+}  // namespace rowflow::optimize

@@ -1,0 +1,189 @@
+#include "optimize/scull_study_problem.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <toml++/toml.h>
+
+#include "adjoint/sweep_gradient.h"
+
+namespace rowflow::optimize {
+
+std::string StudyCaseText(const StudyConfig& study) {
+  toml::table c = toml::parse(study.merged_case_text, study.case_path);
+  if (!c.contains("run")) c.insert("run", toml::table{});
+  toml::table& run = *c["run"].as_table();
+  run.insert_or_assign("fixed_strokes", study.fixed_strokes);
+  run.insert_or_assign("average_strokes", study.average_strokes);
+  run.insert_or_assign("average_window", study.average_strokes >= 3 ? "hann2" : "plain");
+  if (run.contains("max_strokes") && run["max_strokes"].value<int64_t>().value_or(0) < study.fixed_strokes)
+    run.insert_or_assign("max_strokes", study.fixed_strokes);
+  std::ostringstream out;
+  out << "# " << study.case_path << " as study '" << study.name
+      << "' runs it (case_overrides merged; run.fixed_strokes, average_strokes and "
+         "average_window of its evaluations)\n"
+      << c << "\n";
+  return out.str();
+}
+
+CaseConfig StudyCase(const StudyConfig& study) {
+  CaseConfig c = ParseCaseConfig(StudyCaseText(study), study.case_path + " (study " + study.name + ")");
+  return ApplyParameterAssignments(c, study.sets);
+}
+
+ScullStudyProblem::ScullStudyProblem(const CaseConfig& base, const StudyConfig& study,
+                                     const ScullState* start)
+    : name_(study.name),
+      model_(base),
+      start_(start),
+      fixed_strokes_(study.fixed_strokes),
+      maximize_(study.maximize),
+      objective_(adjoint::Objective::Parse(study.objective)) {
+  const ParameterRegistry& reg = model_.parameters();
+  const Eigen::VectorXd p0 = model_.defaults();
+  for (const StudyVariable& v : study.variables) {
+    const int i = reg.IndexOf(v.name);
+    const ParameterInfo& info = reg[i];
+    const double lo = std::isnan(v.lower) ? info.lower : v.lower;
+    const double hi = std::isnan(v.upper) ? info.upper : v.upper;
+    if (lo < info.lower || hi > info.upper)
+      throw std::invalid_argument(fmt::format(
+          "design variable {}: bounds [{}, {}] {} outside the parameter's range [{}, {}]", v.name, lo,
+          hi, info.unit, info.lower, info.upper));
+    if (!(p0[i] >= lo && p0[i] <= hi))
+      throw std::invalid_argument(fmt::format(
+          "design variable {}: the starting value {} {} is outside the study's bounds [{}, {}]",
+          v.name, p0[i], info.unit, lo, hi));
+    registry_index_.push_back(i);
+    variables_.push_back({v.name, info.unit, lo, hi, p0[i]});
+  }
+  for (const StudyConstraint& k : study.constraints) {
+    Expression e;
+    e.text = adjoint::Objective::Parse(k.expression);
+    bool all_parameters = true;
+    for (const auto& [w, name] : e.text.terms()) {
+      int index = -1;
+      for (int i = 0; i < reg.size(); ++i)
+        if (reg[i].name == name) index = i;
+      if (index < 0) all_parameters = false;
+      else e.parameter_terms.push_back({w, index});
+    }
+    e.over_parameters = all_parameters;
+    if (!all_parameters && !e.parameter_terms.empty())
+      throw std::invalid_argument(fmt::format(
+          "constraint \"{}\" mixes registry parameters and outputs: constrain one or the other",
+          k.expression));
+    std::string unit = e.text.unit();
+    if (all_parameters && e.parameter_terms.size() >= 1) unit = reg[e.parameter_terms[0].second].unit;
+    constraints_.push_back({k.expression, unit, k.kind, k.bound});
+    expressions_.push_back(std::move(e));
+    baseline_bound_.push_back(k.bound_is_baseline);
+  }
+}
+
+ForwardRunOptions ScullStudyProblem::RunOptions() const {
+  ForwardRunOptions o;
+  o.start = start_;
+  o.fixed_strokes = fixed_strokes_;
+  o.start_com_velocity_m_s = start_velocity_m_s_;
+  return o;
+}
+
+Eigen::VectorXd ScullStudyProblem::ParametersAt(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd p = model_.defaults();
+  for (size_t j = 0; j < registry_index_.size(); ++j) p[registry_index_[j]] = x[j];
+  return p;
+}
+
+CaseConfig ScullStudyProblem::CaseAt(const Eigen::VectorXd& x) const {
+  return model_.CaseAt(ParametersAt(x));
+}
+
+void ScullStudyProblem::ResolveBaselineBounds(const PointValues& at_start) {
+  for (size_t i = 0; i < constraints_.size(); ++i)
+    if (baseline_bound_[i]) constraints_[i].bound = at_start.constraints[i];
+}
+
+PointValues ScullStudyProblem::Evaluate(const Eigen::VectorXd& x, bool gradient) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  PointValues v;
+  const int n = num_variables(), m = num_constraints();
+  const Eigen::VectorXd p = ParametersAt(x);
+  v.constraints = Eigen::VectorXd::Zero(m);
+  // Parameter constraints: linear, known without a run.
+  Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(m, n);
+  for (int i = 0; i < m; ++i) {
+    if (!expressions_[i].over_parameters) continue;
+    for (const auto& [w, index] : expressions_[i].parameter_terms) {
+      v.constraints[i] += w * p[index];
+      for (int j = 0; j < n; ++j)
+        if (registry_index_[j] == index) jac(i, j) += w;
+    }
+  }
+  try {
+    if (!gradient) {
+      const ForwardEvaluation fe = model_.Evaluate(p, RunOptions());
+      v.forward_runs = 1;
+      if (!fe.ok) {
+        v.message = fe.message;
+      } else {
+        v.outputs = fe.outputs;
+        v.objective = objective_.Evaluate(fe.outputs);
+        for (int i = 0; i < m; ++i)
+          if (!expressions_[i].over_parameters) v.constraints[i] = expressions_[i].text.Evaluate(fe.outputs);
+        v.ok = true;
+      }
+    } else {
+      // The point as a model of its own: the sweeps differentiate at its base.
+      const ForwardModel at(model_.CaseAt(p));
+      adjoint::SweepGradientOptions so;
+      so.method = "adjoint";
+      so.fixed_strokes = fixed_strokes_;
+      so.start = start_;
+      so.start_com_velocity_m_s = start_velocity_m_s_;
+      // The gradient of one expression over the outputs, per design variable.
+      auto sweep = [&](const adjoint::Objective& f, double* value, Eigen::Ref<Eigen::VectorXd> grad) {
+        const adjoint::SweepGradientResult r = adjoint::SweepGradient(at, f, registry_index_, so);
+        v.forward_runs += 1;
+        v.adjoint_sweeps += 1;
+        if (!r.gradient.ok) {
+          v.message = r.gradient.message;
+          return false;
+        }
+        for (const auto& [name, value_out] : r.sweep.outputs) v.outputs[name] = value_out;
+        *value = r.gradient.objective;
+        for (int j = 0; j < n; ++j) {
+          bool found = false;
+          for (const auto& e : r.gradient.entries)
+            if (e.name == variables_[j].name) grad[j] = e.derivative, found = true;
+          if (!found) throw std::logic_error("the sweep did not differentiate " + variables_[j].name);
+        }
+        return true;
+      };
+      v.objective_gradient = Eigen::VectorXd::Zero(n);
+      bool ok = sweep(objective_, &v.objective, v.objective_gradient);
+      for (int i = 0; ok && i < m; ++i) {
+        if (expressions_[i].over_parameters) continue;
+        Eigen::VectorXd row = Eigen::VectorXd::Zero(n);
+        ok = sweep(expressions_[i].text, &v.constraints[i], row);
+        jac.row(i) = row.transpose();
+      }
+      if (ok) {
+        v.ok = true;
+        v.has_gradient = true;
+        v.constraint_jacobian = jac;
+      }
+    }
+  } catch (const std::exception& e) {
+    v.ok = false;
+    v.has_gradient = false;
+    v.message = e.what();
+  }
+  v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return v;
+}
+
+}  // namespace rowflow::optimize

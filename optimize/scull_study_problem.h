@@ -1,0 +1,101 @@
+// The scull as an optimization problem (issue 5): design variables are
+// registry parameters (model/parameter_registry.h); the objective and the
+// output constraints are expressions over the forward model's outputs
+// (adjoint/objective.h); parameter constraints (seat spacing, total crew
+// mass) are linear expressions over registry parameters.
+//
+// Each evaluation runs the case's fixed-length mode from one stored start
+// (the baseline's periodic state, say): run.fixed_strokes strokes with the
+// outputs averaged under the hann2 window over the last average_strokes,
+// dt fixed (the stroke rate is not a design variable the sweeps
+// differentiate). The start keeps the baseline's centre-of-mass surge
+// velocity (model/start_momentum.h: without it a change of the crew's timing
+// restarts with a jump of its momentum that decays over about three
+// strokes, and the few-stroke average measures the jump: on the default
+// study the phase offsets' derivative was 4x the kept start's). Values alone: one forward run. With gradients: one
+// adjoint sweep (adjoint/sweep_gradient.h, which runs its own forward) for
+// the objective and one per output constraint.
+//
+// Fixed power: a case with oars.target_power_W holds each rower's mean
+// handle power (pin moment x oar angular speed) at the target by
+// construction: the force curve's scale is solved from the kinematics in
+// each evaluation (CrewT::PowerPerPeakNewton, closed form), and the sweeps
+// differentiate through it.
+#pragma once
+
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "adjoint/objective.h"
+#include "optimize/problem.h"
+#include "optimize/study_config.h"
+#include "solver/model/forward_model.h"
+
+namespace rowflow::optimize {
+
+class ScullStudyProblem final : public Problem {
+ public:
+  // `base`: the case at the starting point (sets applied). `start`: the
+  // stored state every run starts from (not owned; null: the case's initial
+  // state, where the flow mode cannot differentiate the crew's parameters).
+  // Throws std::invalid_argument naming a variable that is not in the
+  // registry, bounds outside the registry's, a starting value outside the
+  // study's bounds, or an expression that does not parse.
+  ScullStudyProblem(const CaseConfig& base, const StudyConfig& study, const ScullState* start);
+
+  std::string name() const override { return name_; }
+  const std::vector<DesignVariable>& variables() const override { return variables_; }
+  const std::vector<ConstraintSpec>& constraints() const override { return constraints_; }
+  std::string objective_name() const override { return objective_.text(); }
+  std::string objective_unit() const override { return objective_.unit(); }
+  bool maximize() const override { return maximize_; }
+  PointValues Evaluate(const Eigen::VectorXd& x, bool gradient) const override;
+
+  // The centre-of-mass surge velocity every start is given (the stored
+  // start's own, for the baseline's model; NaN: the start as stored).
+  void KeepStartVelocity(double velocity_m_s) { start_velocity_m_s_ = velocity_m_s; }
+  double start_velocity_m_s() const { return start_velocity_m_s_; }
+
+  // Bounds given as "baseline": the constraint's value at the starting
+  // point (`at_start` = Evaluate(initial_point())).
+  void ResolveBaselineBounds(const PointValues& at_start);
+
+  // The case at x (registry parameters applied) and the registry's full
+  // vector there.
+  CaseConfig CaseAt(const Eigen::VectorXd& x) const;
+  Eigen::VectorXd ParametersAt(const Eigen::VectorXd& x) const;
+  const ForwardModel& model() const { return model_; }
+  // The run options of every evaluation (start, fixed strokes).
+  ForwardRunOptions RunOptions() const;
+
+ private:
+  struct Expression {
+    adjoint::Objective text;
+    bool over_parameters = false;
+    std::vector<std::pair<double, int>> parameter_terms;  // (weight, registry index)
+  };
+
+  std::string name_;
+  ForwardModel model_;
+  const ScullState* start_;
+  int fixed_strokes_;
+  double start_velocity_m_s_ = std::numeric_limits<double>::quiet_NaN();
+  bool maximize_;
+  adjoint::Objective objective_;
+  std::vector<int> registry_index_;  // per design variable
+  std::vector<DesignVariable> variables_;
+  std::vector<ConstraintSpec> constraints_;
+  std::vector<Expression> expressions_;  // per constraint
+  std::vector<bool> baseline_bound_;
+};
+
+// The study's case file (case_overrides merged) with the evaluations' run
+// settings: run.fixed_strokes, run.average_strokes and the hann2 window
+// (plain below 3 strokes). What the study runs and best_case.toml re-runs.
+std::string StudyCaseText(const StudyConfig& study);
+// StudyCaseText parsed, with the study's `set` assignments applied.
+CaseConfig StudyCase(const StudyConfig& study);
+
+}  // namespace rowflow::optimize

@@ -1,0 +1,266 @@
+#include "optimize/study_config.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "optimize/evaluation_record.h"
+#include "solver/io/config_reader.h"
+
+namespace rowflow::optimize {
+
+namespace {
+
+using io::ConfigError;
+
+// A table's reader that knows its file and dotted prefix, and checks that
+// every key present was asked for.
+class Section {
+ public:
+  Section(std::string file, std::string prefix, const toml::table* t)
+      : file_(std::move(file)), prefix_(std::move(prefix)), t_(t) {}
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw ConfigError(fmt::format("{}: {}{}: {}", file_, prefix_, key, what));
+  }
+  const toml::node* Get(const std::string& key) {
+    known_.insert(key);
+    return t_ ? t_->get(key) : nullptr;
+  }
+  bool Has(const std::string& key) {
+    known_.insert(key);
+    return t_ && t_->contains(key);
+  }
+  std::string String(const std::string& key, const std::string& fallback,
+                     const std::vector<std::string>& allowed = {}) {
+    const toml::node* n = Get(key);
+    if (!n) return fallback;
+    const auto v = n->value<std::string>();
+    if (!v) Fail(key, "expected a string");
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), *v) == allowed.end())
+      Fail(key, fmt::format("\"{}\": allowed {}", *v, fmt::join(allowed, ", ")));
+    return *v;
+  }
+  double Double(const std::string& key, double fallback, double lo, double hi) {
+    const toml::node* n = Get(key);
+    if (!n) return fallback;
+    const auto v = n->value<double>();
+    if (!v) Fail(key, "expected a number");
+    if (!(*v >= lo && *v <= hi)) Fail(key, fmt::format("{}: allowed [{}, {}]", *v, lo, hi));
+    return *v;
+  }
+  int Int(const std::string& key, int fallback, int lo, int hi) {
+    const toml::node* n = Get(key);
+    if (!n) return fallback;
+    const auto v = n->value<int64_t>();
+    if (!v) Fail(key, "expected an integer");
+    if (*v < lo || *v > hi) Fail(key, fmt::format("{}: allowed {} to {}", *v, lo, hi));
+    return static_cast<int>(*v);
+  }
+  bool Bool(const std::string& key, bool fallback) {
+    const toml::node* n = Get(key);
+    if (!n) return fallback;
+    const auto v = n->value<bool>();
+    if (!v) Fail(key, "expected true or false");
+    return *v;
+  }
+  Section Table(const std::string& key) {
+    const toml::node* n = Get(key);
+    if (n && !n->is_table()) Fail(key, "expected a table");
+    return Section(file_, prefix_ + key + ".", n ? n->as_table() : nullptr);
+  }
+  void CheckNoUnknownKeys() const {
+    if (!t_) return;
+    for (const auto& [k, v] : *t_)
+      if (!known_.count(std::string(k.str())))
+        throw ConfigError(fmt::format("{}: unknown key {}{} (known here: {})", file_, prefix_,
+                                      k.str(), fmt::join(known_, ", ")));
+  }
+  const toml::table* table() const { return t_; }
+  const std::string& file() const { return file_; }
+  const std::string& prefix() const { return prefix_; }
+
+ private:
+  std::string file_, prefix_;
+  const toml::table* t_;
+  std::set<std::string> known_;
+};
+
+std::string ReadText(const std::filesystem::path& p, const std::string& what) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw ConfigError(fmt::format("{} '{}' cannot be read", what, p.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// `over` merged into `base`: tables recursively, anything else replaced.
+void Merge(toml::table& base, const toml::table& over) {
+  for (const auto& [k, v] : over) {
+    if (v.is_table() && base.contains(k) && base[k].is_table())
+      Merge(*base[k].as_table(), *v.as_table());
+    else
+      base.insert_or_assign(k, v);
+  }
+}
+
+}  // namespace
+
+StudyConfig ReadStudyConfig(const std::string& path) {
+  StudyConfig s;
+  s.path = path;
+  s.text = ReadText(path, "study file");
+  toml::table root;
+  try {
+    root = toml::parse(s.text, path);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.source().begin.line,
+                                  e.source().begin.column, e.description()));
+  }
+  Section top(path, "", &root);
+  s.name = top.String("name", std::filesystem::path(path).stem().string());
+
+  Section problem = top.Table("problem");
+  s.analytic = problem.String("analytic", "");
+  const std::string case_name = problem.String("case", "");
+  if (s.analytic.empty() == case_name.empty())
+    problem.Fail(s.analytic.empty() ? "case" : "analytic",
+                 "give exactly one of problem.case (a scull case file) and problem.analytic");
+  s.objective = problem.String("objective", s.analytic.empty() ? "" : "analytic");
+  if (s.objective.empty()) problem.Fail("objective", "required: an output or a weighted sum of outputs");
+  s.maximize = problem.String("sense", "minimize", {"minimize", "maximize"}) == "maximize";
+  if (const toml::node* n = problem.Get("set")) {
+    const toml::array* a = n->as_array();
+    if (!a) problem.Fail("set", "expected an array of \"name=value\" strings");
+    for (size_t i = 0; i < a->size(); ++i) {
+      const auto v = (*a)[i].value<std::string>();
+      if (!v) problem.Fail(fmt::format("set[{}]", i), "expected a \"name=value\" string");
+      s.sets.push_back(*v);
+    }
+  }
+  Section overrides = problem.Table("case_overrides");
+  if (!case_name.empty()) {
+    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    const std::filesystem::path cp = std::filesystem::path(case_name).is_absolute() ? std::filesystem::path(case_name) : dir / case_name;
+    s.case_path = cp.lexically_normal().string();
+    s.case_text = ReadText(cp, "problem.case: case file");
+    s.merged_case_text = s.case_text;
+    if (overrides.table() && !overrides.table()->empty()) {
+      toml::table c;
+      try {
+        c = toml::parse(s.case_text, s.case_path);
+      } catch (const toml::parse_error& e) {
+        throw ConfigError(fmt::format("{}:{}:{}: {}", s.case_path, e.source().begin.line,
+                                      e.source().begin.column, e.description()));
+      }
+      Merge(c, *overrides.table());
+      std::ostringstream out;
+      out << "# " << s.case_path << " with the case_overrides of study " << path << "\n" << c << "\n";
+      s.merged_case_text = out.str();
+      s.has_overrides = true;
+    }
+  } else if (overrides.table() && !overrides.table()->empty()) {
+    problem.Fail("case_overrides", "only with problem.case");
+  }
+  // case_overrides' own keys belong to the case and are checked by its reader.
+  problem.CheckNoUnknownKeys();
+
+  Section run = top.Table("run");
+  s.fixed_strokes = run.Int("fixed_strokes", 4, 1, 50);
+  s.average_strokes = run.Int("average_strokes", std::min(3, s.fixed_strokes), 1, s.fixed_strokes);
+  s.start = run.String("start", "periodic");
+  run.CheckNoUnknownKeys();
+
+  if (const toml::node* n = top.Get("variables")) {
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) top.Fail("variables", "expected [[variables]] tables (at least one)");
+    for (size_t i = 0; i < a->size(); ++i) {
+      if (!(*a)[i].is_table()) top.Fail(fmt::format("variables[{}]", i), "expected a table");
+      Section v(path, fmt::format("variables[{}].", i), (*a)[i].as_table());
+      StudyVariable var;
+      var.name = v.String("name", "");
+      if (var.name.empty()) v.Fail("name", "required: a registry parameter (rowflow parameters CASE)");
+      var.lower = v.Double("lower", var.lower, -1e300, 1e300);
+      var.upper = v.Double("upper", var.upper, -1e300, 1e300);
+      if (var.lower >= var.upper) v.Fail("upper", fmt::format("{}: must be above lower = {}", var.upper, var.lower));
+      for (const auto& other : s.variables)
+        if (other.name == var.name) v.Fail("name", fmt::format("\"{}\" is listed twice", var.name));
+      v.CheckNoUnknownKeys();
+      s.variables.push_back(var);
+    }
+  } else if (s.analytic.empty()) {
+    top.Fail("variables", "required: [[variables]] tables naming the design variables");
+  }
+
+  if (const toml::node* n = top.Get("constraints")) {
+    const toml::array* a = n->as_array();
+    if (!a) top.Fail("constraints", "expected [[constraints]] tables");
+    for (size_t i = 0; i < a->size(); ++i) {
+      if (!(*a)[i].is_table()) top.Fail(fmt::format("constraints[{}]", i), "expected a table");
+      Section c(path, fmt::format("constraints[{}].", i), (*a)[i].as_table());
+      StudyConstraint k;
+      k.expression = c.String("expression", "");
+      if (k.expression.empty()) c.Fail("expression", "required: outputs or registry parameters");
+      int given = 0;
+      for (const auto& [key, kind] : std::vector<std::pair<std::string, ConstraintKind>>{
+               {"equal", ConstraintKind::kEqual},
+               {"at_most", ConstraintKind::kAtMost},
+               {"at_least", ConstraintKind::kAtLeast}}) {
+        const toml::node* b = c.Get(key);
+        if (!b) continue;
+        ++given;
+        k.kind = kind;
+        if (const auto text = b->value<std::string>()) {
+          if (*text != "baseline") c.Fail(key, fmt::format("\"{}\": allowed a number or \"baseline\"", *text));
+          k.bound_is_baseline = true;
+        } else if (const auto d = b->value<double>()) {
+          k.bound = *d;
+        } else {
+          c.Fail(key, "expected a number or \"baseline\"");
+        }
+      }
+      if (given != 1) c.Fail("equal", "give exactly one of equal, at_most, at_least");
+      c.CheckNoUnknownKeys();
+      s.constraints.push_back(k);
+    }
+  }
+
+  Section order = top.Table("crew_order");
+  s.enumerate_crew_order = order.Bool("enumerate", false);
+  order.CheckNoUnknownKeys();
+
+  Section alg = top.Table("algorithm");
+  OptimizerOptions& o = s.algorithm;
+  o.library = alg.String("library", o.library, {"nlopt", "ipopt"});
+  o.algorithm = alg.String("name", o.library == "ipopt" ? "ipopt" : o.algorithm);
+  o.xtol_rel = alg.Double("xtol_rel", o.xtol_rel, 0.0, 1.0);
+  o.ftol_rel = alg.Double("ftol_rel", o.ftol_rel, 0.0, 1.0);
+  o.max_evaluations = alg.Int("max_evaluations", o.max_evaluations, 1, 1000000);
+  o.max_time_s = alg.Double("max_time_s", o.max_time_s, 0.0, 1e9);
+  o.tol = alg.Double("tol", o.tol, 1e-300, 1.0);
+  o.constraint_tol = alg.Double("constraint_tol", o.constraint_tol, 1e-300, 1e300);
+  o.objective_scale = alg.Double("objective_scale", o.objective_scale, 0.0, 1e300);
+  o.multistart = alg.Int("multistart", o.multistart, 1, 10000);
+  o.seed = static_cast<unsigned>(alg.Int("seed", static_cast<int>(o.seed), 0, 2147483647));
+  o.population = alg.Int("population", o.population, 0, 1000000);
+  alg.CheckNoUnknownKeys();
+  io::CheckOptions(o, path + ": [algorithm]");
+
+  Section confirm = top.Table("confirm");
+  s.confirm = confirm.Bool("enabled", s.analytic.empty());
+  confirm.CheckNoUnknownKeys();
+  top.String("description", "");  // free text
+  top.CheckNoUnknownKeys();
+  return s;
+}
+
+std::string StudyFingerprint(const StudyConfig& study) {
+  return Fingerprint(study.text + "\n--- case ---\n" + study.case_text);
+}
+
+}  // namespace rowflow::optimize

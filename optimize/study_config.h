@@ -1,0 +1,92 @@
+// A study file (TOML): what `rowflow optimize STUDY.toml` runs (issue 5).
+//
+//   name = "quad_timing"
+//   [problem]
+//   case = "quad_scull.toml"       # relative to the study file; or
+//   # analytic = "rosenbrock_disk" (optimize/analytic_problems.h)
+//   objective = "mean_speed_m_s"   # an output, or a weighted sum of outputs
+//   sense = "maximize"             # or "minimize"
+//   set = ["crew.rower_1.mass_kg=84"]   # the starting point (registry names)
+//   [problem.case_overrides]        # any case keys, merged over the case file
+//   mesh = { spacing_m = 0.6 }
+//   [run]                           # the differentiated run (adjoint/sweep_gradient.h)
+//   fixed_strokes = 4               # strokes per evaluation, 1..50
+//   average_strokes = 3             # the window of the outputs, 1..fixed_strokes
+//   start = "periodic"              # "periodic" (the baseline's periodic state,
+//                                   # computed once, DIR/start.ckpt), "initial",
+//                                   # or a checkpoint path
+//   [[variables]]                   # design variables, in this order
+//   name = "crew.rower_2.phase_offset"
+//   lower = -0.1                    # optional: the registry's bounds, which
+//   upper = 0.1                     # these must lie within
+//   [[constraints]]
+//   expression = "pitch_rms_deg"    # outputs, or registry parameters (linear)
+//   at_most = "baseline"            # or equal / at_least; a number or "baseline"
+//   [crew_order]
+//   enumerate = false               # true: every order of the rowers' masses
+//   [algorithm]                     # optimize/optimizer_options.h
+//   library = "nlopt"
+//   name = "LD_SLSQP"
+//   xtol_rel = 1e-4 ...
+//   [confirm]
+//   enabled = true                  # re-run baseline and optimum to a periodic
+//                                   # state on the case without case_overrides
+//
+// Errors name the file, the key, the value and what is allowed; nothing is
+// run or written for a study that does not read.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "optimize/optimizer_options.h"
+#include "optimize/problem.h"
+
+namespace rowflow::optimize {
+
+struct StudyVariable {
+  std::string name;
+  // NaN: the registry's bound.
+  double lower = std::numeric_limits<double>::quiet_NaN();
+  double upper = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct StudyConstraint {
+  std::string expression;
+  ConstraintKind kind = ConstraintKind::kEqual;
+  double bound = 0.0;
+  bool bound_is_baseline = false;  // the expression's value at the starting point
+};
+
+struct StudyConfig {
+  std::string name;
+  std::string path;  // the study file as given
+  std::string text;  // its contents (part of the fingerprint)
+  // The problem: a scull case, or an analytic problem.
+  std::string analytic;
+  std::string case_path;         // resolved against the study file's directory
+  std::string case_text;         // the case file as read
+  std::string merged_case_text;  // with case_overrides merged: what the study runs
+  bool has_overrides = false;
+  std::string objective;
+  bool maximize = false;
+  std::vector<std::string> sets;
+  int fixed_strokes = 4, average_strokes = 3;
+  std::string start = "periodic";
+  std::vector<StudyVariable> variables;
+  std::vector<StudyConstraint> constraints;
+  bool enumerate_crew_order = false;
+  OptimizerOptions algorithm;
+  bool confirm = true;
+};
+
+// Throws io::ConfigError (solver/io/config_reader.h) naming the file, key,
+// value and allowed range.
+StudyConfig ReadStudyConfig(const std::string& path);
+
+// The fingerprint of a study (evaluation_record.h): the study file and the
+// case it runs, so that a record is resumed only by the study that wrote it.
+std::string StudyFingerprint(const StudyConfig& study);
+
+}  // namespace rowflow::optimize

@@ -1,0 +1,443 @@
+#include "optimize/study_runner.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "adjoint/sweep_gradient.h"
+#include "optimize/analytic_problems.h"
+#include "optimize/evaluation_record.h"
+#include "optimize/ipopt_driver.h"
+#include "optimize/nlopt_driver.h"
+#include "optimize/scull_study_problem.h"
+#include "solver/io/atomic_file.h"
+#include "solver/model/scull_checkpoint.h"
+#include "solver/model/start_momentum.h"
+
+#ifndef ROWFLOW_SOURCE_DIR
+#define ROWFLOW_SOURCE_DIR "."
+#endif
+
+namespace rowflow::optimize {
+
+namespace fs = std::filesystem;
+
+bool StudyRunOptions::IsValid(std::string* error) const {
+  if (out_dir.empty()) {
+    if (error) *error = "--out: an output directory is required";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+bool GradientBased(const OptimizerOptions& o) {
+  return o.library == "ipopt" || o.algorithm.rfind("LD_", 0) == 0;
+}
+
+// One stroke (the last of a run's records): time from its start, speed,
+// pitch and heave about their means.
+nlohmann::json StrokeCurves(const ScullRunSummary& s, int steps_per_stroke) {
+  nlohmann::json j;
+  const int n = static_cast<int>(s.records.size());
+  if (n < steps_per_stroke) return j;
+  std::vector<double> t, v, pitch, heave;
+  double mh = 0.0;
+  for (int k = n - steps_per_stroke; k < n; ++k) mh += s.records[k].q[1] / steps_per_stroke;
+  const double t0 = s.records[n - steps_per_stroke].time_s;
+  for (int k = n - steps_per_stroke; k < n; ++k) {
+    t.push_back(s.records[k].time_s - t0);
+    v.push_back(s.records[k].speed_m_s);
+    pitch.push_back(s.records[k].q[2] * 180.0 / M_PI);
+    heave.push_back(s.records[k].q[1] - mh);
+  }
+  j["time_s"] = t;
+  j["speed_m_s"] = v;
+  j["pitch_deg"] = pitch;
+  j["heave_m"] = heave;
+  return j;
+}
+
+struct Confirmation {
+  ForwardEvaluation baseline, optimum;
+};
+
+}  // namespace
+
+int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
+  const auto t_start = std::chrono::steady_clock::now();
+  auto say = [&](const std::string& line) {
+    if (options.quiet) return;
+    fmt::print("{}\n", line);
+    std::fflush(stdout);
+  };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  };
+  const fs::path dir(options.out_dir);
+  const fs::path history = dir / "history.csv";
+
+  // Everything that can be refused is refused before anything is written.
+  std::unique_ptr<Problem> problem;
+  ScullStudyProblem* scull = nullptr;
+  CaseConfig study_case;
+  ScullState start;
+  try {
+    std::string error;
+    if (!options.IsValid(&error)) throw std::invalid_argument(error);
+    if (study.enumerate_crew_order)
+      throw std::invalid_argument(
+          "crew_order.enumerate = true: the enumeration of crew orders is not built yet (run one "
+          "study per order, with problem.set giving the rowers' masses)");
+    if (!study.analytic.empty()) {
+      problem = MakeAnalyticProblem(study.analytic);
+    } else {
+      study_case = StudyCase(study);
+      if (!study_case.scull) throw std::invalid_argument("problem.case: not a scull case (no [boat])");
+      const bool stored = study.start != "initial";
+      if (GradientBased(study.algorithm)) {
+        adjoint::ScullParameterVector dir_unused;
+        const ForwardModel probe(study_case);
+        for (const StudyVariable& v : study.variables) {
+          const ParameterInfo& info = probe.parameters()[probe.parameters().IndexOf(v.name)];
+          if (!adjoint::SweepDirection(info, study_case, &dir_unused))
+            throw std::invalid_argument(fmt::format(
+                "variables: {} is not differentiated by the adjoint sweeps "
+                "(adjoint/sweep_gradient.h); use a derivative-free algorithm (LN_BOBYQA, "
+                "LN_COBYLA) or drop it",
+                v.name));
+          if (dir_unused.crew.size() > 0 && !stored && study_case.scull->mode == "flow")
+            throw std::invalid_argument(fmt::format(
+                "variables: {} needs a stored start in the flow mode: run.start = \"periodic\"",
+                v.name));
+        }
+      }
+      if (stored && study.start != "periodic") {
+        start = ReadScullCheckpoint(study.start, ScullModel(study_case));
+      }
+      auto p = std::make_unique<ScullStudyProblem>(study_case, study, stored ? &start : nullptr);
+      scull = p.get();
+      problem = std::move(p);
+    }
+    if (study.algorithm.library == "nlopt") CheckNloptFormulation(*problem, study.algorithm);
+    if (!options.resume && fs::exists(history))
+      throw std::invalid_argument(fmt::format(
+          "{} exists: resume it with --resume, or choose another --out", history.string()));
+    if (options.resume && !fs::exists(history))
+      throw std::invalid_argument(fmt::format("--resume: {} does not exist", history.string()));
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rowflow optimize: {}\nrowflow optimize: nothing was written\n", e.what());
+    return 2;
+  }
+
+  fs::create_directories(dir);
+  if (!options.resume) {
+    io::WriteFileAtomically(dir / "study.toml", study.text);
+    if (scull) io::WriteFileAtomically(dir / "case.toml", StudyCaseText(study));
+  }
+  say(fmt::format("rowflow optimize: study '{}' ({}), {} {} of {} over {} variables, {} constraints",
+                  study.name, study.path, study.maximize ? "maximize" : "minimize",
+                  problem->objective_name(), study.analytic.empty() ? study.case_path : "an analytic problem",
+                  problem->num_variables(), problem->num_constraints()));
+
+  // The start: the baseline's periodic state, computed once.
+  const fs::path start_path = dir / "start.ckpt";
+  if (scull && study.start == "periodic") {
+    if (options.resume && fs::exists(start_path)) {
+      start = ReadScullCheckpoint(start_path, ScullModel(study_case));
+      say(fmt::format("  start: {} (step {}, t = {:.4g} s)", start_path.string(), start.step, start.time_s));
+    } else {
+      CaseConfig c = study_case;
+      c.scull->fixed_strokes = 0;
+      DeriveRowingTime(&c);
+      const ForwardModel periodic(c);
+      say(fmt::format("  start: the baseline's periodic state ({} to {} strokes)", c.scull->min_strokes,
+                      c.scull->max_strokes));
+      ForwardRunOptions ro;
+      ro.final_state = &start;
+      double next = 10.0;
+      ro.observer = [&](const ScullProgress& p, const ScullState&) {
+        if (p.wall_time_s < next) return;
+        next = p.wall_time_s + 10.0;
+        say(fmt::format("    step {}/{}  strokes {}  speed {:.3f} m/s  wall {:.0f} s", p.step,
+                        p.max_steps, p.strokes, p.speed_m_s, p.wall_time_s));
+      };
+      const ForwardEvaluation e = periodic.Evaluate(periodic.defaults(), ro);
+      if (!e.ok) {
+        fmt::print(stderr, "rowflow optimize: the baseline's periodic run failed: {}\n", e.message);
+        return 1;
+      }
+      WriteScullCheckpoint(start_path, ScullModel(study_case), start);
+      say(fmt::format("  start: periodic after {} strokes, {:.4f} m/s; wrote {}",
+                      static_cast<int>(e.outputs.at("strokes")), e.outputs.at("mean_speed_m_s"),
+                      start_path.string()));
+    }
+  }
+
+  if (scull && study.start != "initial") {
+    scull->KeepStartVelocity(CentreOfMassSurgeVelocity(ScullModel(study_case), start));
+    say(fmt::format("  every evaluation starts there keeping the centre of mass's surge velocity, "
+                    "{:.6f} m/s",
+                    scull->start_velocity_m_s()));
+  }
+
+  std::unique_ptr<EvaluationRecord> record;
+  try {
+    record = std::make_unique<EvaluationRecord>(history, *problem, StudyFingerprint(study), options.resume);
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "rowflow optimize: {}\n", e.what());
+    return 2;
+  }
+  if (options.resume)
+    say(fmt::format("  resume: {} evaluations in {}{}", record->resumed(), history.string(),
+                    record->dropped_torn_line() ? " (a torn last line dropped)" : ""));
+  CachedEvaluator evaluator(*problem, *record);
+  evaluator.on_entry = [&](const EvaluationEntry& e, bool replayed) {
+    if (replayed) return;
+    say(fmt::format("    evaluation {}: {} = {:.8g} {}{} ({:.1f} s){}", e.index, problem->objective_name(),
+                    e.values.objective, problem->objective_unit(), e.values.has_gradient ? ", gradient" : "",
+                    e.values.wall_time_s, e.values.ok ? "" : "  FAILED: " + e.values.message));
+  };
+
+  const Eigen::VectorXd x0 = problem->initial_point();
+  const PointValues v0 = evaluator.At(x0, false);
+  if (!v0.ok) {
+    fmt::print(stderr, "rowflow optimize: the baseline evaluation failed: {}\n", v0.message);
+    return 1;
+  }
+  const double forward_time_s = v0.wall_time_s;
+  if (scull) scull->ResolveBaselineBounds(v0);
+  for (int i = 0; i < problem->num_constraints(); ++i) {
+    const ConstraintSpec& k = problem->constraints()[i];
+    say(fmt::format("  constraint {}: {} {} {:.8g} {} (baseline {:.8g})", i, k.name, KindText(k.kind),
+                    k.bound, k.unit, v0.constraints[i]));
+  }
+
+  auto progress = [&](const IterationReport& r) {
+    say(fmt::format("  iter {:4d}  J = {:.10g} {}  max violation {:.3e}  |dJ/dz| {:.3e}  evaluations {}  "
+                    "elapsed {:.1f} s",
+                    r.iteration, r.objective, problem->objective_unit(), r.max_violation,
+                    r.gradient_norm, r.evaluations, r.elapsed_s));
+  };
+  OptimizationSummary summary;
+  if (study.algorithm.library == "ipopt")
+    summary = RunIpopt(evaluator, study.algorithm, progress);
+  else
+    summary = RunNlopt(evaluator, study.algorithm, progress);
+  say(fmt::format("  {}: {}{}", summary.algorithm, summary.termination,
+                  summary.message.empty() ? "" : " (" + summary.message + ")"));
+
+  nlohmann::json j;
+  j["study"] = study.name;
+  j["study_path"] = study.path;
+  j["fingerprint"] = StudyFingerprint(study);
+  j["command"] = options.command_line;
+  j["algorithm"] = summary.algorithm;
+  j["termination"] = summary.termination;
+  j["success"] = summary.success;
+  j["message"] = summary.message;
+  j["iterations"] = summary.iterations;
+  j["starts"] = summary.starts;
+  const bool have_optimum = summary.x.size() == problem->num_variables();
+  const Eigen::VectorXd xs = have_optimum ? summary.x : x0;
+  const PointValues& vs = evaluator.At(xs, false);
+  nlohmann::json vars = nlohmann::json::array();
+  for (int k = 0; k < problem->num_variables(); ++k) {
+    const DesignVariable& v = problem->variables()[k];
+    vars.push_back({{"name", v.name}, {"unit", v.unit}, {"lower", v.lower}, {"upper", v.upper},
+                    {"baseline", x0[k]}, {"optimum", xs[k]}});
+  }
+  j["variables"] = vars;
+  j["objective"] = {{"name", problem->objective_name()},
+                    {"unit", problem->objective_unit()},
+                    {"sense", problem->maximize() ? "maximize" : "minimize"},
+                    {"baseline", Num(v0.objective)},
+                    {"optimum", Num(vs.objective)},
+                    {"change_percent", Num(100.0 * (vs.objective - v0.objective) / std::abs(v0.objective))}};
+  nlohmann::json cons = nlohmann::json::array();
+  for (int i = 0; i < problem->num_constraints(); ++i) {
+    const ConstraintSpec& k = problem->constraints()[i];
+    cons.push_back({{"name", k.name}, {"unit", k.unit}, {"kind", KindText(k.kind)}, {"bound", k.bound},
+                    {"baseline", Num(v0.constraints[i])}, {"optimum", Num(vs.constraints[i])},
+                    {"violation", Num(k.Violation(vs.constraints[i]))}});
+  }
+  j["constraints"] = cons;
+  const FirstOrderConditions& f = summary.first_order;
+  j["first_order"] = {{"computed", f.computed},
+                      {"space", "unit box z = (x - lower)/(upper - lower), objective / objective_scale"},
+                      {"projected_gradient", Num(f.projected_gradient)},
+                      {"complementarity", Num(f.complementarity)},
+                      {"max_violation", Num(f.max_violation)},
+                      {"multiplier_sign_error", Num(f.multiplier_sign_error)},
+                      {"multipliers", std::vector<double>(f.multipliers.data(), f.multipliers.data() + f.multipliers.size())},
+                      {"active_bounds", f.active_bounds}};
+  double eval_time = 0.0;
+  for (const EvaluationEntry* e : evaluator.used()) eval_time += e->values.wall_time_s;
+  j["evaluations"] = {{"distinct_points", evaluator.evaluations()},
+                      {"new_in_this_run", evaluator.new_evaluations()},
+                      {"replayed_from_record", evaluator.evaluations() - evaluator.new_evaluations()},
+                      {"answered_from_cache", evaluator.answered_from_record()},
+                      {"forward_runs", evaluator.forward_runs()},
+                      {"adjoint_sweeps", evaluator.adjoint_sweeps()},
+                      {"evaluation_time_s", eval_time},
+                      {"baseline_forward_time_s", forward_time_s},
+                      // The evaluations' time in units of one forward run at
+                      // the baseline (the adjoint sweeps' cost included).
+                      {"forward_equivalents", Num(eval_time / forward_time_s)}};
+  j["history"] = history.string();
+
+  // best_case.toml, and the runs of the report and the confirmation.
+  nlohmann::json report;
+  std::string confirmation_line;
+  if (scull) {
+    std::vector<std::string> names;
+    for (const auto& v : problem->variables()) names.push_back(v.name);
+    const CaseConfig best = scull->CaseAt(xs);
+    io::WriteFileAtomically(dir / "best_case.toml",
+                            CaseTomlWithParameters(StudyCaseText(study), study.case_path,
+                                                   scull->model().parameters(), best, names));
+    j["best_case"] = (dir / "best_case.toml").string();
+    if (study.start != "initial") {
+      // The optimum's own start: the stored one with the kept velocity.
+      const ScullModel best_model(best);
+      WriteScullCheckpoint(dir / "best_start.ckpt", best_model,
+                           WithCentreOfMassSurgeVelocity(best_model, start, scull->start_velocity_m_s()));
+      j["rerun"] = fmt::format("rowflow simulate {} --restart {} --out DIR", (dir / "best_case.toml").string(),
+                               (dir / "best_start.ckpt").string());
+    } else {
+      j["rerun"] = fmt::format("rowflow simulate {} --out DIR", (dir / "best_case.toml").string());
+    }
+    // Baseline and optimum with every step kept: the default mesh to a
+    // periodic state (confirmation), or the study's own runs.
+    ForwardEvaluation runs[2];
+    const bool confirm = study.confirm;
+    CaseConfig confirm_case;
+    if (confirm) {
+      confirm_case = ApplyParameterAssignments(ParseCaseConfig(study.case_text, study.case_path), study.sets);
+      confirm_case.scull->fixed_strokes = 0;
+      DeriveRowingTime(&confirm_case);
+      say(fmt::format("  confirmation: baseline and optimum to a periodic state on {} (two threads)",
+                      study.case_path));
+    }
+    std::vector<std::thread> threads;
+    for (int r = 0; r < 2; ++r) {
+      threads.emplace_back([&, r] {
+        const Eigen::VectorXd p = scull->ParametersAt(r == 0 ? x0 : xs);
+        ForwardRunOptions ro = confirm ? ForwardRunOptions{} : scull->RunOptions();
+        ro.keep_records = true;
+        if (confirm) {
+          const ForwardModel m(confirm_case);
+          Eigen::VectorXd q = m.defaults();
+          for (int k = 0; k < problem->num_variables(); ++k)
+            q[m.parameters().IndexOf(problem->variables()[k].name)] = (r == 0 ? x0 : xs)[k];
+          runs[r] = m.Evaluate(q, ro);
+        } else {
+          runs[r] = scull->model().Evaluate(p, ro);
+        }
+      });
+    }
+    for (auto& t : threads) t.join();
+    const int sps = (confirm ? confirm_case : study_case).scull->steps_per_stroke;
+    nlohmann::json c;
+    c["case"] = confirm ? study.case_path + " (without case_overrides), to a periodic state"
+                        : "the study's case, its fixed-length evaluation";
+    for (int r = 0; r < 2; ++r) {
+      const char* which = r == 0 ? "baseline" : "optimum";
+      if (!runs[r].ok) {
+        c[std::string(which) + "_failed"] = runs[r].message;
+        continue;
+      }
+      for (const char* out : {"mean_speed_m_s", "pitch_rms_deg", "mean_power_W", "mean_drag_N",
+                              "energy_per_distance_J_m", "strokes"})
+        if (runs[r].outputs.count(out)) c[std::string(which) + "_" + out] = runs[r].outputs.at(out);
+      report["stroke"][which] = StrokeCurves(runs[r].summary, sps);
+    }
+    if (runs[0].ok && runs[1].ok) {
+      const double v0s = runs[0].outputs.at("mean_speed_m_s"), v1s = runs[1].outputs.at("mean_speed_m_s");
+      c["speed_gain_percent"] = 100.0 * (v1s - v0s) / v0s;
+      c["time_gain_2000m_s"] = 2000.0 / v0s - 2000.0 / v1s;
+      confirmation_line = fmt::format(
+          "mean speed: baseline {:.4f} m/s, optimum {:.4f} m/s: {:+.3f} %, {:+.2f} s over 2000 m ({})",
+          v0s, v1s, 100.0 * (v1s - v0s) / v0s, 2000.0 / v0s - 2000.0 / v1s,
+          confirm ? "confirmed on " + study.case_path : "the study's evaluation");
+    }
+    j["confirmation"] = c;
+    report["confirmation"] = c;
+  }
+  j["wall_time_s"] = elapsed();
+  io::WriteJsonAtomically(dir / "result.json", j);
+
+  // The report: data for optimize/report/study_report.py, which draws it.
+  report["title"] = "rowflow study: " + study.name;
+  report["study_path"] = study.path;
+  report["fingerprint"] = StudyFingerprint(study);
+  report["code_version"] = "rowflow 0.1.0";
+  report["command"] = options.command_line;
+  report["objective"] = {{"name", problem->objective_name()},
+                         {"unit", problem->objective_unit()},
+                         {"sense", problem->maximize() ? "maximize" : "minimize"}};
+  report["algorithm"] = summary.algorithm;
+  report["termination"] = summary.termination;
+  report["evaluations"] = evaluator.evaluations();
+  report["wall_time_s"] = elapsed();
+  nlohmann::json hist = nlohmann::json::array();
+  double t_cum = 0.0;
+  for (const EvaluationEntry* e : evaluator.used()) {
+    t_cum += e->values.wall_time_s;
+    double viol = 0.0;
+    for (int i = 0; i < problem->num_constraints(); ++i)
+      viol = std::max(viol, problem->constraints()[i].Violation(e->values.constraints[i]));
+    double gnorm = NAN;
+    if (e->values.has_gradient)
+      gnorm = e->values.objective_gradient.cwiseProduct(problem->upper_bounds() - problem->lower_bounds())
+                  .lpNorm<Eigen::Infinity>();
+    hist.push_back({{"eval", e->index}, {"objective", Num(e->values.ok ? e->values.objective : NAN)},
+                    {"max_violation", viol}, {"gradient_norm", Num(gnorm)},
+                    {"feasible", viol <= study.algorithm.constraint_tol}, {"elapsed_s", t_cum}});
+  }
+  report["history"] = hist;
+  report["variables"] = vars;
+  report["constraints"] = cons;
+  report["objective_values"] = {{"baseline", Num(v0.objective)}, {"optimum", Num(vs.objective)}};
+  report["notes"] = nlohmann::json::array();
+  if (scull)
+    report["notes"].push_back(fmt::format(
+        "Each evaluation: {} strokes from the baseline's periodic state, outputs averaged over the last {} "
+        "({} window).",
+        study.fixed_strokes, study.average_strokes, study.average_strokes >= 3 ? "hann2" : "plain"));
+  if (study.has_overrides)
+    report["notes"].push_back("The optimization ran on the case with the study's case_overrides (" +
+                              study.case_path + " changed as study.toml says).");
+  io::WriteJsonAtomically(dir / "report_data.json", report);
+  const std::string script = options.report_script.empty()
+                                 ? std::string(ROWFLOW_SOURCE_DIR) + "/optimize/report/study_report.py"
+                                 : options.report_script;
+  const std::string cmd = fmt::format("python3 '{}' '{}' '{}'", script, (dir / "report_data.json").string(),
+                                      (dir / "report.html").string());
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) fmt::print(stderr, "rowflow optimize: the report failed ({}), exit {}\n", cmd, rc);
+
+  say(fmt::format("{} = {:.8g} {} at baseline, {:.8g} {} at the optimum ({:+.4f} %)", problem->objective_name(),
+                  v0.objective, problem->objective_unit(), vs.objective, problem->objective_unit(),
+                  100.0 * (vs.objective - v0.objective) / std::abs(v0.objective)));
+  say(fmt::format("evaluations: {} distinct ({} new), {} forward runs, {} adjoint sweeps, {:.1f} "
+                  "forward-equivalents; wall {:.1f} s",
+                  evaluator.evaluations(), evaluator.new_evaluations(), evaluator.forward_runs(),
+                  evaluator.adjoint_sweeps(), eval_time / forward_time_s, elapsed()));
+  if (!confirmation_line.empty()) say(confirmation_line);
+  say(fmt::format("wrote {} and {}", (dir / "result.json").string(), (dir / "report.html").string()));
+  const bool failed = !summary.message.empty() && summary.termination == "FAILED_EVALUATION";
+  return failed || rc != 0 ? 1 : 0;
+}
+
+}  // namespace rowflow::optimize

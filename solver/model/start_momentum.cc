@@ -1,0 +1,36 @@
+#include "solver/model/start_momentum.h"
+
+#include "solver/model/scull_model.h"
+
+namespace rowflow {
+
+namespace {
+
+void MassesAtLevels(const ScullModel& model, const ScullState& s, std::vector<PointMass>* old_masses,
+                    std::vector<PointMass>* masses) {
+  model.body().Gather(model.crew().MassesAt(s.time_s - s.dt_s), old_masses);
+  model.body().Gather(model.crew().MassesAt(s.time_s), masses);
+}
+
+}  // namespace
+
+double CentreOfMassSurgeVelocity(const ScullModel& model, const ScullState& s) {
+  std::vector<PointMass> old_masses, masses;
+  MassesAtLevels(model, s, &old_masses, &masses);
+  return CentreOfMassSurgeVelocity<double, double>(old_masses, masses, s.q_old, s.q, s.dt_s);
+}
+
+ScullState WithCentreOfMassSurgeVelocity(const ScullModel& model, const ScullState& s,
+                                         double velocity_m_s) {
+  std::vector<PointMass> old_masses, masses;
+  MassesAtLevels(model, s, &old_masses, &masses);
+  if (CentreOfMassSurgeVelocity<double, double>(old_masses, masses, s.q_old, s.q, s.dt_s) == velocity_m_s)
+    return s;
+  ScullState r = s;
+  r.q_old[0] = SurgeOldForVelocity<double, double>(old_masses, masses, s.q_old, s.q, s.dt_s, velocity_m_s);
+  if (model.config().frame == "boat_fixed")
+    r.frame_velocity_m_s = s.frame_velocity_m_s + ((r.q[0] - r.q_old[0]) - (s.q[0] - s.q_old[0])) / s.dt_s;
+  return r;
+}
+
+}  // namespace rowflow

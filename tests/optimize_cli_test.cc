@@ -1,0 +1,265 @@
+// `rowflow optimize STUDY.toml --out DIR`, run as a separate process (issue
+// 5): bad input exits 2 and writes nothing; analytic studies reach their
+// known optima with NLopt and Ipopt and report the first-order conditions;
+// a CI-size scull study on the coupled flow model writes result.json,
+// best_case.toml (which re-runs its optimum's outputs) and report.html; a
+// study killed with SIGKILL and resumed ends at the uninterrupted run's
+// optimum, bit for bit, without repeating its evaluations.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "optimize/analytic_problems.h"
+#include "tests/test_support.h"
+
+#ifndef ROWFLOW_BINARY
+#error "ROWFLOW_BINARY (path of the rowflow executable) must be defined by CMake"
+#endif
+
+namespace rowflow {
+namespace {
+
+namespace fs = std::filesystem;
+
+using testing::ReadText;
+using testing::ShellQuote;
+using testing::WriteText;
+
+int Lines(const fs::path& p) {
+  const std::string s = ReadText(p);
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+// The CI quad (2.4k triangles, 30 steps per stroke), its periodic start
+// after at most 3 strokes.
+std::string CiQuadCase() {
+  return "name = \"ci_quad\"\n" + testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 30
+min_strokes = 2
+max_strokes = 3
+average_strokes = 1
+)";
+}
+
+// Two timing variables of the CI quad, for mean speed.
+constexpr const char* kQuadStudy = R"(name = "ci_quad_timing"
+[problem]
+case = "case.toml"
+objective = "mean_speed_m_s"
+sense = "maximize"
+[run]
+fixed_strokes = 1
+average_strokes = 1
+start = "periodic"
+[[variables]]
+name = "crew.rower_3.phase_offset"
+lower = -0.05
+upper = 0.05
+[[variables]]
+name = "stroke.drive_fraction"
+lower = 0.4
+upper = 0.5
+[algorithm]
+name = "LD_SLSQP"
+xtol_rel = 1e-3
+max_evaluations = 6
+[confirm]
+enabled = false
+)";
+
+class OptimizeCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(::testing::TempDir()) /
+           ("rowflow_optimize_cli_test_" + std::to_string(::getpid()) + "_" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  std::string Command(const std::vector<std::string>& args, int n) {
+    std::string cmd = ShellQuote(ROWFLOW_BINARY);
+    for (const std::string& a : args) cmd += " " + ShellQuote(a);
+    return cmd + " >" + ShellQuote((dir_ / fmt::format("run{}.stdout", n)).string()) + " 2>" +
+           ShellQuote((dir_ / fmt::format("run{}.stderr", n)).string()) + " </dev/null";
+  }
+  RunResult Run(const std::vector<std::string>& args) {
+    const int n = runs_++;
+    const int status = std::system(Command(args, n).c_str());
+    RunResult r;
+    if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+    r.out = ReadText(dir_ / fmt::format("run{}.stdout", n));
+    r.err = ReadText(dir_ / fmt::format("run{}.stderr", n));
+    return r;
+  }
+  fs::path dir_;
+  int runs_ = 0;
+};
+
+TEST_F(OptimizeCli, BadInputExitsTwoAndWritesNothing) {
+  WriteText(dir_ / "case.toml", CiQuadCase());
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"unknown key", std::string(kQuadStudy) + "colour = \"red\"\n"},
+      {"unknown algorithm", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("LD_SLSQP"), 8, "LD_NOPE")},
+      {"not a parameter", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("stroke.drive_fraction"), 21,
+                                                          "stroke.drive_share")},
+      {"not differentiated", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("stroke.drive_fraction"),
+                                                             21, "stroke.rate_spm")},
+      {"bounds beyond the registry's",
+       std::string(kQuadStudy).replace(std::string(kQuadStudy).find("upper = 0.5"), 11, "upper = 0.9")},
+      {"equality for a bounds-only algorithm",
+       std::string(kQuadStudy).replace(std::string(kQuadStudy).find("LD_SLSQP"), 8, "LD_LBFGS") +
+           "[[constraints]]\nexpression = \"crew.rower_1.mass_kg + crew.rower_2.mass_kg\"\nequal = 180\n"},
+  };
+  for (const auto& [what, text] : bad) {
+    WriteText(dir_ / "study.toml", text);
+    const fs::path out = dir_ / "out";
+    const RunResult r = Run({"optimize", (dir_ / "study.toml").string(), "--out", out.string()});
+    EXPECT_EQ(r.exit_code, 2) << what << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << what;
+    EXPECT_NE(r.err.find("nothing was written"), std::string::npos) << what << ": " << r.err;
+    fmt::print("{}: {}", what, r.err.substr(0, r.err.find('\n') + 1));
+  }
+}
+
+// Rosenbrock on a disk (the constraint active at the optimum), through the
+// study interface: SLSQP and Ipopt reach the optimum found by a 1-D search
+// on the circle and agree with each other.
+TEST_F(OptimizeCli, AnalyticStudyReachesTheKnownOptimumWithNloptAndIpopt) {
+  const Eigen::VectorXd known = optimize::KnownOptimum("rosenbrock_disk");
+  const double xs = known[0], ys = known[1];
+  std::vector<nlohmann::json> results;
+  for (const char* alg : {"library = \"nlopt\"\nname = \"LD_SLSQP\"", "library = \"ipopt\""}) {
+    WriteText(dir_ / "study.toml", fmt::format("[problem]\nanalytic = \"rosenbrock_disk\"\n[algorithm]\n{}\n"
+                                               "xtol_rel = 1e-12\nftol_rel = 1e-15\ntol = 1e-12\n"
+                                               "constraint_tol = 1e-12\nmax_evaluations = 500\n",
+                                               alg));
+    const fs::path out = dir_ / (std::string(alg).find("ipopt") != std::string::npos ? "ipopt" : "slsqp");
+    const RunResult rr = Run({"optimize", (dir_ / "study.toml").string(), "--out", out.string()});
+    ASSERT_EQ(rr.exit_code, 0) << rr.err << rr.out;
+    const nlohmann::json j = nlohmann::json::parse(ReadText(out / "result.json"));
+    const double ex = std::abs(j["variables"][0]["optimum"].get<double>() - xs);
+    const double ey = std::abs(j["variables"][1]["optimum"].get<double>() - ys);
+    fmt::print("{}: {} after {} evaluations; x error {:.1e}, {:.1e}; projected gradient {:.1e}, "
+               "complementarity {:.1e}\n",
+               j["algorithm"].get<std::string>(), j["termination"].get<std::string>(),
+               j["evaluations"]["distinct_points"].get<int>(), ex, ey,
+               j["first_order"]["projected_gradient"].get<double>(),
+               j["first_order"]["complementarity"].get<double>());
+    EXPECT_TRUE(j["success"].get<bool>());
+    EXPECT_LT(std::max(ex, ey), 1e-7);
+    EXPECT_LT(j["first_order"]["projected_gradient"].get<double>(), 1e-6);
+    EXPECT_LT(j["first_order"]["complementarity"].get<double>(), 1e-9);
+    EXPECT_LT(j["constraints"][0]["violation"].get<double>(), 1e-10);
+    EXPECT_TRUE(fs::exists(out / "report.html"));
+    results.push_back(j);
+  }
+  for (int k = 0; k < 2; ++k)
+    EXPECT_NEAR(results[0]["variables"][k]["optimum"].get<double>(),
+                results[1]["variables"][k]["optimum"].get<double>(), 1e-7);
+}
+
+// The CI quad on the coupled flow model: the study's outputs, the optimum
+// re-run from best_case.toml, and the report.
+TEST_F(OptimizeCli, ScullStudyWritesResultsThatReRun) {
+  WriteText(dir_ / "case.toml", CiQuadCase());
+  WriteText(dir_ / "study.toml", kQuadStudy);
+  const fs::path out = dir_ / "out";
+  const RunResult r = Run({"optimize", (dir_ / "study.toml").string(), "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("iter"), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "result.json"));
+  fmt::print("{}: {}, mean speed {:.6f} -> {:.6f} m/s in {} evaluations ({:.1f} forward-equivalents)\n",
+             j["algorithm"].get<std::string>(), j["termination"].get<std::string>(),
+             j["objective"]["baseline"].get<double>(), j["objective"]["optimum"].get<double>(),
+             j["evaluations"]["distinct_points"].get<int>(),
+             j["evaluations"]["forward_equivalents"].get<double>());
+  EXPECT_GE(j["objective"]["optimum"].get<double>(), j["objective"]["baseline"].get<double>());
+  for (const auto& v : j["variables"]) {
+    EXPECT_GE(v["optimum"].get<double>(), v["lower"].get<double>());
+    EXPECT_LE(v["optimum"].get<double>(), v["upper"].get<double>());
+  }
+  EXPECT_TRUE(j["first_order"]["computed"].get<bool>());
+  // best_case.toml from the optimum's start re-runs the objective.
+  const RunResult s = Run({"simulate", (out / "best_case.toml").string(), "--restart",
+                           (out / "best_start.ckpt").string(), "--out", (dir_ / "rerun").string(), "--quiet"});
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const nlohmann::json sim = nlohmann::json::parse(ReadText(dir_ / "rerun" / "summary.json"));
+  EXPECT_EQ(sim["outputs"]["mean_speed_m_s"].get<double>(), j["objective"]["optimum"].get<double>());
+  const std::string html = ReadText(out / "report.html");
+  int images = 0;
+  for (size_t p = html.find("data:image/png;base64,"); p != std::string::npos;
+       p = html.find("data:image/png;base64,", p + 1))
+    ++images;
+  EXPECT_EQ(images, 3);  // convergence, one stroke, the variables' change
+  const std::string history = ReadText(out / "history.csv");
+  EXPECT_EQ(history.rfind("# rowflow evaluation record v1 fingerprint=", 0), 0u);
+  EXPECT_EQ(Lines(out / "history.csv"), 2 + j["evaluations"]["distinct_points"].get<int>());
+}
+
+// Killed with SIGKILL after a few evaluations, resumed: the uninterrupted
+// run's optimum, bit for bit, and no finished evaluation repeated.
+TEST_F(OptimizeCli, KilledStudyResumesToTheSameOptimum) {
+  WriteText(dir_ / "case.toml", CiQuadCase());
+  WriteText(dir_ / "study.toml", kQuadStudy);
+  const fs::path whole = dir_ / "whole", killed = dir_ / "killed";
+  ASSERT_EQ(Run({"optimize", (dir_ / "study.toml").string(), "--out", whole.string(), "--quiet"}).exit_code, 0);
+  const nlohmann::json ref = nlohmann::json::parse(ReadText(whole / "result.json"));
+  const int total = ref["evaluations"]["distinct_points"].get<int>();
+  ASSERT_GE(total, 4);
+
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::execl(ROWFLOW_BINARY, ROWFLOW_BINARY, "optimize", (dir_ / "study.toml").c_str(), "--out",
+            killed.c_str(), "--quiet", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (!fs::exists(killed / "history.csv") || Lines(killed / "history.csv") < 2 + 3) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  const int done = Lines(killed / "history.csv") - 2;
+  ASSERT_LT(done, total);
+  const RunResult r = Run({"optimize", (dir_ / "study.toml").string(), "--out", killed.string(), "--resume"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json res = nlohmann::json::parse(ReadText(killed / "result.json"));
+  fmt::print("killed after {} of {} evaluations; resumed: {} new, {} from the record\n", done, total,
+             res["evaluations"]["new_in_this_run"].get<int>(),
+             res["evaluations"]["replayed_from_record"].get<int>());
+  for (int k = 0; k < 2; ++k)
+    EXPECT_EQ(res["variables"][k]["optimum"].get<double>(), ref["variables"][k]["optimum"].get<double>()) << k;
+  EXPECT_EQ(res["objective"]["optimum"].get<double>(), ref["objective"]["optimum"].get<double>());
+  EXPECT_EQ(res["termination"], ref["termination"]);
+  EXPECT_EQ(res["evaluations"]["new_in_this_run"].get<int>() + done, total);
+  EXPECT_EQ(ReadText(killed / "best_case.toml"), ReadText(whole / "best_case.toml"));
+}
+
+}  // namespace
+}  // namespace rowflow
