@@ -62,8 +62,11 @@ bool RunAndReduce(ScullModel& model, const ScullState& start, const RunShape& sh
     return false;
   }
   outs->Finish();
-  res->outputs = outs->values();
-  res->objective = Combine(objective, res->outputs);
+  // The values are the forward model's own (RunScull's reductions), so that
+  // a gradient evaluation reports bit for bit what a plain run does; the
+  // linearization's reductions (outs) agree with them to round-off.
+  res->outputs = sum.outputs;
+  res->objective = objective.Evaluate(sum.outputs);
   res->state_megabytes = StateMegabytes(start);
   return true;
 }

@@ -31,7 +31,7 @@ namespace rowflow::adjoint {
 struct SweepResult {
   bool ok = false;
   std::string message;
-  std::map<std::string, double> outputs;  // the objective's outputs
+  std::map<std::string, double> outputs;  // the forward run's outputs (RunScull's)
   double objective = 0.0;
   // Tangent: the direction's derivatives.
   std::map<std::string, double> d_outputs;

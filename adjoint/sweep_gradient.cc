@@ -60,7 +60,7 @@ ScullStateVector CrewStartDirection(const ScullModel& model, const ScullStepLine
 
 // The stored start's derivative in the crew parameters `indices` when it
 // keeps the centre of mass's surge velocity V (model/start_momentum.h):
-// S_x^{n-1} and, boat-fixed, the frame's velocity move with the masses.
+// S_x^{n-1} moves with the masses and kinematics.
 std::map<int, ScullStateVector> KeptVelocityStartDirections(const ScullModel& model,
                                                             const ScullStepLinearization& shape,
                                                             const ScullState& start, double velocity_m_s,
@@ -76,7 +76,6 @@ std::map<int, ScullStateVector> KeptVelocityStartDirections(const ScullModel& mo
     for (size_t k = 0; k < crew.chunk(c).size(); ++k) {
       ScullStateVector d = shape.Zero();
       d.q_old[0] = x.v[k];
-      if (model.config().frame == "boat_fixed") d.frame_velocity_m_s = -x.v[k] / start.dt_s;
       out[crew.chunk(c)[k]] = d;
     }
   }

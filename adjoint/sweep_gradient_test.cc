@@ -59,9 +59,10 @@ TEST(KeptVelocityStart, IsTheIdentityForTheSameCrewAndKeepsVForAnother) {
              (kept.q[0] - kept.q_old[0]) / kept.dt_s);
   EXPECT_GT(std::abs(v_other - v), 1e-3);
   EXPECT_NEAR(CentreOfMassSurgeVelocity(other, kept), v, 1e-12);
-  // The frame's velocity moves with the boat's.
-  EXPECT_NEAR(kept.frame_velocity_m_s - start.frame_velocity_m_s,
-              (kept.q[0] - kept.q_old[0] - start.q[0] + start.q_old[0]) / kept.dt_s, 1e-9);
+  // Only S_x^{n-1} moves: the water (and the frame's stored velocity) as stored.
+  EXPECT_EQ(kept.frame_velocity_m_s, start.frame_velocity_m_s);
+  EXPECT_EQ(kept.q_old[1], start.q_old[1]);
+  EXPECT_EQ(kept.q_old[2], start.q_old[2]);
 }
 
 // The gradients at `velocity` (NaN: the start as stored); prints each
@@ -100,7 +101,7 @@ double CheckGradients(const CaseConfig& config, const ScullState& start, double 
   const GradientResult& fd = fds[0];
   EXPECT_TRUE(adj.gradient.ok && tan.gradient.ok) << adj.gradient.message;
   // The sweep's objective is the forward model's.
-  EXPECT_NEAR(adj.gradient.objective, fd.objective, 1e-13 * std::abs(fd.objective));
+  EXPECT_EQ(adj.gradient.objective, fd.objective);
   double worst = 0;
   fmt::print("start {}:\n", std::isnan(velocity) ? "as stored" : fmt::format("keeping V = {:.6f} m/s", velocity));
   for (const auto& a : adj.gradient.entries) {

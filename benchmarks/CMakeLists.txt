@@ -21,3 +21,8 @@ target_link_libraries(sinking_refinement PRIVATE rowflow_solver)
 # quad: the issue-4 cost ratios, checkpoint settings and peak memory.
 add_executable(gradient_benchmark gradient_benchmark.cc)
 target_link_libraries(gradient_benchmark PRIVATE rowflow_adjoint)
+
+# The default study with each algorithm, gradient-based against
+# derivative-free: evaluations and forward-equivalents to converge.
+add_executable(study_benchmark study_benchmark.cc)
+target_link_libraries(study_benchmark PRIVATE rowflow_optimize)

@@ -191,7 +191,7 @@ class UnitBoxTnlp final : public Ipopt::TNLP {
       r.max_violation = last_ok_ ? MaxViolation(problem_, last_ok_->constraints)
                                  : std::numeric_limits<double>::quiet_NaN();
       r.gradient_norm = last_ok_ && last_ok_->has_gradient
-                            ? box_.GradientToZ(last_ok_->objective_gradient).lpNorm<Eigen::Infinity>()
+                            ? box_.BoundProjectedGradientNorm(last_x_, last_ok_->objective_gradient, sign_)
                             : std::numeric_limits<double>::quiet_NaN();
       r.evaluations = evaluator_.evaluations();
       r.elapsed_s = elapsed_s;
@@ -236,6 +236,7 @@ class UnitBoxTnlp final : public Ipopt::TNLP {
         return nullptr;
       }
       last_ok_ = &v;
+      last_x_ = x;
       return &v;
     } catch (...) {
       result_.error = std::current_exception();
@@ -253,6 +254,7 @@ class UnitBoxTnlp final : public Ipopt::TNLP {
   const std::chrono::steady_clock::time_point start_;
   const int n_, m_;
   const PointValues* last_ok_ = nullptr;  // owned by the record, valid for its lifetime
+  Eigen::VectorXd last_x_;                // where last_ok_ was evaluated
   Result result_;
 };
 

@@ -75,7 +75,8 @@ double ObjectiveCallback(unsigned n, const double* z, double* grad, void* data) 
   if (grad) {
     const Eigen::VectorXd gz = c->box.GradientToZ(v->objective_gradient);
     for (unsigned j = 0; j < n; ++j) grad[j] = c->sign * gz[j] / c->scale;
-    gnorm = gz.lpNorm<Eigen::Infinity>();
+    gnorm = c->box.BoundProjectedGradientNorm(c->box.ToX(Eigen::Map<const Eigen::VectorXd>(z, n)),
+                                              v->objective_gradient, c->sign);
   }
   ++c->iteration;
   if (c->progress)

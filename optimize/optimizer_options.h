@@ -89,7 +89,9 @@ struct IterationReport {
   int iteration = 0;
   double objective = 0.0;       // J, user units
   double max_violation = 0.0;   // largest constraint violation, constraint units
-  double gradient_norm = 0.0;   // |dJ/dz|_inf in the unit box (NaN without a gradient)
+  // |dJ/dz|_inf in the unit box without what the bounds hold
+  // (UnitBox::BoundProjectedGradientNorm; NaN without a gradient).
+  double gradient_norm = 0.0;
   int evaluations = 0;          // distinct points evaluated so far (new + replayed)
   double elapsed_s = 0.0;
 };

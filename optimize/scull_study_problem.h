@@ -11,8 +11,8 @@
 // differentiate). The start keeps the baseline's centre-of-mass surge
 // velocity (model/start_momentum.h: without it a change of the crew's timing
 // restarts with a jump of its momentum that decays over about three
-// strokes, and the few-stroke average measures the jump: on the default
-// study the phase offsets' derivative was 4x the kept start's). Values alone: one forward run. With gradients: one
+// strokes, and the few-stroke average measures the jump: on the CI quad a
+// phase offset's derivative is 10x the kept start's). Values alone: one forward run. With gradients: one
 // adjoint sweep (adjoint/sweep_gradient.h, which runs its own forward) for
 // the objective and one per output constraint.
 //

@@ -17,6 +17,7 @@
 #include "optimize/ipopt_driver.h"
 #include "optimize/nlopt_driver.h"
 #include "optimize/scull_study_problem.h"
+#include "optimize/unit_box.h"
 #include "solver/io/atomic_file.h"
 #include "solver/model/scull_checkpoint.h"
 #include "solver/model/start_momentum.h"
@@ -224,7 +225,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   }
 
   auto progress = [&](const IterationReport& r) {
-    say(fmt::format("  iter {:4d}  J = {:.10g} {}  max violation {:.3e}  |dJ/dz| {:.3e}  evaluations {}  "
+    say(fmt::format("  iter {:4d}  J = {:.10g} {}  max violation {:.3e}  |dJ/dz|_free {:.3e}  evaluations {}  "
                     "elapsed {:.1f} s",
                     r.iteration, r.objective, problem->objective_unit(), r.max_violation,
                     r.gradient_norm, r.evaluations, r.elapsed_s));
@@ -283,6 +284,11 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
                       {"active_bounds", f.active_bounds}};
   double eval_time = 0.0;
   for (const EvaluationEntry* e : evaluator.used()) eval_time += e->values.wall_time_s;
+  // Forward-run units: the scull's evaluations' time over one forward run's
+  // at the baseline (an adjoint sweep costs what it costs); an analytic
+  // problem counts a value and a gradient as one unit each.
+  const double forward_equivalents =
+      scull ? eval_time / forward_time_s : evaluator.forward_runs() + evaluator.adjoint_sweeps();
   j["evaluations"] = {{"distinct_points", evaluator.evaluations()},
                       {"new_in_this_run", evaluator.new_evaluations()},
                       {"replayed_from_record", evaluator.evaluations() - evaluator.new_evaluations()},
@@ -291,9 +297,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
                       {"adjoint_sweeps", evaluator.adjoint_sweeps()},
                       {"evaluation_time_s", eval_time},
                       {"baseline_forward_time_s", forward_time_s},
-                      // The evaluations' time in units of one forward run at
-                      // the baseline (the adjoint sweeps' cost included).
-                      {"forward_equivalents", Num(eval_time / forward_time_s)}};
+                      {"forward_equivalents", Num(forward_equivalents)}};
   j["history"] = history.string();
 
   // best_case.toml, and the runs of the report and the confirmation.
@@ -390,6 +394,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   report["termination"] = summary.termination;
   report["evaluations"] = evaluator.evaluations();
   report["wall_time_s"] = elapsed();
+  const UnitBox box(*problem);
   nlohmann::json hist = nlohmann::json::array();
   double t_cum = 0.0;
   for (const EvaluationEntry* e : evaluator.used()) {
@@ -399,8 +404,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
       viol = std::max(viol, problem->constraints()[i].Violation(e->values.constraints[i]));
     double gnorm = NAN;
     if (e->values.has_gradient)
-      gnorm = e->values.objective_gradient.cwiseProduct(problem->upper_bounds() - problem->lower_bounds())
-                  .lpNorm<Eigen::Infinity>();
+      gnorm = box.BoundProjectedGradientNorm(e->x, e->values.objective_gradient, problem->maximize() ? -1.0 : 1.0);
     hist.push_back({{"eval", e->index}, {"objective", Num(e->values.ok ? e->values.objective : NAN)},
                     {"max_violation", viol}, {"gradient_norm", Num(gnorm)},
                     {"feasible", viol <= study.algorithm.constraint_tol}, {"elapsed_s", t_cum}});
@@ -410,6 +414,9 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   report["constraints"] = cons;
   report["objective_values"] = {{"baseline", Num(v0.objective)}, {"optimum", Num(vs.objective)}};
   report["notes"] = nlohmann::json::array();
+  report["notes"].push_back(
+      "Gradient norm: |dJ/dz|_inf in the unit box z = (x - lower)/(upper - lower) without the "
+      "components the bounds hold (0 at a bound-constrained optimum).");
   if (scull)
     report["notes"].push_back(fmt::format(
         "Each evaluation: {} strokes from the baseline's periodic state, outputs averaged over the last {} "
@@ -433,7 +440,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   say(fmt::format("evaluations: {} distinct ({} new), {} forward runs, {} adjoint sweeps, {:.1f} "
                   "forward-equivalents; wall {:.1f} s",
                   evaluator.evaluations(), evaluator.new_evaluations(), evaluator.forward_runs(),
-                  evaluator.adjoint_sweeps(), eval_time / forward_time_s, elapsed()));
+                  evaluator.adjoint_sweeps(), forward_equivalents, elapsed()));
   if (!confirmation_line.empty()) say(confirmation_line);
   say(fmt::format("wrote {} and {}", (dir / "result.json").string(), (dir / "report.html").string()));
   const bool failed = !summary.message.empty() && summary.termination == "FAILED_EVALUATION";

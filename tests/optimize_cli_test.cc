@@ -206,7 +206,8 @@ TEST_F(OptimizeCli, ScullStudyWritesResultsThatReRun) {
                            (out / "best_start.ckpt").string(), "--out", (dir_ / "rerun").string(), "--quiet"});
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const nlohmann::json sim = nlohmann::json::parse(ReadText(dir_ / "rerun" / "summary.json"));
-  EXPECT_EQ(sim["outputs"]["mean_speed_m_s"].get<double>(), j["objective"]["optimum"].get<double>());
+  EXPECT_EQ(sim["outputs"]["mean_speed_m_s"].get<double>(), j["objective"]["optimum"].get<double>())
+      << sim["outputs"]["mean_speed_m_s"].get<double>() - j["objective"]["optimum"].get<double>();
   const std::string html = ReadText(out / "report.html");
   int images = 0;
   for (size_t p = html.find("data:image/png;base64,"); p != std::string::npos;
@@ -216,6 +217,60 @@ TEST_F(OptimizeCli, ScullStudyWritesResultsThatReRun) {
   const std::string history = ReadText(out / "history.csv");
   EXPECT_EQ(history.rfind("# rowflow evaluation record v1 fingerprint=", 0), 0u);
   EXPECT_EQ(Lines(out / "history.csv"), 2 + j["evaluations"]["distinct_points"].get<int>());
+}
+
+// One real study, two libraries: on the CI quad, rowers 3 and 4's phase
+// offsets for mean speed (an interior optimum), NLopt's
+// SLSQP and Ipopt reach the same optimum, and both report first-order
+// conditions met there.
+TEST_F(OptimizeCli, SlsqpAndIpoptReachTheSameOptimumOfAScullStudy) {
+  WriteText(dir_ / "case.toml", CiQuadCase());
+  std::vector<nlohmann::json> results;
+  for (const char* alg : {"library = \"nlopt\"\nname = \"LD_SLSQP\"", "library = \"ipopt\""}) {
+    WriteText(dir_ / "study.toml", fmt::format(R"(name = "ci_quad_two_libraries"
+[problem]
+case = "case.toml"
+objective = "mean_speed_m_s"
+sense = "maximize"
+[run]
+fixed_strokes = 1
+average_strokes = 1
+[[variables]]
+name = "crew.rower_3.phase_offset"
+[[variables]]
+name = "crew.rower_4.phase_offset"
+[algorithm]
+{}
+xtol_rel = 1e-8
+ftol_rel = 1e-12
+tol = 1e-9
+max_evaluations = 80
+[confirm]
+enabled = false
+)",
+                                               alg));
+    const fs::path out = dir_ / (std::string(alg).find("ipopt") != std::string::npos ? "ipopt" : "slsqp");
+    const RunResult r = Run({"optimize", (dir_ / "study.toml").string(), "--out", out.string(), "--quiet"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    results.push_back(nlohmann::json::parse(ReadText(out / "result.json")));
+    const nlohmann::json& j = results.back();
+    fmt::print("{}: {} after {} evaluations, J = {:.12f} m/s at ({:.6f}, {:.6f}); projected "
+               "gradient {:.1e}\n",
+               j["algorithm"].get<std::string>(), j["termination"].get<std::string>(),
+               j["evaluations"]["distinct_points"].get<int>(), j["objective"]["optimum"].get<double>(),
+               j["variables"][0]["optimum"].get<double>(), j["variables"][1]["optimum"].get<double>(),
+               j["first_order"]["projected_gradient"].get<double>());
+    EXPECT_TRUE(j["success"].get<bool>()) << j["termination"];
+    EXPECT_LT(j["first_order"]["projected_gradient"].get<double>(), 1e-5);
+  }
+  for (int k = 0; k < 2; ++k) {
+    const auto& v = results[0]["variables"][k];
+    const double range = v["upper"].get<double>() - v["lower"].get<double>();
+    EXPECT_NEAR(v["optimum"].get<double>(), results[1]["variables"][k]["optimum"].get<double>(), 1e-4 * range)
+        << v["name"];
+  }
+  EXPECT_NEAR(results[0]["objective"]["optimum"].get<double>(), results[1]["objective"]["optimum"].get<double>(),
+              1e-9);
 }
 
 // Killed with SIGKILL after a few evaluations, resumed: the uninterrupted

@@ -28,8 +28,6 @@ ScullState WithCentreOfMassSurgeVelocity(const ScullModel& model, const ScullSta
     return s;
   ScullState r = s;
   r.q_old[0] = SurgeOldForVelocity<double, double>(old_masses, masses, s.q_old, s.q, s.dt_s, velocity_m_s);
-  if (model.config().frame == "boat_fixed")
-    r.frame_velocity_m_s = s.frame_velocity_m_s + ((r.q[0] - r.q_old[0]) - (s.q[0] - s.q_old[0])) / s.dt_s;
   return r;
 }
 

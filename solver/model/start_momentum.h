@@ -13,8 +13,13 @@
 //   V = sum_k m_k (X_k^n - X_k^{n-1}) / (dt M),  X_k = S_x + (R(phi) g_k)_x,
 // moves only S_x^{n-1}:
 //   S_x^{n-1} = S_x^n + [sum_k m_k ((R g_k)^n_x - (R g_k)^{n-1}_x) - M V dt] / M,
-// and the boat-fixed frame's velocity with it. The crew's fast motion
-// relative to the boat is then the new design's from the first step.
+// and nothing else: the water keeps its velocities. In the boat-fixed frame
+// the frame's velocity at t^n stays as stored, so the first step moves the
+// frame from it to the boat's new velocity and the frame's acceleration
+// acts on the water as in any step; moving the stored frame velocity too
+// would set the whole basin's water moving with the boat. The crew's fast
+// motion relative to the boat is then the new design's from the first
+// step.
 #pragma once
 
 #include <Eigen/Core>
@@ -69,8 +74,7 @@ T SurgeOldForVelocity(const std::vector<PointMassT<M>>& masses_old,
 // V of a state of `model` (its crew and masses at the state's t^{n-1}, t^n).
 double CentreOfMassSurgeVelocity(const ScullModel& model, const ScullState& state);
 
-// `state` with S_x^{n-1} (and, boat-fixed, the frame's velocity at t^n)
-// moved so that `model`'s centre of mass has surge velocity V. Unchanged,
+// `state` with S_x^{n-1} moved so that `model`'s centre of mass has surge velocity V. Unchanged,
 // bit for bit, when it already has it.
 ScullState WithCentreOfMassSurgeVelocity(const ScullModel& model, const ScullState& state,
                                          double velocity_m_s);
