@@ -21,6 +21,15 @@ find_package(GTest REQUIRED)
 # ceres::Jet (forward-mode derivatives, header-only) from libceres-dev.
 find_path(CERES_JET_INCLUDE_DIR ceres/jet.h REQUIRED)
 
+# The commit built (provenance of studies and reports; "unknown" outside git).
+execute_process(COMMAND git describe --always --dirty --abbrev=12 WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  OUTPUT_VARIABLE ROWFLOW_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT ROWFLOW_GIT_COMMIT)
+  set(ROWFLOW_GIT_COMMIT unknown)
+endif()
+file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/generated/rowflow_version.h CONTENT
+  "#pragma once\n// Written by CMake at configure time.\n#define ROWFLOW_VERSION \"rowflow @PROJECT_VERSION@ (git @ROWFLOW_GIT_COMMIT@)\"\n")
+
 enable_testing()
 
 # rowflow_add_test(NAME SOURCE [LABELS ...]): one line per test beside its code.

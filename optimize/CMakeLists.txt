@@ -12,6 +12,8 @@ set(OPT_SOURCES problem.cc optimizer_options.cc evaluation_record.cc analytic_pr
 set(OPT_TESTS evaluation_record_test nlopt_driver_test ipopt_driver_test)
 add_library(rowflow_optimize STATIC ${OPT_SOURCES})
 target_compile_definitions(rowflow_optimize PRIVATE ROWFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# rowflow_version.h (ROWFLOW_VERSION: the commit built, at configure time).
+target_include_directories(rowflow_optimize PRIVATE ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(rowflow_optimize PUBLIC rowflow_adjoint NLopt::nlopt PkgConfig::IPOPT)
 
 foreach(name ${OPT_TESTS})

@@ -12,6 +12,8 @@
 #include "optimize/evaluation_record.h"
 #include "solver/io/config_reader.h"
 
+#include "rowflow_version.h"
+
 namespace rowflow::optimize {
 
 namespace {
@@ -260,7 +262,10 @@ StudyConfig ReadStudyConfig(const std::string& path) {
 }
 
 std::string StudyFingerprint(const StudyConfig& study) {
-  return Fingerprint(study.text + "\n--- case ---\n" + study.case_text);
+  std::string sets;
+  for (const std::string& a : study.sets) sets += a + "\n";
+  return Fingerprint(study.text + "\n--- case ---\n" + study.case_text + "\n--- sets ---\n" + sets +
+                     "\n--- code ---\n" + ROWFLOW_VERSION);
 }
 
 }  // namespace rowflow::optimize

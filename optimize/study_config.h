@@ -23,7 +23,9 @@
 //   expression = "pitch_rms_deg"    # outputs, or registry parameters (linear)
 //   at_most = "baseline"            # or equal / at_least; a number or "baseline"
 //   [crew_order]
-//   enumerate = false               # true: every order of the rowers' masses
+//   enumerate = false               # true: every distinct order of the rowers'
+//                                   # masses, one study each (DIR/order_k), the
+//                                   # best one's confirmed in DIR
 //   [algorithm]                     # optimize/optimizer_options.h
 //   library = "nlopt"
 //   name = "LD_SLSQP"
@@ -85,8 +87,10 @@ struct StudyConfig {
 // value and allowed range.
 StudyConfig ReadStudyConfig(const std::string& path);
 
-// The fingerprint of a study (evaluation_record.h): the study file and the
-// case it runs, so that a record is resumed only by the study that wrote it.
+// The fingerprint of a study (evaluation_record.h): the study file, the
+// case it runs, its `set` assignments (a crew order's included) and the
+// code version (the commit built), so that a record is resumed only by the
+// study and the code that wrote it.
 std::string StudyFingerprint(const StudyConfig& study);
 
 }  // namespace rowflow::optimize

@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <filesystem>
+#include <fmt/ranges.h>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -25,6 +28,7 @@
 #ifndef ROWFLOW_SOURCE_DIR
 #define ROWFLOW_SOURCE_DIR "."
 #endif
+#include "rowflow_version.h"
 
 namespace rowflow::optimize {
 
@@ -75,7 +79,110 @@ struct Confirmation {
 
 }  // namespace
 
+namespace {
+
+// Crew order as a permutation, around the continuous optimization: one
+// study per distinct order of the rowers' masses (seat k gets the mass of
+// rower order[k]), each in DIR/order_<k>, then the best order's study
+// resumed with its confirmation in DIR (every evaluation answered from its
+// record). DIR/crew_orders.json lists the orders and their optima.
+int RunCrewOrders(const StudyConfig& study, const StudyRunOptions& options) {
+  std::vector<double> masses;
+  std::vector<std::string> names;
+  try {
+    if (!study.analytic.empty()) throw std::invalid_argument("crew_order.enumerate needs problem.case");
+    const CaseConfig c = StudyCase(study);
+    const ForwardModel probe(c);
+    for (int k = 1;; ++k) {
+      const std::string name = fmt::format("crew.rower_{}.mass_kg", k);
+      bool found = false;
+      for (const auto& e : probe.parameters().entries()) found |= e.name == name;
+      if (!found) break;
+      names.push_back(name);
+      masses.push_back(probe.parameters()[probe.parameters().IndexOf(name)].get(c));
+    }
+    for (const StudyVariable& v : study.variables)
+      for (const std::string& n : names)
+        if (v.name == n)
+          throw std::invalid_argument(fmt::format(
+              "crew_order.enumerate permutes the rowers' masses: {} cannot also be a design variable", n));
+    if (names.size() < 2) throw std::invalid_argument("crew_order.enumerate needs a crew of two or more");
+    if (fs::exists(fs::path(options.out_dir) / "history.csv") && !options.resume)
+      throw std::invalid_argument(fmt::format("{} exists: resume it with --resume, or choose another --out",
+                                              (fs::path(options.out_dir) / "history.csv").string()));
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "rowflow optimize: {}\nrowflow optimize: nothing was written\n", e.what());
+    return 2;
+  }
+  // Distinct orders of the masses (equal masses: one order).
+  std::vector<std::vector<double>> orders;
+  std::vector<double> m = masses;
+  std::sort(m.begin(), m.end());
+  do orders.push_back(m);
+  while (std::next_permutation(m.begin(), m.end()));
+  if (!options.quiet)
+    fmt::print("rowflow optimize: crew order by enumeration: {} distinct orders of the masses ({})\n",
+               orders.size(), fmt::join(masses, ", "));
+  const fs::path dir(options.out_dir);
+  fs::create_directories(dir);
+  nlohmann::json list = nlohmann::json::array();
+  int best = -1;
+  double best_value = 0.0;
+  for (size_t k = 0; k < orders.size(); ++k) {
+    StudyConfig s = study;
+    s.enumerate_crew_order = false;
+    s.confirm = false;
+    for (size_t i = 0; i < names.size(); ++i) s.sets.push_back(fmt::format("{}={:.17g}", names[i], orders[k][i]));
+    StudyRunOptions o = options;
+    o.out_dir = (dir / fmt::format("order_{}", k + 1)).string();
+    o.quiet = true;
+    o.resume = options.resume && fs::exists(fs::path(o.out_dir) / "history.csv");
+    const int rc = RunStudy(s, o);
+    nlohmann::json row = {{"order", k + 1}, {"masses_kg", orders[k]}, {"dir", o.out_dir}, {"exit_code", rc}};
+    if (fs::exists(fs::path(o.out_dir) / "result.json")) {
+      std::ifstream in(fs::path(o.out_dir) / "result.json");
+      const nlohmann::json r = nlohmann::json::parse(in);
+      row["objective_baseline"] = r["objective"]["baseline"];
+      row["objective_optimum"] = r["objective"]["optimum"];
+      row["termination"] = r["termination"];
+      if (rc == 0 && r["objective"]["optimum"].is_number()) {
+        const double v = r["objective"]["optimum"].get<double>() * (study.maximize ? 1.0 : -1.0);
+        if (best < 0 || v > best_value) best = static_cast<int>(k), best_value = v;
+      }
+    }
+    if (!options.quiet)
+      fmt::print("  order {}/{}: masses {} kg (seats 1..{}): {} = {} ({})\n", k + 1, orders.size(),
+                 fmt::join(orders[k], ", "), names.size(), study.objective,
+                 row.contains("objective_optimum") ? row["objective_optimum"].dump() : "failed",
+                 row.value("termination", std::string("exit ") + std::to_string(rc)));
+    list.push_back(row);
+  }
+  nlohmann::json summary = {{"orders", list}, {"best_order", best + 1}};
+  io::WriteJsonAtomically(dir / "crew_orders.json", summary);
+  if (best < 0) {
+    fmt::print(stderr, "rowflow optimize: no crew order completed\n");
+    return 1;
+  }
+  // The best order's study, resumed in DIR (its record copied) with its
+  // confirmation and report.
+  StudyConfig s = study;
+  s.enumerate_crew_order = false;
+  for (size_t i = 0; i < names.size(); ++i) s.sets.push_back(fmt::format("{}={:.17g}", names[i], orders[best][i]));
+  const fs::path best_dir = dir / fmt::format("order_{}", best + 1);
+  for (const char* f : {"history.csv", "start.ckpt", "study.toml", "case.toml"})
+    if (fs::exists(best_dir / f)) fs::copy_file(best_dir / f, dir / f, fs::copy_options::overwrite_existing);
+  if (!options.quiet)
+    fmt::print("rowflow optimize: best order {} (masses {} kg); its study with the confirmation in {}\n", best + 1,
+               fmt::join(orders[best], ", "), dir.string());
+  StudyRunOptions o = options;
+  o.resume = true;
+  return RunStudy(s, o);
+}
+
+}  // namespace
+
 int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
+  if (study.enumerate_crew_order) return RunCrewOrders(study, options);
   const auto t_start = std::chrono::steady_clock::now();
   auto say = [&](const std::string& line) {
     if (options.quiet) return;
@@ -96,10 +203,6 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   try {
     std::string error;
     if (!options.IsValid(&error)) throw std::invalid_argument(error);
-    if (study.enumerate_crew_order)
-      throw std::invalid_argument(
-          "crew_order.enumerate = true: the enumeration of crew orders is not built yet (run one "
-          "study per order, with problem.set giving the rowers' masses)");
     if (!study.analytic.empty()) {
       problem = MakeAnalyticProblem(study.analytic);
     } else {
@@ -243,6 +346,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   j["study_path"] = study.path;
   j["fingerprint"] = StudyFingerprint(study);
   j["command"] = options.command_line;
+  j["code_version"] = ROWFLOW_VERSION;
   j["algorithm"] = summary.algorithm;
   j["termination"] = summary.termination;
   j["success"] = summary.success;
@@ -385,7 +489,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   report["title"] = "rowflow study: " + study.name;
   report["study_path"] = study.path;
   report["fingerprint"] = StudyFingerprint(study);
-  report["code_version"] = "rowflow 0.1.0";
+  report["code_version"] = ROWFLOW_VERSION;
   report["command"] = options.command_line;
   report["objective"] = {{"name", problem->objective_name()},
                          {"unit", problem->objective_unit()},

@@ -273,6 +273,38 @@ enabled = false
               1e-9);
 }
 
+// Crew order by enumeration: the CI quad with masses 80, 80, 100, 100 kg
+// has 6 distinct orders; each gets a short study of its own, and the best
+// one's is resumed in DIR with every evaluation answered from its record.
+TEST_F(OptimizeCli, CrewOrderIsEnumeratedAroundTheOptimization) {
+  WriteText(dir_ / "case.toml", CiQuadCase());
+  std::string study = kQuadStudy;
+  study.replace(study.find("max_evaluations = 6"), 19, "max_evaluations = 2");
+  study.replace(study.find("[confirm]"), 9, "[crew_order]\nenumerate = true\n[confirm]");
+  study.replace(study.find("sense = \"maximize\""), 18,
+                "sense = \"maximize\"\nset = [\"crew.rower_1.mass_kg=80\", \"crew.rower_2.mass_kg=100\", "
+                "\"crew.rower_3.mass_kg=80\", \"crew.rower_4.mass_kg=100\"]");
+  WriteText(dir_ / "study.toml", study);
+  const fs::path out = dir_ / "out";
+  const RunResult r = Run({"optimize", (dir_ / "study.toml").string(), "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json orders = nlohmann::json::parse(ReadText(out / "crew_orders.json"));
+  ASSERT_EQ(orders["orders"].size(), 6u);
+  double best = -1e300;
+  int best_order = 0;
+  for (const auto& o : orders["orders"]) {
+    ASSERT_EQ(o["exit_code"].get<int>(), 0);
+    fmt::print("order {}: masses {} kg: mean speed {:.6f} m/s\n", o["order"].get<int>(), o["masses_kg"].dump(),
+               o["objective_optimum"].get<double>());
+    if (o["objective_optimum"].get<double>() > best) best = o["objective_optimum"], best_order = o["order"];
+  }
+  EXPECT_EQ(orders["best_order"].get<int>(), best_order);
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "result.json"));
+  EXPECT_EQ(j["objective"]["optimum"].get<double>(), best);
+  EXPECT_EQ(j["evaluations"]["new_in_this_run"].get<int>(), 0);
+  EXPECT_TRUE(fs::exists(out / "best_case.toml"));
+}
+
 // Killed with SIGKILL after a few evaluations, resumed: the uninterrupted
 // run's optimum, bit for bit, and no finished evaluation repeated.
 TEST_F(OptimizeCli, KilledStudyResumesToTheSameOptimum) {
