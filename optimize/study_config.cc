@@ -176,6 +176,14 @@ StudyConfig ReadStudyConfig(const std::string& path) {
   s.fixed_strokes = run.Int("fixed_strokes", 4, 1, 50);
   s.average_strokes = run.Int("average_strokes", std::min(3, s.fixed_strokes), 1, s.fixed_strokes);
   s.start = run.String("start", "periodic");
+  if (s.start != "periodic" && s.start != "initial") {
+    // A checkpoint, relative to the study file.
+    const std::filesystem::path p(s.start);
+    if (!p.is_absolute()) s.start = (std::filesystem::path(path).parent_path() / p).lexically_normal().string();
+    if (!std::filesystem::exists(s.start))
+      run.Fail("start", fmt::format("\"{}\": allowed \"periodic\", \"initial\" or an existing checkpoint",
+                                    s.start));
+  }
   run.CheckNoUnknownKeys();
 
   if (const toml::node* n = top.Get("variables")) {

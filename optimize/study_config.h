@@ -14,7 +14,7 @@
 //   average_strokes = 3             # the window of the outputs, 1..fixed_strokes
 //   start = "periodic"              # "periodic" (the baseline's periodic state,
 //                                   # computed once, DIR/start.ckpt), "initial",
-//                                   # or a checkpoint path
+//                                   # or a checkpoint (relative to the study file)
 //   [[variables]]                   # design variables, in this order
 //   name = "crew.rower_2.phase_offset"
 //   lower = -0.1                    # optional: the registry's bounds, which

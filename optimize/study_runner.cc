@@ -12,6 +12,7 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <mutex>
 #include <thread>
 
 #include "adjoint/sweep_gradient.h"
@@ -438,6 +439,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
                       study.case_path));
     }
     std::vector<std::thread> threads;
+    std::mutex print_mutex;
     for (int r = 0; r < 2; ++r) {
       threads.emplace_back([&, r] {
         const Eigen::VectorXd p = scull->ParametersAt(r == 0 ? x0 : xs);
@@ -452,6 +454,13 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
         } else {
           runs[r] = scull->model().Evaluate(p, ro);
         }
+        const std::lock_guard<std::mutex> lock(print_mutex);
+        say(fmt::format("    {} done: {}", r == 0 ? "baseline" : "optimum",
+                        runs[r].ok ? fmt::format("{:.4f} m/s after {} strokes ({:.0f} s)",
+                                                 runs[r].outputs.at("mean_speed_m_s"),
+                                                 static_cast<int>(runs[r].outputs.at("strokes")),
+                                                 runs[r].summary.wall_time_s)
+                                   : "failed: " + runs[r].message));
       });
     }
     for (auto& t : threads) t.join();
