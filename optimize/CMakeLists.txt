@@ -9,7 +9,8 @@ find_package(NLopt REQUIRED)
 set(OPT_SOURCES problem.cc optimizer_options.cc evaluation_record.cc analytic_problems.cc
   first_order_conditions.cc nlopt_driver.cc study_config.cc scull_study_problem.cc
   study_runner.cc ipopt_driver.cc)
-set(OPT_TESTS evaluation_record_test nlopt_driver_test ipopt_driver_test)
+set(OPT_TESTS evaluation_record_test nlopt_driver_test ipopt_driver_test
+  scull_study_problem_test)
 add_library(rowflow_optimize STATIC ${OPT_SOURCES})
 target_compile_definitions(rowflow_optimize PRIVATE ROWFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # rowflow_version.h (ROWFLOW_VERSION: the commit built, at configure time).

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -60,6 +61,17 @@ ScullStudyProblem::ScullStudyProblem(const CaseConfig& base, const StudyConfig& 
     registry_index_.push_back(i);
     variables_.push_back({v.name, info.unit, lo, hi, p0[i]});
   }
+  if (!study.hold.output.empty()) {
+    hold_ = study.hold;
+    hold_output_ = adjoint::Objective::Parse(hold_.output);
+    hold_index_ = reg.IndexOf(hold_.by);
+    hold_value_ = hold_.value;
+    for (const StudyVariable& v : study.variables)
+      if (v.name == hold_.by)
+        throw std::invalid_argument(fmt::format(
+            "problem.hold.by = \"{}\" is a design variable: the held output's parameter is solved, not optimized",
+            hold_.by));
+  }
   for (const StudyConstraint& k : study.constraints) {
     Expression e;
     e.text = adjoint::Objective::Parse(k.expression);
@@ -107,11 +119,55 @@ void ScullStudyProblem::ResolveBaselineBounds(const PointValues& at_start) {
     if (baseline_bound_[i]) constraints_[i].bound = at_start.constraints[i];
 }
 
+bool ScullStudyProblem::SolveHold(Eigen::VectorXd* p, PointValues* v) const {
+  const ParameterInfo& info = model_.parameters()[hold_index_];
+  adjoint::SweepGradientOptions so;
+  so.method = "tangent";
+  so.fixed_strokes = fixed_strokes_;
+  so.start = start_;
+  so.start_com_velocity_m_s = start_velocity_m_s_;
+  for (int k = 0; k < hold_.max_iterations; ++k) {
+    const ForwardModel at(model_.CaseAt(*p));
+    const adjoint::SweepGradientResult r = adjoint::SweepGradient(at, hold_output_, {hold_index_}, so);
+    v->forward_runs += 1;
+    v->tangent_sweeps += 1;
+    if (!r.gradient.ok) {
+      v->message = "hold: " + r.gradient.message;
+      return false;
+    }
+    const double held = r.gradient.objective, slope = r.gradient.entries.at(0).derivative;
+    v->outputs = r.sweep.outputs;
+    if (std::abs(held - hold_value_) <= hold_.relative_tolerance * std::abs(hold_value_)) return true;
+    if (!(slope != 0.0) || !std::isfinite(slope)) break;
+    const double next = std::clamp((*p)[hold_index_] - (held - hold_value_) / slope, info.lower, info.upper);
+    if (next == (*p)[hold_index_]) break;
+    (*p)[hold_index_] = next;
+  }
+  v->message = fmt::format("hold: {} = {} not reached by {} within {} iterations (at {} = {} {})",
+                           hold_.output, hold_value_, hold_.by, hold_.max_iterations, hold_.by,
+                           (*p)[hold_index_], info.unit);
+  return false;
+}
+
+Eigen::VectorXd ScullStudyProblem::SolvedParametersAt(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd p = ParametersAt(x);
+  PointValues v;
+  if (hold_index_ >= 0 && !SolveHold(&p, &v)) throw std::runtime_error(v.message);
+  return p;
+}
+
+void ScullStudyProblem::ResolveHoldValue() {
+  if (hold_index_ < 0 || !hold_.value_is_baseline) return;
+  const ForwardEvaluation fe = model_.Evaluate(model_.defaults(), RunOptions());
+  if (!fe.ok) throw std::runtime_error("hold: the baseline run failed: " + fe.message);
+  hold_value_ = hold_output_.Evaluate(fe.outputs);
+}
+
 PointValues ScullStudyProblem::Evaluate(const Eigen::VectorXd& x, bool gradient) const {
   const auto t0 = std::chrono::steady_clock::now();
   PointValues v;
   const int n = num_variables(), m = num_constraints();
-  const Eigen::VectorXd p = ParametersAt(x);
+  Eigen::VectorXd p = ParametersAt(x);
   v.constraints = Eigen::VectorXd::Zero(m);
   // Parameter constraints: linear, known without a run.
   Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(m, n);
@@ -124,18 +180,27 @@ PointValues ScullStudyProblem::Evaluate(const Eigen::VectorXd& x, bool gradient)
     }
   }
   try {
+    // The held output's parameter solved first; its last tangent sweep's
+    // forward run is the point's run.
+    if (hold_index_ >= 0 && !SolveHold(&p, &v)) {
+      v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return v;
+    }
     if (!gradient) {
-      const ForwardEvaluation fe = model_.Evaluate(p, RunOptions());
-      v.forward_runs = 1;
-      if (!fe.ok) {
-        v.message = fe.message;
-      } else {
+      if (hold_index_ < 0) {
+        const ForwardEvaluation fe = model_.Evaluate(p, RunOptions());
+        v.forward_runs = 1;
+        if (!fe.ok) {
+          v.message = fe.message;
+          v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          return v;
+        }
         v.outputs = fe.outputs;
-        v.objective = objective_.Evaluate(fe.outputs);
-        for (int i = 0; i < m; ++i)
-          if (!expressions_[i].over_parameters) v.constraints[i] = expressions_[i].text.Evaluate(fe.outputs);
-        v.ok = true;
       }
+      v.objective = objective_.Evaluate(v.outputs);
+      for (int i = 0; i < m; ++i)
+        if (!expressions_[i].over_parameters) v.constraints[i] = expressions_[i].text.Evaluate(v.outputs);
+      v.ok = true;
     } else {
       // The point as a model of its own: the sweeps differentiate at its base.
       const ForwardModel at(model_.CaseAt(p));
@@ -144,9 +209,12 @@ PointValues ScullStudyProblem::Evaluate(const Eigen::VectorXd& x, bool gradient)
       so.fixed_strokes = fixed_strokes_;
       so.start = start_;
       so.start_com_velocity_m_s = start_velocity_m_s_;
-      // The gradient of one expression over the outputs, per design variable.
+      std::vector<int> indices = registry_index_;
+      if (hold_index_ >= 0) indices.push_back(hold_index_);
+      // The gradient of one expression over the outputs in the design
+      // variables (and the held output's parameter, last).
       auto sweep = [&](const adjoint::Objective& f, double* value, Eigen::Ref<Eigen::VectorXd> grad) {
-        const adjoint::SweepGradientResult r = adjoint::SweepGradient(at, f, registry_index_, so);
+        const adjoint::SweepGradientResult r = adjoint::SweepGradient(at, f, indices, so);
         v.forward_runs += 1;
         v.adjoint_sweeps += 1;
         if (!r.gradient.ok) {
@@ -155,21 +223,32 @@ PointValues ScullStudyProblem::Evaluate(const Eigen::VectorXd& x, bool gradient)
         }
         for (const auto& [name, value_out] : r.sweep.outputs) v.outputs[name] = value_out;
         *value = r.gradient.objective;
-        for (int j = 0; j < n; ++j) {
+        for (int j = 0; j < static_cast<int>(indices.size()); ++j) {
+          const std::string& name = model_.parameters()[indices[j]].name;
           bool found = false;
           for (const auto& e : r.gradient.entries)
-            if (e.name == variables_[j].name) grad[j] = e.derivative, found = true;
-          if (!found) throw std::logic_error("the sweep did not differentiate " + variables_[j].name);
+            if (e.name == name) grad[j] = e.derivative, found = true;
+          if (!found) throw std::logic_error("the sweep did not differentiate " + name);
         }
         return true;
       };
-      v.objective_gradient = Eigen::VectorXd::Zero(n);
-      bool ok = sweep(objective_, &v.objective, v.objective_gradient);
+      const int nh = static_cast<int>(indices.size());
+      // With a held output S(x, p_h) = value: d/dx = d/dx|_p - (d/dp_h / dS/dp_h) dS/dx.
+      Eigen::VectorXd held_gradient = Eigen::VectorXd::Zero(nh);
+      double held = 0.0;
+      bool ok = hold_index_ < 0 || sweep(hold_output_, &held, held_gradient);
+      auto through_hold = [&](const Eigen::VectorXd& g) -> Eigen::VectorXd {
+        if (hold_index_ < 0) return g;
+        return g.head(n) - (g[n] / held_gradient[n]) * held_gradient.head(n);
+      };
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(nh);
+      ok = ok && sweep(objective_, &v.objective, g);
+      v.objective_gradient = ok ? through_hold(g) : Eigen::VectorXd::Zero(n);
       for (int i = 0; ok && i < m; ++i) {
         if (expressions_[i].over_parameters) continue;
-        Eigen::VectorXd row = Eigen::VectorXd::Zero(n);
+        Eigen::VectorXd row = Eigen::VectorXd::Zero(nh);
         ok = sweep(expressions_[i].text, &v.constraints[i], row);
-        jac.row(i) = row.transpose();
+        if (ok) jac.row(i) = through_hold(row).transpose();
       }
       if (ok) {
         v.ok = true;

@@ -16,6 +16,11 @@
 // adjoint sweep (adjoint/sweep_gradient.h, which runs its own forward) for
 // the objective and one per output constraint.
 //
+// Held outputs ([problem.hold]): an output held at a value by solving a
+// parameter in each evaluation (mean speed by oars.target_power_W, say),
+// differentiated through the solve: with S(x, p) = value,
+// dJ/dx = dJ/dx|_p - (dJ/dp / dS/dp) dS/dx, one more adjoint sweep (for S).
+//
 // Fixed power: a case with oars.target_power_W holds each rower's mean
 // handle power (pin moment x oar angular speed) at the target by
 // construction: the force curve's scale is solved from the kinematics in
@@ -58,6 +63,13 @@ class ScullStudyProblem final : public Problem {
   void KeepStartVelocity(double velocity_m_s) { start_velocity_m_s_ = velocity_m_s; }
   double start_velocity_m_s() const { return start_velocity_m_s_; }
 
+  // A held value given as "baseline": the held output at the starting point
+  // with the parameter as in the case (one forward run). Call before any
+  // evaluation; throws std::runtime_error if that run fails.
+  void ResolveHoldValue();
+  double hold_value() const { return hold_value_; }
+  bool holds() const { return hold_index_ >= 0; }
+
   // Bounds given as "baseline": the constraint's value at the starting
   // point (`at_start` = Evaluate(initial_point())).
   void ResolveBaselineBounds(const PointValues& at_start);
@@ -66,6 +78,9 @@ class ScullStudyProblem final : public Problem {
   // vector there.
   CaseConfig CaseAt(const Eigen::VectorXd& x) const;
   Eigen::VectorXd ParametersAt(const Eigen::VectorXd& x) const;
+  // ParametersAt with a held output's parameter solved (tangent sweeps);
+  // throws std::runtime_error when the solve fails.
+  Eigen::VectorXd SolvedParametersAt(const Eigen::VectorXd& x) const;
   const ForwardModel& model() const { return model_; }
   // The run options of every evaluation (start, fixed strokes).
   ForwardRunOptions RunOptions() const;
@@ -89,6 +104,16 @@ class ScullStudyProblem final : public Problem {
   std::vector<ConstraintSpec> constraints_;
   std::vector<Expression> expressions_;  // per constraint
   std::vector<bool> baseline_bound_;
+  // The held output (StudyHold): its expression, its parameter's registry
+  // index (-1: nothing held) and the value.
+  StudyHold hold_;
+  adjoint::Objective hold_output_;
+  int hold_index_ = -1;
+  double hold_value_ = 0.0;
+  // Solves p[hold_index_] (Newton on tangent sweeps, from its case value)
+  // so that the held output has its value; v gets the runs' counts and the
+  // last run's outputs. False (v->message) when it does not converge.
+  bool SolveHold(Eigen::VectorXd* p, PointValues* v) const;
 };
 
 // The study's case file (case_overrides merged) with the evaluations' run

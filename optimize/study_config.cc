@@ -145,6 +145,29 @@ StudyConfig ReadStudyConfig(const std::string& path) {
       s.sets.push_back(*v);
     }
   }
+  Section hold = problem.Table("hold");
+  if (hold.table()) {
+    StudyHold& h = s.hold;
+    h.output = hold.String("output", "");
+    if (h.output.empty()) hold.Fail("output", "required: the output held");
+    h.by = hold.String("by", "");
+    if (h.by.empty()) hold.Fail("by", "required: the registry parameter solved for it");
+    if (const toml::node* v = hold.Get("value")) {
+      if (const auto t = v->value<std::string>()) {
+        if (*t != "baseline") hold.Fail("value", fmt::format("\"{}\": allowed a number or \"baseline\"", *t));
+        h.value_is_baseline = true;
+      } else if (const auto d = v->value<double>()) {
+        h.value = *d;
+      } else {
+        hold.Fail("value", "expected a number or \"baseline\"");
+      }
+    } else {
+      hold.Fail("value", "required: a number or \"baseline\"");
+    }
+    h.relative_tolerance = hold.Double("relative_tolerance", h.relative_tolerance, 1e-15, 1e-3);
+    h.max_iterations = hold.Int("max_iterations", h.max_iterations, 1, 100);
+    hold.CheckNoUnknownKeys();
+  }
   Section overrides = problem.Table("case_overrides");
   if (!case_name.empty()) {
     const std::filesystem::path dir = std::filesystem::path(path).parent_path();
@@ -171,6 +194,8 @@ StudyConfig ReadStudyConfig(const std::string& path) {
   }
   // case_overrides' own keys belong to the case and are checked by its reader.
   problem.CheckNoUnknownKeys();
+  if (!s.hold.output.empty() && !s.analytic.empty())
+    problem.Fail("hold", "only with problem.case");
 
   Section run = top.Table("run");
   s.fixed_strokes = run.Int("fixed_strokes", 4, 1, 50);

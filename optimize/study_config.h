@@ -9,6 +9,11 @@
 //   set = ["crew.rower_1.mass_kg=84"]   # the starting point (registry names)
 //   [problem.case_overrides]        # any case keys, merged over the case file
 //   mesh = { spacing_m = 0.6 }
+//   [problem.hold]                  # optional: an output held by construction
+//   output = "mean_speed_m_s"       # (StudyHold below)
+//   value = 6.0                     # a number or "baseline"
+//   by = "oars.target_power_W"
+//   relative_tolerance = 1e-10
 //   [run]                           # the differentiated run (adjoint/sweep_gradient.h)
 //   fixed_strokes = 4               # strokes per evaluation, 1..50
 //   average_strokes = 3             # the window of the outputs, 1..fixed_strokes
@@ -61,6 +66,21 @@ struct StudyConstraint {
   bool bound_is_baseline = false;  // the expression's value at the starting point
 };
 
+// An output held at a value by construction: in each evaluation the
+// parameter `by` (not a design variable) is solved, by Newton's method on
+// tangent sweeps, so that `output` equals `value`, and the gradients are
+// differentiated through that solve (implicit function theorem). E.g. the
+// mean speed held by oars.target_power_W, for "minimize power at fixed
+// speed" with bound-only algorithms.
+struct StudyHold {
+  std::string output;  // empty: nothing held
+  double value = 0.0;
+  bool value_is_baseline = false;
+  std::string by;
+  double relative_tolerance = 1e-10;  // |output - value| <= tol |value|
+  int max_iterations = 12;
+};
+
 struct StudyConfig {
   std::string name;
   std::string path;  // the study file as given
@@ -74,6 +94,7 @@ struct StudyConfig {
   std::string objective;
   bool maximize = false;
   std::vector<std::string> sets;
+  StudyHold hold;
   int fixed_strokes = 4, average_strokes = 3;
   std::string start = "periodic";
   std::vector<StudyVariable> variables;

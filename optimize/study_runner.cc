@@ -227,6 +227,16 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
                 v.name));
         }
       }
+      if (!study.hold.output.empty()) {
+        adjoint::ScullParameterVector d;
+        const ForwardModel probe(study_case);
+        const ParameterInfo& info = probe.parameters()[probe.parameters().IndexOf(study.hold.by)];
+        if (!adjoint::SweepDirection(info, study_case, &d))
+          throw std::invalid_argument(fmt::format(
+              "problem.hold.by = \"{}\": not differentiated by the sweeps, which the hold's Newton "
+              "solve needs (oars.target_power_W, say)",
+              study.hold.by));
+      }
       if (stored && study.start != "periodic") {
         start = ReadScullCheckpoint(study.start, ScullModel(study_case));
       }
@@ -294,6 +304,17 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
     say(fmt::format("  every evaluation starts there keeping the centre of mass's surge velocity, "
                     "{:.6f} m/s",
                     scull->start_velocity_m_s()));
+  }
+
+  if (scull && scull->holds()) {
+    try {
+      scull->ResolveHoldValue();
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "rowflow optimize: {}\n", e.what());
+      return 1;
+    }
+    say(fmt::format("  held: {} = {:.10g} by {} (solved in every evaluation)", study.hold.output,
+                    scull->hold_value(), study.hold.by));
   }
 
   std::unique_ptr<EvaluationRecord> record;
@@ -411,7 +432,23 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   if (scull) {
     std::vector<std::string> names;
     for (const auto& v : problem->variables()) names.push_back(v.name);
-    const CaseConfig best = scull->CaseAt(xs);
+    // The registry's values at baseline and optimum, a held output's
+    // parameter solved there.
+    Eigen::VectorXd p_at[2] = {scull->ParametersAt(x0), scull->ParametersAt(xs)};
+    if (scull->holds()) {
+      names.push_back(study.hold.by);
+      for (int r = 0; r < 2; ++r) {
+        try {
+          p_at[r] = scull->SolvedParametersAt(r == 0 ? x0 : xs);
+        } catch (const std::exception& e) {
+          fmt::print(stderr, "rowflow optimize: {}\n", e.what());
+        }
+      }
+      j["held"] = {{"output", study.hold.output}, {"value", scull->hold_value()}, {"by", study.hold.by},
+                   {"baseline", p_at[0][scull->model().parameters().IndexOf(study.hold.by)]},
+                   {"optimum", p_at[1][scull->model().parameters().IndexOf(study.hold.by)]}};
+    }
+    const CaseConfig best = scull->model().CaseAt(p_at[1]);
     io::WriteFileAtomically(dir / "best_case.toml",
                             CaseTomlWithParameters(StudyCaseText(study), study.case_path,
                                                    scull->model().parameters(), best, names));
@@ -442,14 +479,14 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
     std::mutex print_mutex;
     for (int r = 0; r < 2; ++r) {
       threads.emplace_back([&, r] {
-        const Eigen::VectorXd p = scull->ParametersAt(r == 0 ? x0 : xs);
+        const Eigen::VectorXd& p = p_at[r];
         ForwardRunOptions ro = confirm ? ForwardRunOptions{} : scull->RunOptions();
         ro.keep_records = true;
         if (confirm) {
           const ForwardModel m(confirm_case);
           Eigen::VectorXd q = m.defaults();
-          for (int k = 0; k < problem->num_variables(); ++k)
-            q[m.parameters().IndexOf(problem->variables()[k].name)] = (r == 0 ? x0 : xs)[k];
+          for (const std::string& name : names)
+            q[m.parameters().IndexOf(name)] = p[scull->model().parameters().IndexOf(name)];
           runs[r] = m.Evaluate(q, ro);
         } else {
           runs[r] = scull->model().Evaluate(p, ro);

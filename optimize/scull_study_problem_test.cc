@@ -1,0 +1,100 @@
+// The scull as a Problem: an output held by construction (the mean speed by
+// oars.target_power_W, solved by Newton in every evaluation) is held to its
+// tolerance, and the gradient through the solve matches extrapolated central
+// differences of the values; without a hold the gradient's objective equals
+// the value-only evaluation's bit for bit. CI quad, coupled flow.
+#include "optimize/scull_study_problem.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "solver/model/scull_run.h"
+#include "solver/model/start_momentum.h"
+#include "tests/test_support.h"
+
+namespace rowflow::optimize {
+namespace {
+
+CaseConfig CiQuad() {
+  return testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 30
+fixed_strokes = 1
+average_strokes = 1
+)");
+}
+
+StudyConfig Study(bool hold) {
+  StudyConfig s;
+  s.name = "test";
+  s.objective = "mean_power_W";
+  s.fixed_strokes = 1;
+  s.average_strokes = 1;
+  s.variables = {{"crew.rower_3.phase_offset"}, {"crew.rower_4.mass_kg"}};
+  if (hold) {
+    s.hold.output = "mean_speed_m_s";
+    s.hold.value = 6.02;
+    s.hold.by = "oars.target_power_W";
+    s.hold.relative_tolerance = 1e-13;
+  }
+  return s;
+}
+
+// The state after the CI quad's first stroke, every evaluation's start.
+ScullState StoredStart(const CaseConfig& config) {
+  ScullModel warm(config);
+  ScullState start;
+  EXPECT_TRUE(RunScull(warm, nullptr, &start).ok());
+  return start;
+}
+
+TEST(ScullStudyProblem, HeldOutputAndTheGradientThroughItsSolve) {
+  const CaseConfig config = CiQuad();
+  const ScullState start = StoredStart(config);
+  ScullStudyProblem problem(config, Study(true), &start);
+  problem.KeepStartVelocity(CentreOfMassSurgeVelocity(ScullModel(config), start));
+  Eigen::VectorXd x = problem.initial_point();
+  x[0] = 0.03;
+  const PointValues g = problem.Evaluate(x, true);
+  ASSERT_TRUE(g.ok) << g.message;
+  fmt::print("held mean speed {:.15f} m/s (target 6.02) after {} tangent sweeps; J = {:.6f} W\n",
+             g.outputs.at("mean_speed_m_s"), g.tangent_sweeps, g.objective);
+  EXPECT_NEAR(g.outputs.at("mean_speed_m_s"), 6.02, 1e-12);
+  EXPECT_GE(g.tangent_sweeps, 2);  // the case's 500 W does not give 6.02 m/s
+  // Phase offset (cycle): small, since at 1e-4 of a cycle characteristics'
+  // cells change inside the step (measured 6e-5 there); mass (kg).
+  const double steps[2] = {2e-6, 1e-1};
+  for (int j = 0; j < 2; ++j) {
+    auto fd = [&](double h) {
+      Eigen::VectorXd a = x, b = x;
+      a[j] += h;
+      b[j] -= h;
+      const PointValues va = problem.Evaluate(a, false), vb = problem.Evaluate(b, false);
+      EXPECT_TRUE(va.ok && vb.ok) << va.message << vb.message;
+      EXPECT_NEAR(va.outputs.at("mean_speed_m_s"), 6.02, 1e-12);
+      return (va.objective - vb.objective) / (2 * h);
+    };
+    const double d1 = fd(steps[j]), d2 = fd(steps[j] / 2), ex = (4 * d2 - d1) / 3;
+    const double rel = std::abs(ex - g.objective_gradient[j]) / std::abs(g.objective_gradient[j]);
+    fmt::print("dJ/d{}: through the solve {:.10e}, differences {:.10e} (h->h/2 {:.1e}): rel {:.1e}\n",
+               problem.variables()[j].name, g.objective_gradient[j], ex, std::abs(d1 - d2) / std::abs(ex), rel);
+    EXPECT_LT(rel, 1e-5) << problem.variables()[j].name;
+  }
+}
+
+TEST(ScullStudyProblem, GradientEvaluationReportsThePlainRunsValues) {
+  const CaseConfig config = CiQuad();
+  const ScullState start = StoredStart(config);
+  ScullStudyProblem problem(config, Study(false), &start);
+  problem.KeepStartVelocity(CentreOfMassSurgeVelocity(ScullModel(config), start));
+  Eigen::VectorXd x = problem.initial_point();
+  x[0] = 0.03;
+  const PointValues a = problem.Evaluate(x, false), b = problem.Evaluate(x, true);
+  ASSERT_TRUE(a.ok && b.ok);
+  EXPECT_EQ(a.objective, b.objective);
+}
+
+}  // namespace
+}  // namespace rowflow::optimize
