@@ -67,6 +67,8 @@ bool RunAndReduce(ScullModel& model, const ScullState& start, const RunShape& sh
   // linearization's reductions (outs) agree with them to round-off.
   res->outputs = sum.outputs;
   res->objective = objective.Evaluate(sum.outputs);
+  res->reduced_outputs = outs->values();
+  res->reduced_objective = Combine(objective, res->reduced_outputs);
   res->state_megabytes = StateMegabytes(start);
   return true;
 }

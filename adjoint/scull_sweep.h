@@ -33,6 +33,11 @@ struct SweepResult {
   std::string message;
   std::map<std::string, double> outputs;  // the forward run's outputs (RunScull's)
   double objective = 0.0;
+  // The same from the linearization's own reductions of the recorded steps
+  // (what the sweeps differentiate): equal to the above to round-off, which
+  // the sweep tests check.
+  std::map<std::string, double> reduced_outputs;
+  double reduced_objective = 0.0;
   // Tangent: the direction's derivatives.
   std::map<std::string, double> d_outputs;
   double d_objective = 0.0;

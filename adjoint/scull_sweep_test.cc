@@ -145,8 +145,9 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
              adj.checkpoints.recompute_factor, adj.state_megabytes, adj.degenerate_samples);
   // The sweeps' reductions reproduce the forward model's outputs.
   const double j_forward = ObjectiveAt(config, start, objective, {}, 0.0);
-  fmt::print("objective: forward model {:.15g}, adjoint sweep {:.15g}\n", j_forward, adj.objective);
-  EXPECT_NEAR(adj.objective, j_forward, 1e-12 * std::abs(j_forward));
+  fmt::print("objective: forward model {:.15g}, adjoint sweep's reductions {:.15g}\n", j_forward,
+             adj.reduced_objective);
+  EXPECT_NEAR(adj.reduced_objective, j_forward, 1e-12 * std::abs(j_forward));
   const ScullParameterVector& g = adj.parameter_gradient;
   fmt::print("dJ/d(chezy, a, b, k, oar scale) = ({:.6e}, {:.6e}, {:.6e}, {:.6e}, {:.6e})\n",
              g.chezy_m05_s, g.ittc_a, g.ittc_b, g.form_factor_k, g.oar_force_scale);
@@ -261,7 +262,7 @@ average_window = "hann2"
   budget.budget_states = 10;  // 180 steps: recomputation between checkpoints
   const SweepResult adj = AdjointSweep(model, start, objective, budget);
   ASSERT_TRUE(adj.ok) << adj.message;
-  EXPECT_NEAR(adj.objective, ObjectiveAt(config, start, objective, {}, 0.0),
+  EXPECT_NEAR(adj.reduced_objective, ObjectiveAt(config, start, objective, {}, 0.0),
               1e-12 * std::abs(adj.objective));
   const ScullParameterVector& g = adj.parameter_gradient;
   ScullParameterVector dp;

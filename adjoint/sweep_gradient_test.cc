@@ -32,16 +32,9 @@ average_strokes = 1
   return c;
 }
 
-ScullState StoredStart(const CaseConfig& config) {
-  ScullModel warm(config);
-  ScullState start;
-  EXPECT_TRUE(RunScull(warm, nullptr, &start).ok());
-  return start;
-}
-
 TEST(KeptVelocityStart, IsTheIdentityForTheSameCrewAndKeepsVForAnother) {
   const CaseConfig config = Case();
-  const ScullState start = StoredStart(config);
+  const ScullState start = testing::StateAfterRun(config);
   const ScullModel model(config);
   const double v = CentreOfMassSurgeVelocity(model, start);
   const ScullState same = WithCentreOfMassSurgeVelocity(model, start, v);
@@ -124,7 +117,7 @@ double CheckGradients(const CaseConfig& config, const ScullState& start, double 
 
 TEST(KeptVelocityStart, AdjointAndTangentMatchDifferences) {
   const CaseConfig config = Case();
-  const ScullState start = StoredStart(config);
+  const ScullState start = testing::StateAfterRun(config);
   const double v = CentreOfMassSurgeVelocity(ScullModel(config), start);
   const double as_stored = CheckGradients(config, start, std::nan(""));
   const double kept = CheckGradients(config, start, v);

@@ -277,9 +277,7 @@ CachedEvaluator::CachedEvaluator(const Problem& problem, EvaluationRecord& recor
 
 const PointValues& CachedEvaluator::At(const Eigen::VectorXd& x, bool gradient) {
   if (const EvaluationEntry* e = record_.Find(x, gradient)) {
-    bool first_use = true;
-    for (const EvaluationEntry* u : used_) first_use &= (u != e);
-    if (!first_use) {
+    if (!used_set_.insert(e).second) {
       ++answered_;
       return e->values;
     }
@@ -298,6 +296,7 @@ const PointValues& CachedEvaluator::At(const Eigen::VectorXd& x, bool gradient) 
     v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const EvaluationEntry& e = record_.Append(x, v);
   used_.push_back(&e);
+  used_set_.insert(&e);
   ++new_evaluations_;
   forward_runs_ += v.forward_runs;
   adjoint_sweeps_ += v.adjoint_sweeps;

@@ -28,6 +28,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "optimize/problem.h"
@@ -123,6 +124,7 @@ class CachedEvaluator {
   const Problem& problem_;
   EvaluationRecord& record_;
   std::vector<const EvaluationEntry*> used_;               // entries handed out, in order
+  std::unordered_set<const EvaluationEntry*> used_set_;    // the same, for lookup
   int new_evaluations_ = 0, answered_ = 0, replayed_ = 0;
   int forward_runs_ = 0, adjoint_sweeps_ = 0, tangent_sweeps_ = 0;
 };

@@ -57,12 +57,6 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-double MaxViolation(const Problem& problem, const Eigen::VectorXd& c) {
-  double v = 0.0;
-  for (int i = 0; i < problem.num_constraints(); ++i)
-    v = std::max(v, problem.constraints()[i].Violation(c[i]));
-  return v;
-}
 
 // The problem as Ipopt's TNLP sees it: min f(z) = sign * J(x(z)) / scale
 // over the unit box z in [0, 1]^n, subject to the problem's c_i(x(z)) in
@@ -188,7 +182,7 @@ class UnitBoxTnlp final : public Ipopt::TNLP {
       IterationReport r;
       r.iteration = iter;
       r.objective = last_ok_ ? last_ok_->objective : std::numeric_limits<double>::quiet_NaN();
-      r.max_violation = last_ok_ ? MaxViolation(problem_, last_ok_->constraints)
+      r.max_violation = last_ok_ ? problem_.MaxViolation(last_ok_->constraints)
                                  : std::numeric_limits<double>::quiet_NaN();
       r.gradient_norm = last_ok_ && last_ok_->has_gradient
                             ? box_.BoundProjectedGradientNorm(last_x_, last_ok_->objective_gradient, sign_)

@@ -18,8 +18,6 @@ namespace rowflow::optimize {
 
 namespace {
 
-bool GradientBased(const std::string& a) { return a.rfind("LD_", 0) == 0 || a.rfind("GD_", 0) == 0; }
-
 // What each algorithm takes (NLopt's documentation, "Nonlinear constraints").
 bool TakesInequalities(const std::string& a) {
   static const std::set<std::string> s = {"LD_SLSQP", "LD_MMA", "LD_CCSAQ", "LN_COBYLA",
@@ -61,11 +59,6 @@ struct Context {
   }
 };
 
-double MaxViolation(const Problem& p, const Eigen::VectorXd& c) {
-  double v = 0.0;
-  for (int i = 0; i < p.num_constraints(); ++i) v = std::max(v, p.constraints()[i].Violation(c[i]));
-  return v;
-}
 
 double ObjectiveCallback(unsigned n, const double* z, double* grad, void* data) {
   auto* c = static_cast<Context*>(data);
@@ -80,7 +73,7 @@ double ObjectiveCallback(unsigned n, const double* z, double* grad, void* data) 
   }
   ++c->iteration;
   if (c->progress)
-    c->progress({c->iteration, v->objective, MaxViolation(c->problem, v->constraints), gnorm,
+    c->progress({c->iteration, v->objective, c->problem.MaxViolation(v->constraints), gnorm,
                  c->evaluator.evaluations(),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - c->t0).count()});
   // Stop after this point once the budget of distinct points is spent.
@@ -151,7 +144,7 @@ OptimizationSummary RunNlopt(CachedEvaluator& evaluator, const OptimizerOptions&
   OptimizationSummary summary;
   summary.algorithm = "nlopt " + a;
   const auto t0 = std::chrono::steady_clock::now();
-  const bool gradient = GradientBased(a);
+  const bool gradient = options.uses_gradients();
   Context context{evaluator, problem, UnitBox(problem), problem.maximize() ? -1.0 : 1.0, 1.0,
                   options, progress, t0, nullptr, 0, std::string(), false};
 
@@ -226,7 +219,7 @@ OptimizationSummary RunNlopt(CachedEvaluator& evaluator, const OptimizerOptions&
     const Eigen::VectorXd zz = Eigen::Map<Eigen::VectorXd>(z.data(), n);
     const PointValues& v = evaluator.At(context.box.ToX(zz), false);
     if (!v.ok) break;
-    const bool feasible = MaxViolation(problem, v.constraints) <= options.constraint_tol;
+    const bool feasible = problem.MaxViolation(v.constraints) <= options.constraint_tol;
     const double fs = context.sign * v.objective;
     if (!have_best || (feasible && !best_feasible) || (feasible == best_feasible && fs < best_f)) {
       have_best = true;

@@ -45,6 +45,10 @@ struct OptimizerOptions {
   int population = 0;
 
   bool IsValid(std::string* error) const;
+  // Whether the algorithm asks for gradients (Ipopt, NLopt's LD_* and GD_*).
+  bool uses_gradients() const {
+    return library == "ipopt" || algorithm.rfind("LD_", 0) == 0 || algorithm.rfind("GD_", 0) == 0;
+  }
 };
 
 // First-order (KKT) conditions at a point, in the unit-box variables and

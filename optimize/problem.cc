@@ -35,6 +35,12 @@ Eigen::VectorXd Problem::lower_bounds() const {
   return x;
 }
 
+double Problem::MaxViolation(const Eigen::VectorXd& c) const {
+  double v = 0.0;
+  for (int i = 0; i < num_constraints(); ++i) v = std::max(v, constraints()[i].Violation(c[i]));
+  return v;
+}
+
 Eigen::VectorXd Problem::upper_bounds() const {
   Eigen::VectorXd x(num_variables());
   for (int i = 0; i < num_variables(); ++i) x[i] = variables()[i].upper;

@@ -74,6 +74,9 @@ class Problem {
   Eigen::VectorXd initial_point() const;
   Eigen::VectorXd lower_bounds() const;
   Eigen::VectorXd upper_bounds() const;
+  // The largest ConstraintSpec::Violation of the constraint values c
+  // (constraint order); 0 without constraints.
+  double MaxViolation(const Eigen::VectorXd& c) const;
 };
 
 }  // namespace rowflow::optimize

@@ -42,17 +42,9 @@ StudyConfig Study(bool hold) {
   return s;
 }
 
-// The state after the CI quad's first stroke, every evaluation's start.
-ScullState StoredStart(const CaseConfig& config) {
-  ScullModel warm(config);
-  ScullState start;
-  EXPECT_TRUE(RunScull(warm, nullptr, &start).ok());
-  return start;
-}
-
 TEST(ScullStudyProblem, HeldOutputAndTheGradientThroughItsSolve) {
   const CaseConfig config = CiQuad();
-  const ScullState start = StoredStart(config);
+  const ScullState start = testing::StateAfterRun(config);
   ScullStudyProblem problem(config, Study(true), &start);
   problem.KeepStartVelocity(CentreOfMassSurgeVelocity(ScullModel(config), start));
   Eigen::VectorXd x = problem.initial_point();
@@ -86,7 +78,7 @@ TEST(ScullStudyProblem, HeldOutputAndTheGradientThroughItsSolve) {
 
 TEST(ScullStudyProblem, GradientEvaluationReportsThePlainRunsValues) {
   const CaseConfig config = CiQuad();
-  const ScullState start = StoredStart(config);
+  const ScullState start = testing::StateAfterRun(config);
   ScullStudyProblem problem(config, Study(false), &start);
   problem.KeepStartVelocity(CentreOfMassSurgeVelocity(ScullModel(config), start));
   Eigen::VectorXd x = problem.initial_point();

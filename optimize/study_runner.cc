@@ -47,10 +47,6 @@ namespace {
 
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
-bool GradientBased(const OptimizerOptions& o) {
-  return o.library == "ipopt" || o.algorithm.rfind("LD_", 0) == 0;
-}
-
 // One stroke (the last of a run's records): time from its start, speed,
 // pitch and heave about their means.
 nlohmann::json StrokeCurves(const ScullRunSummary& s, int steps_per_stroke) {
@@ -210,7 +206,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
       study_case = StudyCase(study);
       if (!study_case.scull) throw std::invalid_argument("problem.case: not a scull case (no [boat])");
       const bool stored = study.start != "initial";
-      if (GradientBased(study.algorithm)) {
+      if (study.algorithm.uses_gradients()) {
         adjoint::ScullParameterVector dir_unused;
         const ForwardModel probe(study_case);
         for (const StudyVariable& v : study.variables) {
@@ -549,9 +545,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   double t_cum = 0.0;
   for (const EvaluationEntry* e : evaluator.used()) {
     t_cum += e->values.wall_time_s;
-    double viol = 0.0;
-    for (int i = 0; i < problem->num_constraints(); ++i)
-      viol = std::max(viol, problem->constraints()[i].Violation(e->values.constraints[i]));
+    const double viol = problem->MaxViolation(e->values.constraints);
     double gnorm = NAN;
     if (e->values.has_gradient)
       gnorm = box.BoundProjectedGradientNorm(e->x, e->values.objective_gradient, problem->maximize() ? -1.0 : 1.0);

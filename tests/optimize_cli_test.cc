@@ -35,7 +35,6 @@ namespace {
 namespace fs = std::filesystem;
 
 using testing::ReadText;
-using testing::ShellQuote;
 using testing::WriteText;
 
 int Lines(const fs::path& p) {
@@ -43,10 +42,7 @@ int Lines(const fs::path& p) {
   return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
 }
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out, err;
-};
+using RunResult = testing::CliRun;
 
 // The CI quad (2.4k triangles, 30 steps per stroke), its periodic start
 // after at most 3 strokes.
@@ -98,20 +94,8 @@ class OptimizeCli : public ::testing::Test {
   void TearDown() override {
     if (!HasFailure()) fs::remove_all(dir_);
   }
-  std::string Command(const std::vector<std::string>& args, int n) {
-    std::string cmd = ShellQuote(ROWFLOW_BINARY);
-    for (const std::string& a : args) cmd += " " + ShellQuote(a);
-    return cmd + " >" + ShellQuote((dir_ / fmt::format("run{}.stdout", n)).string()) + " 2>" +
-           ShellQuote((dir_ / fmt::format("run{}.stderr", n)).string()) + " </dev/null";
-  }
   RunResult Run(const std::vector<std::string>& args) {
-    const int n = runs_++;
-    const int status = std::system(Command(args, n).c_str());
-    RunResult r;
-    if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-    r.out = ReadText(dir_ / fmt::format("run{}.stdout", n));
-    r.err = ReadText(dir_ / fmt::format("run{}.stderr", n));
-    return r;
+    return testing::RunCli(ROWFLOW_BINARY, args, dir_, fmt::format("run{}", runs_++));
   }
   fs::path dir_;
   int runs_ = 0;

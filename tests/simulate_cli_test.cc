@@ -49,12 +49,8 @@ probes_m = [[1.0, 1.0], [3.0, 0.5]]
 
 using testing::ReadText;
 using testing::WriteText;
-using testing::ShellQuote;
 
-struct RunResult {
-  int exit_code = -1;  // -1: did not exit normally
-  std::string out, err;
-};
+using RunResult = testing::CliRun;
 
 // Paths of leftover temporaries ("*.tmp.*") anywhere below dir.
 std::vector<std::string> Temporaries(const fs::path& dir) {
@@ -80,18 +76,7 @@ class SimulateCli : public ::testing::Test {
 
   // Runs `rowflow ARGS...` with stdout and stderr captured.
   RunResult Run(const std::vector<std::string>& args) {
-    const fs::path out = dir_ / ("run" + std::to_string(runs_) + ".stdout");
-    const fs::path err = dir_ / ("run" + std::to_string(runs_) + ".stderr");
-    ++runs_;
-    std::string cmd = ShellQuote(ROWFLOW_BINARY);
-    for (const std::string& a : args) cmd += " " + ShellQuote(a);
-    cmd += " >" + ShellQuote(out.string()) + " 2>" + ShellQuote(err.string()) + " </dev/null";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    return r;
+    return testing::RunCli(ROWFLOW_BINARY, args, dir_, "run" + std::to_string(runs_++));
   }
 
   RunResult Simulate(const fs::path& case_path, const fs::path& out_dir, bool quiet = true) {

@@ -8,14 +8,20 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sys/wait.h>
+
+#include <cstdlib>
 #include <functional>
 #include <sstream>
+#include <stdexcept>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "solver/model/case_config.h"
 #include "solver/model/flow_case.h"
 #include "solver/model/flow_run.h"
+#include "solver/model/scull_run.h"
 
 namespace rowflow::testing {
 
@@ -38,6 +44,40 @@ inline std::string ReadText(const std::filesystem::path& path) {
 inline void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::filesystem::create_directories(path.parent_path());
   std::ofstream(path, std::ios::binary) << text;
+}
+
+// What a command-line run gave: its exit code (-1: it did not exit
+// normally) and its standard output and error.
+struct CliRun {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+// Runs `binary args...` through /bin/sh with no input, standard output and
+// error captured in dir/<stem>.stdout and dir/<stem>.stderr (kept there for
+// a failing test's inspection).
+inline CliRun RunCli(const std::string& binary, const std::vector<std::string>& args,
+                     const std::filesystem::path& dir, const std::string& stem) {
+  const std::filesystem::path out = dir / (stem + ".stdout"), err = dir / (stem + ".stderr");
+  std::string cmd = ShellQuote(binary);
+  for (const std::string& a : args) cmd += " " + ShellQuote(a);
+  cmd += " >" + ShellQuote(out.string()) + " 2>" + ShellQuote(err.string()) + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
+  r.out = ReadText(out);
+  r.err = ReadText(err);
+  return r;
+}
+
+// The final state of a scull case's own run (its [run] settings): a stored
+// start for fixed-length runs. Throws std::runtime_error if the run fails.
+inline ScullState StateAfterRun(const CaseConfig& config) {
+  ScullModel model(config);
+  ScullState state;
+  const ScullRunSummary summary = RunScull(model, nullptr, &state);
+  if (!summary.ok()) throw std::runtime_error("StateAfterRun: " + summary.message);
+  return state;
 }
 
 inline CaseConfig CaseFromToml(const std::string& toml) {
