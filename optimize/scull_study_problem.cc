@@ -119,7 +119,7 @@ void ScullStudyProblem::ResolveBaselineBounds(const PointValues& at_start) {
     if (baseline_bound_[i]) constraints_[i].bound = at_start.constraints[i];
 }
 
-bool ScullStudyProblem::SolveHold(Eigen::VectorXd* p, PointValues* v) const {
+bool ScullStudyProblem::SolveHold(Eigen::VectorXd* p, PointValues* v, double* slope_out) const {
   const ParameterInfo& info = model_.parameters()[hold_index_];
   adjoint::SweepGradientOptions so;
   so.method = "tangent";
@@ -137,6 +137,7 @@ bool ScullStudyProblem::SolveHold(Eigen::VectorXd* p, PointValues* v) const {
     }
     const double held = r.gradient.objective, slope = r.gradient.entries.at(0).derivative;
     v->outputs = r.sweep.outputs;
+    if (slope_out) *slope_out = slope;
     if (std::abs(held - hold_value_) <= hold_.relative_tolerance * std::abs(hold_value_)) return true;
     if (!(slope != 0.0) || !std::isfinite(slope)) break;
     const double next = std::clamp((*p)[hold_index_] - (held - hold_value_) / slope, info.lower, info.upper);
@@ -149,10 +150,10 @@ bool ScullStudyProblem::SolveHold(Eigen::VectorXd* p, PointValues* v) const {
   return false;
 }
 
-Eigen::VectorXd ScullStudyProblem::SolvedParametersAt(const Eigen::VectorXd& x) const {
+Eigen::VectorXd ScullStudyProblem::SolvedParametersAt(const Eigen::VectorXd& x, double* held_slope) const {
   Eigen::VectorXd p = ParametersAt(x);
   PointValues v;
-  if (hold_index_ >= 0 && !SolveHold(&p, &v)) throw std::runtime_error(v.message);
+  if (hold_index_ >= 0 && !SolveHold(&p, &v, held_slope)) throw std::runtime_error(v.message);
   return p;
 }
 

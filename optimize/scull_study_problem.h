@@ -56,6 +56,8 @@ class ScullStudyProblem final : public Problem {
   std::string objective_name() const override { return objective_.text(); }
   std::string objective_unit() const override { return objective_.unit(); }
   bool maximize() const override { return maximize_; }
+  // The objective as an expression of the forward model's outputs.
+  const adjoint::Objective& objective() const { return objective_; }
   PointValues Evaluate(const Eigen::VectorXd& x, bool gradient) const override;
 
   // The centre-of-mass surge velocity every start is given (the stored
@@ -79,8 +81,9 @@ class ScullStudyProblem final : public Problem {
   CaseConfig CaseAt(const Eigen::VectorXd& x) const;
   Eigen::VectorXd ParametersAt(const Eigen::VectorXd& x) const;
   // ParametersAt with a held output's parameter solved (tangent sweeps);
-  // throws std::runtime_error when the solve fails.
-  Eigen::VectorXd SolvedParametersAt(const Eigen::VectorXd& x) const;
+  // throws std::runtime_error when the solve fails. `held_slope`, if given,
+  // gets d(held output)/d(held parameter) at the solution (the last sweep's).
+  Eigen::VectorXd SolvedParametersAt(const Eigen::VectorXd& x, double* held_slope = nullptr) const;
   const ForwardModel& model() const { return model_; }
   // The run options of every evaluation (start, fixed strokes).
   ForwardRunOptions RunOptions() const;
@@ -112,8 +115,9 @@ class ScullStudyProblem final : public Problem {
   double hold_value_ = 0.0;
   // Solves p[hold_index_] (Newton on tangent sweeps, from its case value)
   // so that the held output has its value; v gets the runs' counts and the
-  // last run's outputs. False (v->message) when it does not converge.
-  bool SolveHold(Eigen::VectorXd* p, PointValues* v) const;
+  // last run's outputs, `slope` (if given) the last sweep's derivative.
+  // False (v->message) when it does not converge.
+  bool SolveHold(Eigen::VectorXd* p, PointValues* v, double* slope = nullptr) const;
 };
 
 // The study's case file (case_overrides merged) with the evaluations' run

@@ -431,11 +431,13 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
     // The registry's values at baseline and optimum, a held output's
     // parameter solved there.
     Eigen::VectorXd p_at[2] = {scull->ParametersAt(x0), scull->ParametersAt(xs)};
+    // d(held output)/d(held parameter) at each solution, on the study's mesh.
+    double held_slope[2] = {NAN, NAN};
     if (scull->holds()) {
       names.push_back(study.hold.by);
       for (int r = 0; r < 2; ++r) {
         try {
-          p_at[r] = scull->SolvedParametersAt(r == 0 ? x0 : xs);
+          p_at[r] = scull->SolvedParametersAt(r == 0 ? x0 : xs, &held_slope[r]);
         } catch (const std::exception& e) {
           fmt::print(stderr, "rowflow optimize: {}\n", e.what());
         }
@@ -471,32 +473,90 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
       say(fmt::format("  confirmation: baseline and optimum to a periodic state on {} (two threads)",
                       study.case_path));
     }
-    std::vector<std::thread> threads;
+    // One run of the report or the confirmation at the registry's values p
+    // (the study model's registry).
+    auto run_at = [&](const Eigen::VectorXd& p) {
+      ForwardRunOptions ro = confirm ? ForwardRunOptions{} : scull->RunOptions();
+      ro.keep_records = true;
+      if (!confirm) return scull->model().Evaluate(p, ro);
+      const ForwardModel m(confirm_case);
+      Eigen::VectorXd q = m.defaults();
+      for (const std::string& name : names) q[m.parameters().IndexOf(name)] = p[scull->model().parameters().IndexOf(name)];
+      return m.Evaluate(q, ro);
+    };
     std::mutex print_mutex;
+    auto report_run = [&](int r, const std::string& what) {
+      const std::lock_guard<std::mutex> lock(print_mutex);
+      say(fmt::format("    {} {}: {}", r == 0 ? "baseline" : "optimum", what,
+                      runs[r].ok ? fmt::format("{:.4f} m/s after {} strokes ({:.0f} s)",
+                                               runs[r].outputs.at("mean_speed_m_s"),
+                                               static_cast<int>(runs[r].outputs.at("strokes")),
+                                               runs[r].summary.wall_time_s)
+                                 : "failed: " + runs[r].message));
+    };
+    std::vector<std::thread> threads;
     for (int r = 0; r < 2; ++r) {
       threads.emplace_back([&, r] {
-        const Eigen::VectorXd& p = p_at[r];
-        ForwardRunOptions ro = confirm ? ForwardRunOptions{} : scull->RunOptions();
-        ro.keep_records = true;
-        if (confirm) {
-          const ForwardModel m(confirm_case);
-          Eigen::VectorXd q = m.defaults();
-          for (const std::string& name : names)
-            q[m.parameters().IndexOf(name)] = p[scull->model().parameters().IndexOf(name)];
-          runs[r] = m.Evaluate(q, ro);
-        } else {
-          runs[r] = scull->model().Evaluate(p, ro);
-        }
-        const std::lock_guard<std::mutex> lock(print_mutex);
-        say(fmt::format("    {} done: {}", r == 0 ? "baseline" : "optimum",
-                        runs[r].ok ? fmt::format("{:.4f} m/s after {} strokes ({:.0f} s)",
-                                                 runs[r].outputs.at("mean_speed_m_s"),
-                                                 static_cast<int>(runs[r].outputs.at("strokes")),
-                                                 runs[r].summary.wall_time_s)
-                                   : "failed: " + runs[r].message));
+        runs[r] = run_at(p_at[r]);
+        report_run(r, "done");
       });
     }
     for (auto& t : threads) t.join();
+    // A held output on the confirmation's mesh: there it differs from its
+    // value on the study's mesh, so the comparison at equal held output
+    // re-solves the held parameter on the confirmation's mesh (the first
+    // step with the study mesh's slope, then secant steps), to
+    // kConfirmHoldTolerance of the target or kConfirmHoldRuns more runs per
+    // point; what is reached is reported, not assumed.
+    nlohmann::json held_confirmation;
+    if (confirm && scull->holds() && runs[0].ok && runs[1].ok) {
+      constexpr double kConfirmHoldTolerance = 1e-5;
+      constexpr int kConfirmHoldRuns = 4;
+      const adjoint::Objective held = adjoint::Objective::Parse(study.hold.output);
+      const int hi = scull->model().parameters().IndexOf(study.hold.by);
+      const ParameterInfo& info = scull->model().parameters()[hi];
+      const double target = study.hold.value_is_baseline ? held.Evaluate(runs[0].outputs) : scull->hold_value();
+      say(fmt::format("  confirmation: {} held at {:.8g} {} on {} by re-solving {}", study.hold.output, target,
+                      held.unit(), study.case_path, study.hold.by));
+      int extra_runs[2] = {0, 0};
+      threads.clear();
+      for (int r = study.hold.value_is_baseline ? 1 : 0; r < 2; ++r) {
+        threads.emplace_back([&, r] {
+          double slope = held_slope[r], p_prev = NAN, s_prev = NAN;
+          for (int k = 0; k < kConfirmHoldRuns; ++k) {
+            const double p = p_at[r][hi], s_now = held.Evaluate(runs[r].outputs);
+            if (std::abs(s_now - target) <= kConfirmHoldTolerance * std::abs(target)) break;
+            if (k > 0 && s_now != s_prev && p != p_prev) slope = (s_now - s_prev) / (p - p_prev);
+            if (!(slope != 0.0) || !std::isfinite(slope)) break;
+            const double next = std::clamp(p - (s_now - target) / slope, info.lower, info.upper);
+            if (next == p) break;
+            p_prev = p;
+            s_prev = s_now;
+            p_at[r][hi] = next;
+            ForwardEvaluation again = run_at(p_at[r]);
+            ++extra_runs[r];
+            if (!again.ok) {
+              runs[r] = std::move(again);
+              break;
+            }
+            runs[r] = std::move(again);
+            report_run(r, fmt::format("at {} = {:.6g} {}", study.hold.by, next, info.unit));
+          }
+        });
+      }
+      for (auto& t : threads) t.join();
+      held_confirmation = {{"output", study.hold.output}, {"target", target}, {"by", study.hold.by},
+                           {"tolerance_relative", kConfirmHoldTolerance}};
+      for (int r = 0; r < 2; ++r) {
+        const char* which = r == 0 ? "baseline" : "optimum";
+        held_confirmation[which] = {{"parameter", p_at[r][hi]}, {"extra_runs", extra_runs[r]}};
+        if (runs[r].ok) {
+          const double reached = held.Evaluate(runs[r].outputs);
+          held_confirmation[which]["reached"] = reached;
+          held_confirmation[which]["relative_error"] = (reached - target) / target;
+        }
+      }
+    }
     const int sps = (confirm ? confirm_case : study_case).scull->steps_per_stroke;
     nlohmann::json c;
     c["case"] = confirm ? study.case_path + " (without case_overrides), to a periodic state"
@@ -517,9 +577,26 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
       c["speed_gain_percent"] = 100.0 * (v1s - v0s) / v0s;
       c["time_gain_2000m_s"] = 2000.0 / v0s - 2000.0 / v1s;
       confirmation_line = fmt::format(
-          "mean speed: baseline {:.4f} m/s, optimum {:.4f} m/s: {:+.3f} %, {:+.2f} s over 2000 m ({})",
+          "mean speed: baseline {:.4f} m/s, optimum {:.4f} m/s: {:+.3f} %, {:+.2f} s over 2000 m ({}{})",
           v0s, v1s, 100.0 * (v1s - v0s) / v0s, 2000.0 / v0s - 2000.0 / v1s,
-          confirm ? "confirmed on " + study.case_path : "the study's evaluation");
+          confirm ? "confirmed on " + study.case_path : "the study's evaluation",
+          scull->holds() && study.hold.output == "mean_speed_m_s" ? "; held" : "");
+    }
+    if (!held_confirmation.empty()) c["held"] = held_confirmation;
+    // The objective at the confirmation (when it is an expression of outputs).
+    if (confirm && runs[0].ok && runs[1].ok) {
+      const double j0 = scull->objective().Evaluate(runs[0].outputs), j1 = scull->objective().Evaluate(runs[1].outputs);
+      c["baseline_objective"] = j0;
+      c["optimum_objective"] = j1;
+      c["objective_change_percent"] = 100.0 * (j1 - j0) / std::abs(j0);
+      if (study.objective != "mean_speed_m_s")
+        confirmation_line += fmt::format("\n{}: baseline {:.6g} {}, optimum {:.6g} {}: {:+.3f} % (confirmed on {}{})",
+                                         study.objective, j0, scull->objective().unit(), j1,
+                                         scull->objective().unit(), 100.0 * (j1 - j0) / std::abs(j0),
+                                         study.case_path,
+                                         held_confirmation.empty() ? ""
+                                             : fmt::format(", {} held within {:.1e}", study.hold.output,
+                                                           std::abs(held_confirmation["optimum"].value("relative_error", NAN))));
     }
     j["confirmation"] = c;
     report["confirmation"] = c;
