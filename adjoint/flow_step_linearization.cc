@@ -231,7 +231,11 @@ void FlowStepLinearization::Impl::SemiLagrangianAdjoint(const Eigen::MatrixXd& f
 
 FlowStepLinearization::FlowStepLinearization(const HydrostaticStep& step,
                                              const FlowLinearizationOptions& options)
-    : impl_(std::make_unique<Impl>(step, options)) {
+    : impl_(nullptr) {
+  if (step.options().nonhydrostatic())
+    throw std::invalid_argument(
+        "the flow step's linearization does not differentiate flow.pressure = \"nonhydrostatic\" yet");
+  impl_ = std::make_unique<Impl>(step, options);
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument(error);
 }

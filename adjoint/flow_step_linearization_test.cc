@@ -335,5 +335,28 @@ TEST(FlowStepLinearization, CoupledBodyMatchesDifferencesAndAdjointIsItsTranspos
 
 INSTANTIATE_TEST_SUITE_P(Passes, FlowStepLinearizationTest, ::testing::Values(1, 2));
 
+TEST(FlowStepLinearization, RefusesTheNonHydrostaticCorrectionByName) {
+  // The correction step is not differentiated yet: say so, do not return a
+  // wrong gradient.
+  FlowCase fc(testing::CaseFromToml(R"(
+[mesh]
+spacing_m = 1.0
+[flow]
+num_layers = 2
+pressure = "nonhydrostatic"
+[hull]
+enabled = false
+[time]
+dt_s = 0.05
+end_time_s = 1.0
+)"));
+  try {
+    FlowStepLinearization lin(fc.step(), FlowLinearizationOptions{});
+    ADD_FAILURE() << "constructed";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("flow.pressure = \"nonhydrostatic\""), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace rowflow::adjoint

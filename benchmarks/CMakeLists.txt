@@ -26,3 +26,8 @@ target_link_libraries(gradient_benchmark PRIVATE rowflow_adjoint)
 # derivative-free: evaluations and forward-equivalents to converge.
 add_executable(study_benchmark study_benchmark.cc)
 target_link_libraries(study_benchmark PRIVATE rowflow_optimize)
+
+# The non-hydrostatic correction's cost per triangle-step against the
+# hydrostatic step on the same mesh, and its solve statistics.
+add_executable(nonhydrostatic_benchmark nonhydrostatic_benchmark.cc)
+target_link_libraries(nonhydrostatic_benchmark PRIVATE rowflow_solver)

@@ -8,6 +8,7 @@ endfunction()
 
 rowflow_system_test(seiche_test)
 rowflow_system_test(long_wave_test)
+rowflow_system_test(dispersion_test)
 rowflow_system_test(lake_at_rest_test)
 rowflow_system_test(volume_conservation_test)
 rowflow_system_test(simulate_cli_test)

@@ -1,6 +1,7 @@
 // Verification 2: the change of the total water volume equals the volume
 // that crossed the open boundaries, to 1e-12 relative, with the hull
-// constraint active (a hull that surges, heaves and pitches).
+// constraint active (a hull that surges, heaves and pitches), hydrostatic
+// and with the non-hydrostatic correction.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
@@ -16,7 +17,7 @@ struct Bookkeeping {
 };
 
 Bookkeeping RunMovingHull(const std::string& frame, const std::string& boundary, const std::string& solver,
-                int subgrid, int layers) {
+                int subgrid, int layers, const std::string& pressure = "hydrostatic") {
   const std::string toml = fmt::format(R"(
 frame = "{0}"
 [mesh]
@@ -32,6 +33,7 @@ north = "{1}"
 [flow]
 depth_m = 2.0
 num_layers = {4}
+pressure = "{5}"
 sponge_width_m = 1.0
 [hull]
 subgrid_refinement = {3}
@@ -50,7 +52,7 @@ pitch_period_s = 1.1
 [time]
 dt_s = 0.02
 end_time_s = 3.0
-)", frame, boundary, solver, subgrid, layers);
+)", frame, boundary, solver, subgrid, layers, pressure);
   FlowCase fc(testing::CaseFromToml(toml));
   FlowRunSummary sum = RunFlowCase(fc, {});
   EXPECT_EQ(sum.termination, FlowRunSummary::Termination::kCompleted) << sum.message;
@@ -75,6 +77,18 @@ TEST(VolumeConservation, OpenBoundariesUzawaWithLayers) {
   // its tolerance, since the fluxes use the head the solve saw.
   const Bookkeeping b = RunMovingHull("inertial", "open", "uzawa", 1, 4);
   EXPECT_LT(b.relative_error, 1e-12);
+}
+
+TEST(VolumeConservation, NonHydrostaticCorrectionClosedAndOpen) {
+  // The correction moves eta by its fluxes' divergence: conservation holds
+  // with it, in the closed basin and through open boundaries in the
+  // boat-fixed frame.
+  const Bookkeeping closed = RunMovingHull("inertial", "wall", "active_set", 4, 2, "nonhydrostatic");
+  EXPECT_EQ(closed.outflow_m3, 0.0);
+  EXPECT_LT(closed.relative_error, 1e-12);
+  const Bookkeeping open = RunMovingHull("boat_fixed", "open", "active_set", 4, 2, "nonhydrostatic");
+  EXPECT_GT(std::abs(open.outflow_m3), 1e-6);
+  EXPECT_LT(open.relative_error, 1e-12);
 }
 
 }  // namespace

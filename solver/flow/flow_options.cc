@@ -10,6 +10,16 @@ bool InRange(const char* key, double v, double lo, double hi, std::string* error
   *error = fmt::format("flow.{} = {} is out of range [{}, {}]", key, v, lo, hi);
   return false;
 }
+bool ValidPressure(const std::string& v, std::string* error) {
+  if (v == "hydrostatic" || v == "nonhydrostatic") return true;
+  *error = fmt::format("flow.pressure = \"{}\" is not one of \"hydrostatic\", \"nonhydrostatic\"", v);
+  return false;
+}
+bool ValidHull(const std::string& v, std::string* error) {
+  if (v == "split" || v == "rigid_lid") return true;
+  *error = fmt::format("flow.nonhydrostatic_hull = \"{}\" is not one of \"split\", \"rigid_lid\"", v);
+  return false;
+}
 }  // namespace
 
 bool FlowOptions::IsValid(std::string* error) const {
@@ -28,7 +38,13 @@ bool FlowOptions::IsValid(std::string* error) const {
          InRange("sponge_width_m", sponge_width_m, 0.0, 1e5, error) &&
          InRange("sponge_rate_per_s", sponge_rate_per_s, 0.0, 1e3, error) &&
          InRange("surface_iterations", surface_iterations, 1, 10, error) &&
-         InRange("min_depth_m", min_depth_m, 1e-9, 1.0, error);
+         InRange("min_depth_m", min_depth_m, 1e-9, 1.0, error) &&
+         ValidPressure(pressure, error) && ValidHull(nonhydrostatic_hull, error) &&
+         InRange("nonhydrostatic_tolerance", nonhydrostatic_tolerance, 1e-16, 1e-2, error) &&
+         InRange("nonhydrostatic_max_iterations", nonhydrostatic_max_iterations, 1, 100000, error) &&
+         InRange("nonhydrostatic_refactor_iterations", nonhydrostatic_refactor_iterations, 0, 100000, error) &&
+         InRange("nonhydrostatic_refactor_contact_changes", nonhydrostatic_refactor_contact_changes, 0, 100000,
+                 error);
 }
 
 }  // namespace rowflow

@@ -44,6 +44,8 @@ struct FlowOptions {
   // toward the exterior state at rate sponge_rate_per_s * ((w - d) / w)^2
   // within distance w = sponge_width_m of an open boundary (the volume the
   // elevation relaxation removes counts as outflow). 0 width disables it.
+  // With pressure = "nonhydrostatic" only the momentum (horizontal and
+  // vertical) relaxes (flow/hydrostatic_step.h says why).
   double sponge_width_m = 0.0;
   double sponge_rate_per_s = 2.0;
   // Passes of the elevation solve per step (see hydrostatic_step.h): 1
@@ -54,6 +56,51 @@ struct FlowOptions {
   // Water columns thinner than this are an error (the hull touching the
   // bottom), metres.
   double min_depth_m = 1e-3;
+
+  // Pressure model (paper section 2.1): "hydrostatic" (q = 0, the paper's
+  // results) or "nonhydrostatic": after the hydrostatic step, the
+  // correction step of eq. (10) projects the velocity with the
+  // hydrodynamic pressure q (flow/nonhydrostatic_correction.h). Two layers
+  // keep the phase speed of linear waves within 0.71 % of
+  // omega^2 = g k tanh(k h) up to k h = 5 (the vertical discretization's
+  // own error, flow/layer_dispersion.h; one layer: 4.6 % at k h = pi).
+  std::string pressure = "hydrostatic";
+  // The correction's linear solve: conjugate gradients preconditioned by a
+  // kept Cholesky factorization of an earlier step's matrix, to relative
+  // residual nonhydrostatic_tolerance, at most nonhydrostatic_max_iterations;
+  // the matrix is refactorized when a solve took more than
+  // nonhydrostatic_refactor_iterations (the kept factor has drifted from the
+  // current matrix: the surface moved, the hull's contact set changed).
+  double nonhydrostatic_tolerance = 1e-10;
+  // The correction under the hull (flow/nonhydrostatic_correction.h);
+  // cost per triangle-step against the hydrostatic step with the same
+  // layers, heaving semi-ellipsoid at 3 m/s (nonhydrostatic_benchmark):
+  //  "split"      the paper's splitting: the constraint eta <= Psi is
+  //               imposed in the hydrostatic step only; the correction has
+  //               q = 0 on the whole surface, so where it raises a pressed
+  //               column (by its flux divergence, reported per step as
+  //               max_hull_surface_rise_m) the rise adds to the hull's
+  //               pressure head and the next step's lambda pushes it back.
+  //               The pressure matrix does not depend on the contact set:
+  //               its kept factor stays a good preconditioner (5 iterations
+  //               per step). 1.94x (29k triangles), 2.41x (115k), 2 layers;
+  //               the rise reaches 36-41 mm at the semi-ellipsoid's blunt
+  //               ends, where the hull's vertical velocity U dPsi/dx is
+  //               largest.
+  //  "rigid_lid"  q_N is an unknown under the pressed cells, which keeps
+  //               eta = Psi there within the step; the hull pressure is
+  //               lambda + q_N. The matrix changes with the contact set, so
+  //               a heaving hull refactorizes it almost every step: 3.35x
+  //               (29k); on 115k triangles it diverged after 31 steps (a
+  //               layer emptied). Experimental.
+  std::string nonhydrostatic_hull = "split";
+  int nonhydrostatic_max_iterations = 200;
+  int nonhydrostatic_refactor_iterations = 8;
+  // With the rigid lid: refactorize before the solve when more than this
+  // many cells changed contact status since the kept factorization (each
+  // costs the conjugate gradients about two iterations).
+  int nonhydrostatic_refactor_contact_changes = 4;
+  bool nonhydrostatic() const { return pressure == "nonhydrostatic"; }
 
   bool IsValid(std::string* error) const;
 };

@@ -36,11 +36,14 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
       semi_lagrangian_(mesh, locator_, reconstruction_, flow.backtrack_courant,
                        flow.max_backtrack_substeps),
       wave_operator_(mesh),
-      contact_(ConstrainedElevationSolver::Create(contact, mesh)) {
+      contact_(ConstrainedElevationSolver::Create(contact, mesh)),
+      cell_sampler_(mesh, locator_) {
   std::string error;
   if (!flow.IsValid(&error)) throw std::invalid_argument(error);
   area_.resize(mesh.num_cells());
   for (int i = 0; i < mesh.num_cells(); ++i) area_[i] = mesh.cell_area_m2(i);
+  if (flow.nonhydrostatic()) nonhydrostatic_ = std::make_unique<NonHydrostaticCorrection>(mesh, flow, area_);
+  elevation_sponge_ = !flow.nonhydrostatic();
   const int nl = flow.num_layers;
   layer_bottom_m_.resize(nl);
   for (int k = 0; k < nl; ++k) layer_bottom_m_[k] = -flow.depth_m + k * flow.depth_m / nl;
@@ -197,6 +200,7 @@ FlowState HydrostaticStep::MakeRestState(double level_m, const HullSamples* hull
     for (int k = 0; k < nl; ++k) s.u_m_s(k, j) = dz[k] > 0 ? un : 0.0;
   }
   s.w_m_s = Eigen::MatrixXd::Zero(nl, nc);
+  if (options_.nonhydrostatic()) s.q_m2_s2 = Eigen::MatrixXd::Zero(nl + 1, nc);
   return s;
 }
 
@@ -252,6 +256,7 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   Eigen::VectorXd head_new = head_guess ? *head_guess : head;
   Eigen::VectorXd eta_new = state->eta_m, lambda_new = state->lambda_m2_s2;
   Eigen::VectorXd eta_depth = state->eta_m;
+  Eigen::VectorXd eta_depth_last;  // the last pass's (its flux areas are dz_)
   ContactStepSummary contact_total;
   for (int pass = 0; pass < o.surface_iterations; ++pass) {
   // 3. Per-edge vertical systems: dz, A^{-1} dZ, A^{-1} G; assemble T and b.
@@ -373,7 +378,7 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   // Sponge on the elevation: d eta / dt = ... - sigma (eta - eta_ext), implicit,
   // eta_ext = 0; the volume it removes is counted as boundary outflow.
   for (int i = 0; i < nc; ++i)
-    if (sponge_cell_rate_per_s_[i] > 0)
+    if (elevation_sponge_ && sponge_cell_rate_per_s_[i] > 0)
       wave_operator_.AddDiagonal(i, dt * sponge_cell_rate_per_s_[i] * area_[i]);
 
   // 4. Constrained elevation solve (eqs. 12 and 14).
@@ -395,6 +400,7 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   contact_total.inner_iterations += diag->contact.inner_iterations;
   contact_total.triangular_solves += diag->contact.triangular_solves;
   contact_total.factorizations += diag->contact.factorizations;
+  eta_depth_last = eta_depth;
   eta_depth = 0.5 * (state->eta_m + eta_new);
   }
   contact_total.converged = true;
@@ -431,21 +437,76 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
   }
 
   for (int i = 0; i < nc; ++i)
-    outflow += dt * sponge_cell_rate_per_s_[i] * area_[i] * head_new[i];
+    if (elevation_sponge_) outflow += dt * sponge_cell_rate_per_s_[i] * area_[i] * head_new[i];
 
-  // 6. Vertical velocity from continuity, bottom (w = 0) up.
+  // 6. Vertical velocity: the correction step (eq. 10) with the hydrodynamic
+  //    pressure, or, hydrostatic, from continuity with the theta-weighted
+  //    velocity (so that the surface's w is d eta / dt), bottom (w = 0) up.
   Eigen::MatrixXd w = Eigen::MatrixXd::Zero(nl, nc);
-  for (int i = 0; i < nc; ++i) {
-    double below = 0.0;
+  if (nonhydrostatic_) {
+    Eigen::MatrixXd dz_cell(nl, nc), wbar(nl, nc), q;
+    // The rigid lid makes the pressed cells' q_N unknowns; the splitting
+    // leaves q_N = 0 everywhere (flow_options.h).
+    const bool rigid_lid = o.nonhydrostatic_hull == "rigid_lid";
+    std::vector<char> contact(nc, 0);
+    for (int i = 0; i < nc; ++i) {
+      LayerThickness(eta_depth_last[i], dz_cell.col(i).data());
+      if (rigid_lid) contact[i] = lambda_new[i] > 0.0;
+    }
+    // wbar~: the layer means of w^n at the foot of the characteristic
+    // through the centroid (the undisturbed exterior has w = 0), relaxed
+    // toward 0 in the sponge like the horizontal momentum (implicit).
     for (int k = 0; k < nl; ++k) {
-      double div = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        const int j = mesh_.cell_edge(i, a);
-        div += mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j) * dz_(k, j) *
-               (theta * u_new(k, j) + (1 - theta) * u(k, j));
+      Eigen::VectorXd wk(nc);
+      for (int i = 0; i < nc; ++i)
+        wk[i] = 0.5 * ((k > 0 ? state->w_m_s(k - 1, i) : 0.0) + state->w_m_s(k, i));
+      const Eigen::VectorXd nodal = cell_sampler_.NodalValues(wk);
+      for (int i = 0; i < nc; ++i) {
+        int hint = i;
+        const Eigen::Vector2d foot = mesh_.cell_centroid(i) - dt * cell_vectors[k][i];
+        wbar(k, i) = cell_sampler_.Sample(nodal, foot, &hint).value_or(0.0) /
+                     (1.0 + dt * sponge_cell_rate_per_s_[i]);
       }
-      below -= div / area_[i];
-      w(k, i) = below;
+    }
+    NonHydrostaticCorrection::Input in;
+    in.dt_s = dt;
+    in.dz_edge_m = &dz_;
+    in.dz_cell_m = &dz_cell;
+    in.contact = &contact;
+    in.hull_cells = hull && rigid_lid ? &hull->cells : nullptr;
+    in.theta = theta;
+    Eigen::VectorXd eta_change;
+    if (!nonhydrostatic_->Apply(in, &u_new, &wbar, &q, &eta_change, &diag->nonhydrostatic)) {
+      diag->message = diag->nonhydrostatic.message;
+      return false;
+    }
+    eta_new += eta_change;
+    head_new += eta_change;
+    outflow += diag->nonhydrostatic.boundary_outflow_m3;
+    for (int i = 0; i < nc; ++i)
+      if (lambda_new[i] > 0.0)
+        diag->nonhydrostatic.max_hull_surface_rise_m =
+            std::max(diag->nonhydrostatic.max_hull_surface_rise_m, eta_change[i]);
+    w = nonhydrostatic_->InterfaceVerticalVelocity(in, u_new);
+    state->q_m2_s2 = std::move(q);
+    max_courant = 0.0;
+    for (int j = 0; j < ne; ++j)
+      if (!mesh_.is_boundary_edge(j))
+        for (int k = 0; k < nl; ++k)
+          max_courant = std::max(max_courant, std::abs(u_new(k, j)) * dt / mesh_.edge_delta_m(j));
+  } else {
+    for (int i = 0; i < nc; ++i) {
+      double below = 0.0;
+      for (int k = 0; k < nl; ++k) {
+        double div = 0.0;
+        for (int a = 0; a < 3; ++a) {
+          const int j = mesh_.cell_edge(i, a);
+          div += mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j) * dz_(k, j) *
+                 (theta * u_new(k, j) + (1 - theta) * u(k, j));
+        }
+        below -= div / area_[i];
+        w(k, i) = below;
+      }
     }
   }
 
@@ -519,7 +580,7 @@ HydrostaticStep::EnergySinks HydrostaticStep::WaterEnergySinks(const FlowState& 
                        (0.5 * rho * g * eta * eta + 0.5 * rho * (h + eta) * uen * uen) * un);
   }
   for (int i = 0; i < mesh_.num_cells(); ++i)
-    out.sponge_W += rho * g * sponge_cell_rate_per_s_[i] * area_[i] * s.eta_m[i] * s.head_m[i];
+    if (elevation_sponge_) out.sponge_W += rho * g * sponge_cell_rate_per_s_[i] * area_[i] * s.eta_m[i] * s.head_m[i];
   return out;
 }
 

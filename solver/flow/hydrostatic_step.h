@@ -38,8 +38,10 @@
 #include "solver/flow/flow_options.h"
 #include "solver/flow/flow_state.h"
 #include "solver/flow/flow_step_trace.h"
+#include "solver/flow/nonhydrostatic_correction.h"
 #include "solver/flow/semi_lagrangian.h"
 #include "solver/flow/velocity_reconstruction.h"
+#include "solver/mesh/cell_field_sampler.h"
 #include "solver/mesh/point_locator.h"
 
 namespace rowflow {
@@ -59,6 +61,8 @@ struct StepDiagnostics {
   double boundary_outflow_m3 = 0.0;
   // Largest |u| dt / dx over edges and layers.
   double max_courant = 0.0;
+  // The correction step's solve (flow.pressure = "nonhydrostatic" only).
+  NonHydrostaticSummary nonhydrostatic;
   std::string message;  // why Advance failed
 };
 
@@ -158,6 +162,14 @@ class HydrostaticStep {
   Eigen::SparseMatrix<double> viscosity_laplacian_;  // num_edges x num_edges
   DualGraphMatrix wave_operator_;        // T, rebuilt every step
   std::unique_ptr<ConstrainedElevationSolver> contact_;
+  // The correction step (eq. 10), when flow.pressure = "nonhydrostatic".
+  std::unique_ptr<NonHydrostaticCorrection> nonhydrostatic_;
+  // The sponge's elevation relaxation (off with the correction: a volume
+  // sink the layer continuity equations do not see, it made the default
+  // quad's outflow boundary grow unstable, |eta| x2.2 per second from
+  // t = 12 s; the momentum and vertical-velocity relaxation remain).
+  bool elevation_sponge_ = true;
+  CellFieldSampler cell_sampler_;
   // Work arrays, num_layers x num_edges.
   Eigen::MatrixXd dz_, ainv_dz_, ainv_g_, fu_;
 };

@@ -78,6 +78,16 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     o.surface_iterations = f.GetInt("surface_iterations", o.surface_iterations, 1, 10);
     o.sponge_width_m = f.GetDouble("sponge_width_m", o.sponge_width_m, 0, 1e5);
     o.sponge_rate_per_s = f.GetDouble("sponge_rate_per_s", o.sponge_rate_per_s, 0, 1e3);
+    o.pressure = f.GetString("pressure", o.pressure, {"hydrostatic", "nonhydrostatic"});
+    o.nonhydrostatic_hull = f.GetString("nonhydrostatic_hull", o.nonhydrostatic_hull, {"split", "rigid_lid"});
+    o.nonhydrostatic_tolerance =
+        f.GetDouble("nonhydrostatic_tolerance", o.nonhydrostatic_tolerance, 1e-16, 1e-2);
+    o.nonhydrostatic_max_iterations =
+        f.GetInt("nonhydrostatic_max_iterations", o.nonhydrostatic_max_iterations, 1, 100000);
+    o.nonhydrostatic_refactor_iterations =
+        f.GetInt("nonhydrostatic_refactor_iterations", o.nonhydrostatic_refactor_iterations, 0, 100000);
+    o.nonhydrostatic_refactor_contact_changes = f.GetInt(
+        "nonhydrostatic_refactor_contact_changes", o.nonhydrostatic_refactor_contact_changes, 0, 100000);
     io::CheckOptions(o, src);
   }
   {
@@ -183,6 +193,19 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
       throw io::ConfigError(fmt::format(
           "{}: output.wake_angle.y_max_m = {} must exceed output.wake_angle.y_min_m = {}", src,
           out.wake_y_max_m, out.wake_y_min_m));
+    io::ConfigTable kw = o.Table("kelvin_wake");
+    KelvinWakeOptions& ko = out.kelvin;
+    out.kelvin_wake = kw.GetBool("enabled", false);
+    ko.d_min_m = kw.GetDouble("d_min_m", ko.d_min_m, 0.0, 1e4);
+    ko.d_max_m = kw.GetDouble("d_max_m", ko.d_max_m, 0.0, 1e4);
+    ko.sections = kw.GetInt("sections", ko.sections, 2, 1000);
+    ko.half_width_m = kw.GetDouble("half_width_m", ko.half_width_m, 0.0, 1e4);
+    ko.y_inner_m = kw.GetDouble("y_inner_m", ko.y_inner_m, 0.0, 1e4);
+    ko.sample_spacing_m = kw.GetDouble("sample_spacing_m", ko.sample_spacing_m, 1e-4, 10.0);
+    ko.envelope_window_m = kw.GetDouble("envelope_window_m", ko.envelope_window_m, 0.0, 1e3);
+    ko.threshold = kw.GetDouble("threshold", ko.threshold, 0.01, 0.99);
+    std::string error;
+    if (!ko.IsValid(&error)) throw io::ConfigError(fmt::format("{}: {}", src, error));
   }
   {
     io::ConfigTable g = root.Table("gradient");

@@ -13,6 +13,7 @@
 #include "solver/hull/hull_shape.h"
 #include "solver/mesh/gmsh_reader.h"
 #include "solver/mesh/rectangle_mesh.h"
+#include "solver/model/kelvin_wake.h"
 #include "solver/model/prescribed_motion.h"
 #include "solver/model/scull_config.h"
 
@@ -58,6 +59,11 @@ struct OutputConfig {
   int wake_lines = 9;
   double wake_threshold = 0.3;
   std::string wake_method = "lobe_centroid";  // or "crest" (model/wake_angle.h)
+  // Kelvin-pattern measurement at the end of the run (model/kelvin_wake.h):
+  // half-angle of the cusp lines and transverse wavelength, distances from
+  // the bow.
+  bool kelvin_wake = false;
+  KelvinWakeOptions kelvin;
 };
 
 // How the gradients (adjoint/) run this case.

@@ -49,7 +49,9 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                {"backtrack_courant", f.backtrack_courant},
                {"surface_iterations", f.surface_iterations},
                {"sponge_width_m", f.sponge_width_m},
-               {"sponge_rate_per_s", f.sponge_rate_per_s}};
+               {"sponge_rate_per_s", f.sponge_rate_per_s},
+               {"pressure", f.pressure},
+               {"nonhydrostatic_hull", f.nonhydrostatic_hull}};
   const ContactSolverOptions& k = c.contact;
   j["contact"] = {{"solver", k.type},
                   {"max_newton_iterations", k.max_newton_iterations},
@@ -77,7 +79,14 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                  {"wake_angle",
                   {{"enabled", c.output.wake_angle}, {"y_min_m", c.output.wake_y_min_m},
                    {"y_max_m", c.output.wake_y_max_m}, {"lines", c.output.wake_lines},
-                   {"threshold", c.output.wake_threshold}, {"method", c.output.wake_method}}}};
+                   {"threshold", c.output.wake_threshold}, {"method", c.output.wake_method}}},
+                 {"kelvin_wake",
+                  {{"enabled", c.output.kelvin_wake}, {"d_min_m", c.output.kelvin.d_min_m},
+                   {"d_max_m", c.output.kelvin.d_max_m}, {"sections", c.output.kelvin.sections},
+                   {"half_width_m", c.output.kelvin.half_width_m}, {"y_inner_m", c.output.kelvin.y_inner_m},
+                   {"sample_spacing_m", c.output.kelvin.sample_spacing_m},
+                   {"envelope_window_m", c.output.kelvin.envelope_window_m},
+                   {"threshold", c.output.kelvin.threshold}}}};
   return j;
 }
 
@@ -131,6 +140,7 @@ nlohmann::json FlowRunSummaryToJson(const FlowRunSummary& s) {
                  {"error_relative", s.volume_error_relative}};
   j["outputs"] = s.outputs;
   if (!s.wake.crests_m.empty()) j["wake_crests_abs_y_x_m"] = s.wake.crests_m;
+  if (!s.kelvin.cusp_points_m.empty()) j["kelvin_cusp_points_d_abs_y_m"] = s.kelvin.cusp_points_m;
   return j;
 }
 

@@ -73,7 +73,7 @@ void FlowCase::PredictHead(const FlowState& state, const HullSamples& samples, d
 
 HullLoads FlowCase::Loads(const HullSamples& samples, const FlowState& state, double t) const {
   const HullPose p = PoseInFrame(t);
-  return ComputeHullLoads(samples, step_->cell_area_m2(), state.head_m, config_.flow.gravity_m_s2,
+  return ComputeHullLoads(samples, step_->cell_area_m2(), HullPressureHead(state, config_.flow.gravity_m_s2), config_.flow.gravity_m_s2,
                           config_.flow.density_kg_m3, {p.x_m, p.z_m},
                           config_.hull.waterline_depth_scale_m);
 }

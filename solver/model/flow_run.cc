@@ -121,6 +121,25 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     out["wake_crest_points"] = sum.wake.crest_points;
     if (!sum.wake.ok) sum.message += (sum.message.empty() ? "" : "; ") + sum.wake.message;
   }
+  if (cfg.output.kelvin_wake && fc.has_hull()) {
+    // Distances from the bow; deep-water theory for the prescribed speed.
+    const HullPose pose = fc.PoseInFrame(state.time_s);
+    const double x_bow = pose.x_m + fc.hull_shape()->footprint_max_m().x();
+    CellFieldSampler sampler(fc.mesh(), fc.step().locator());
+    sum.kelvin = MeasureKelvinWake(fc.mesh(), sampler, state.eta_m, x_bow, pose.y_m, cfg.output.kelvin);
+    const double u = cfg.motion.speed_m_s, g = cfg.flow.gravity_m_s2;
+    out["theory_kelvin_half_angle_deg"] = std::asin(1.0 / 3.0) * 180.0 / M_PI;
+    out["theory_transverse_wavelength_m"] = 2.0 * M_PI * u * u / g;
+    out["length_froude_number"] = u / std::sqrt(g * 2.0 * fc.hull_shape()->footprint_max_m().x());
+    if (sum.kelvin.half_angle_deg > 0) {
+      out["wake_half_angle_deg"] = sum.kelvin.half_angle_deg;
+      out["wake_fit_rms_m"] = sum.kelvin.fit_rms_m;
+    }
+    if (sum.kelvin.transverse_wavelength_m > 0) out["transverse_wavelength_m"] = sum.kelvin.transverse_wavelength_m;
+    out["kelvin_cusp_points"] = sum.kelvin.cusp_points;
+    out["transverse_zero_crossings"] = sum.kelvin.crossings;
+    if (!sum.kelvin.ok) sum.message += (sum.message.empty() ? "" : "; ") + sum.kelvin.message;
+  }
   sum.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
   if (final_state) *final_state = std::move(state);
   return sum;

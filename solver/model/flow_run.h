@@ -9,6 +9,7 @@
 #include <string>
 
 #include "solver/model/flow_case.h"
+#include "solver/model/kelvin_wake.h"
 #include "solver/model/wake_angle.h"
 
 namespace rowflow {
@@ -43,6 +44,7 @@ struct FlowRunSummary {
   // Named outputs with units in the names (e.g. wake_half_angle_deg).
   std::map<std::string, double> outputs;
   WakeAngleResult wake;
+  KelvinWakeResult kelvin;
 
   std::string BriefReport() const;
 };

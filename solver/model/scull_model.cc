@@ -104,7 +104,7 @@ void ScullModel::FlowLoads(const HullSamples& hull, const FlowState& flow, const
                            Wrench* w, double* wetted) const {
   const HullPose pose = PoseOf(q);
   const Eigen::VectorXd& area = flow_case_->step().cell_area_m2();
-  const HullLoads loads = ComputeHullLoads(hull, area, flow.head_m, config_.flow.gravity_m_s2,
+  const HullLoads loads = ComputeHullLoads(hull, area, HullPressureHead(flow, config_.flow.gravity_m_s2), config_.flow.gravity_m_s2,
                                            config_.flow.density_kg_m3, {pose.x_m, pose.z_m},
                                            config_.hull.waterline_depth_scale_m);
   w->force_N = {loads.force_N.x(), loads.force_N.z()};
