@@ -30,6 +30,12 @@ constexpr double kLength = 4.0, kWidth = 0.3, kSpacing = 0.0625, kG = 9.81;
 
 double ExactPeriod(double k, double h) { return 2 * M_PI / std::sqrt(kG * k * std::tanh(k * h)); }
 
+// The mode's largest amplitude over the last of its 3.3 periods, relative
+// to the start (set by MeasurePeriod): not a target here, printed because
+// the semi-Lagrangian step's P1 interpolation damps short waves
+// (flow/semi_lagrangian.h), which the Kelvin wake shows.
+double g_last_amplitude = 0.0;
+
 // The measured period of mode n, or 0 when fewer than three zero crossings.
 double MeasurePeriod(int mode, double depth_m, int layers, const std::string& pressure) {
   const double k = mode * M_PI / kLength, period = ExactPeriod(k, depth_m), dt = period / 64;
@@ -67,6 +73,8 @@ end_time_s = 1.0
   std::vector<double> crossings;
   double prev = amplitude(s), t_prev = 0.0;
   // 3.3 periods of the model's own wave (the hydrostatic one is faster).
+  const double steps_per_own_period =
+      (pressure == "hydrostatic" ? 2 * M_PI / (k * std::sqrt(kG * depth_m)) : period) / dt;
   const int n_steps = pressure == "hydrostatic"
                           ? static_cast<int>(std::ceil(3.3 * (2 * M_PI / (k * std::sqrt(kG * depth_m))) / dt))
                           : static_cast<int>(std::ceil(3.3 * 64));
@@ -74,6 +82,8 @@ end_time_s = 1.0
     EXPECT_EQ(d.nonhydrostatic.message, "");
     const double v = amplitude(st);
     if ((prev > 0) != (v > 0)) crossings.push_back(t_prev + dt * prev / (prev - v));
+    if (st.time_s > (n_steps - 1.0 * steps_per_own_period) * dt)
+      g_last_amplitude = std::max(g_last_amplitude, std::abs(v) / 1e-4);
     prev = v;
     t_prev = st.time_s;
   }));
@@ -83,7 +93,10 @@ end_time_s = 1.0
 
 // Phase-speed error c / c_exact - 1 = T_exact / T - 1.
 double PhaseSpeedError(int mode, double depth_m, int layers, const std::string& pressure) {
+  g_last_amplitude = 0.0;
   const double t = MeasurePeriod(mode, depth_m, layers, pressure);
+  std::printf("      (mode %d, h %.3f m, %d layer(s), %s: amplitude in the last of 3.3 periods %.3f)\n", mode, depth_m, layers,
+              pressure.c_str(), g_last_amplitude);
   if (t == 0.0) return NAN;
   return ExactPeriod(mode * M_PI / kLength, depth_m) / t - 1.0;
 }
