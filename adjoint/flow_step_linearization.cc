@@ -235,6 +235,10 @@ FlowStepLinearization::FlowStepLinearization(const HydrostaticStep& step,
   if (step.options().nonhydrostatic())
     throw std::invalid_argument(
         "the flow step's linearization does not differentiate flow.pressure = \"nonhydrostatic\" yet");
+  if (step.options().semi_lagrangian != "smoothing")
+    throw std::invalid_argument(
+        "the flow step's linearization does not differentiate flow.semi_lagrangian = \"" +
+        step.options().semi_lagrangian + "\" yet");
   impl_ = std::make_unique<Impl>(step, options);
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument(error);

@@ -37,7 +37,8 @@ double ExactPeriod(double k, double h) { return 2 * M_PI / std::sqrt(kG * k * st
 double g_last_amplitude = 0.0;
 
 // The measured period of mode n, or 0 when fewer than three zero crossings.
-double MeasurePeriod(int mode, double depth_m, int layers, const std::string& pressure) {
+double MeasurePeriod(int mode, double depth_m, int layers, const std::string& pressure,
+                     const std::string& semi_lagrangian = "smoothing") {
   const double k = mode * M_PI / kLength, period = ExactPeriod(k, depth_m), dt = period / 64;
   const std::unique_ptr<FlowCase> fc_ptr = std::make_unique<FlowCase>(testing::CaseFromToml(fmt::format(R"(
 [mesh]
@@ -51,12 +52,13 @@ depth_m = {}
 theta = 0.5
 num_layers = {}
 pressure = "{}"
+semi_lagrangian = "{}"
 [hull]
 enabled = false
 [time]
 dt_s = {}
 end_time_s = 1.0
-)", kLength, kWidth, kSpacing, depth_m, layers, pressure, dt)));
+)", kLength, kWidth, kSpacing, depth_m, layers, pressure, semi_lagrangian, dt)));
   FlowCase& fc = *fc_ptr;
   HullSamples none;
   FlowState s = fc.InitialState(&none);
@@ -133,6 +135,24 @@ TEST(Dispersion, TwoLayersKeepThePhaseSpeedWithinTwoPercentUpToKhPi) {
       EXPECT_GT(e_h, 0.1) << "k h = " << kh;
     }
   }
+}
+
+TEST(Dispersion, ExactAtRestSemiLagrangianKeepsTheStandingWave) {
+  // The incremental semi-Lagrangian form (flow.semi_lagrangian =
+  // "exact_at_rest") does not smooth at zero displacement: the k h = pi
+  // standing wave on 32 cells per wavelength keeps its amplitude (theta
+  // 0.5), where the smoothing form keeps 0.62 of it; the period is unchanged.
+  g_last_amplitude = 0.0;
+  const double t_smooth = MeasurePeriod(4, 1.0, 2, "nonhydrostatic", "smoothing");
+  const double a_smooth = g_last_amplitude;
+  g_last_amplitude = 0.0;
+  const double t_exact = MeasurePeriod(4, 1.0, 2, "nonhydrostatic", "exact_at_rest");
+  const double a_exact = g_last_amplitude;
+  std::printf("k h = pi, 2 layers: amplitude in the last of 3.3 periods %.4f (smoothing) and %.4f (exact at rest); "
+              "periods %.5f and %.5f s\n", a_smooth, a_exact, t_smooth, t_exact);
+  EXPECT_LT(a_smooth, 0.7);
+  EXPECT_GT(a_exact, 0.97);
+  EXPECT_NEAR(t_exact, t_smooth, 0.005 * t_smooth);
 }
 
 }  // namespace

@@ -20,6 +20,11 @@ bool ValidHull(const std::string& v, std::string* error) {
   *error = fmt::format("flow.nonhydrostatic_hull = \"{}\" is not one of \"split\", \"rigid_lid\"", v);
   return false;
 }
+bool ValidSemiLagrangian(const std::string& v, std::string* error) {
+  if (v == "smoothing" || v == "exact_at_rest") return true;
+  *error = fmt::format("flow.semi_lagrangian = \"{}\" is not one of \"smoothing\", \"exact_at_rest\"", v);
+  return false;
+}
 }  // namespace
 
 bool FlowOptions::IsValid(std::string* error) const {
@@ -40,6 +45,7 @@ bool FlowOptions::IsValid(std::string* error) const {
          InRange("surface_iterations", surface_iterations, 1, 10, error) &&
          InRange("min_depth_m", min_depth_m, 1e-9, 1.0, error) &&
          ValidPressure(pressure, error) && ValidHull(nonhydrostatic_hull, error) &&
+         ValidSemiLagrangian(semi_lagrangian, error) &&
          InRange("nonhydrostatic_tolerance", nonhydrostatic_tolerance, 1e-16, 1e-2, error) &&
          InRange("nonhydrostatic_max_iterations", nonhydrostatic_max_iterations, 1, 100000, error) &&
          InRange("nonhydrostatic_refactor_iterations", nonhydrostatic_refactor_iterations, 0, 100000, error) &&

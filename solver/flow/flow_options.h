@@ -39,6 +39,16 @@ struct FlowOptions {
   // Semi-Lagrangian back-tracking (eq. 7): Euler sub-steps are chosen so that
   // each moves at most this fraction of the local edge length.
   double backtrack_courant = 0.5;
+  // The value at the foot (flow/semi_lagrangian.h): "smoothing" (issue 2's
+  // scheme: the P1 interpolant of area-averaged nodal values, which smooths
+  // the field at every step even at rest: a standing wave of 32 cells per
+  // wavelength keeps 0.62 of its amplitude after 3 periods) or
+  // "exact_at_rest" (experimental: the cell's or edge's own value plus the
+  // interpolant's change between it and the foot; the same wave keeps 0.999
+  // of its amplitude. For the earth frame: in the boat-fixed frame's 6 m/s
+  // stream over 3 m it blew up after 3.2 s, as the exact interpolants noted
+  // in flow/semi_lagrangian.h did. Not differentiated by the gradients yet).
+  std::string semi_lagrangian = "smoothing";
   int max_backtrack_substeps = 50;
   // Absorbing layer along open boundaries: momentum and elevation relax
   // toward the exterior state at rate sponge_rate_per_s * ((w - d) / w)^2

@@ -34,7 +34,7 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
       locator_(mesh),
       reconstruction_(mesh),
       semi_lagrangian_(mesh, locator_, reconstruction_, flow.backtrack_courant,
-                       flow.max_backtrack_substeps),
+                       flow.max_backtrack_substeps, flow.semi_lagrangian == "exact_at_rest"),
       wave_operator_(mesh),
       contact_(ConstrainedElevationSolver::Create(contact, mesh)),
       cell_sampler_(mesh, locator_) {
@@ -461,11 +461,16 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
       for (int i = 0; i < nc; ++i)
         wk[i] = 0.5 * ((k > 0 ? state->w_m_s(k - 1, i) : 0.0) + state->w_m_s(k, i));
       const Eigen::VectorXd nodal = cell_sampler_.NodalValues(wk);
+      const bool exact_at_rest = o.semi_lagrangian == "exact_at_rest";
       for (int i = 0; i < nc; ++i) {
         int hint = i;
         const Eigen::Vector2d foot = mesh_.cell_centroid(i) - dt * cell_vectors[k][i];
-        wbar(k, i) = cell_sampler_.Sample(nodal, foot, &hint).value_or(0.0) /
-                     (1.0 + dt * sponge_cell_rate_per_s_[i]);
+        double w_foot = cell_sampler_.Sample(nodal, foot, &hint).value_or(0.0);
+        if (exact_at_rest) {
+          int own = i;
+          w_foot += wk[i] - cell_sampler_.Sample(nodal, mesh_.cell_centroid(i), &own).value_or(wk[i]);
+        }
+        wbar(k, i) = w_foot / (1.0 + dt * sponge_cell_rate_per_s_[i]);
       }
     }
     NonHydrostaticCorrection::Input in;

@@ -7,12 +7,13 @@ namespace rowflow {
 
 SemiLagrangian::SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
                                const VelocityReconstruction& reconstruction, double courant,
-                               int max_substeps)
+                               int max_substeps, bool exact_at_rest)
     : mesh_(mesh),
       locator_(locator),
       reconstruction_(reconstruction),
       courant_(courant),
-      max_substeps_(max_substeps) {
+      max_substeps_(max_substeps),
+      exact_at_rest_(exact_at_rest) {
   edge_scale_m_.resize(mesh.num_edges());
   for (int j = 0; j < mesh.num_edges(); ++j) {
     double s = mesh.edge_length_m(j);
@@ -60,6 +61,7 @@ void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_e
       Eigen::Vector2d x = mesh_.edge_midpoint(j);
       int cell = mesh_.edge_cells(j)[0];
       Eigen::Vector2d v = velocity(cell, x);
+      const double v_start_n = v.dot(mesh_.edge_normal(j));
       const int m = std::clamp(
           static_cast<int>(std::ceil(v.norm() * dt / (courant_ * edge_scale_m_[j]))), 1,
           max_substeps_);
@@ -88,7 +90,8 @@ void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_e
           trace->point_m.push_back(x);
         }
       }
-      (*fu)(k, j) = v.dot(mesh_.edge_normal(j));
+      (*fu)(k, j) = exact_at_rest_ ? u(k, j) + v.dot(mesh_.edge_normal(j)) - v_start_n
+                                   : v.dot(mesh_.edge_normal(j));
       if (trace) {
         const int path = k * ne + j;
         trace->substep_s[path] = h;

@@ -25,8 +25,13 @@ namespace rowflow {
 
 class SemiLagrangian {
  public:
+  // exact_at_rest: the incremental form u_j + (v(X) - v(x_j)) . n_j, with v
+  // the P1 interpolant: the smoothing of the interpolant cancels at zero
+  // displacement, and for a uniform stream the symbol S e^{-i k U dt} +
+  // (1 - S) (S in [0, 1] the smoothing's) keeps |G| <= 1 (flow_options.h).
   SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
-                 const VelocityReconstruction& reconstruction, double courant, int max_substeps);
+                 const VelocityReconstruction& reconstruction, double courant, int max_substeps,
+                 bool exact_at_rest = false);
 
   // u: num_layers x num_edges at t^n; exterior_velocity: frame-relative
   // velocity of undisturbed water (m/s). Output fu has the shape of u; it is
@@ -44,6 +49,7 @@ class SemiLagrangian {
   const VelocityReconstruction& reconstruction_;
   double courant_;
   int max_substeps_;
+  bool exact_at_rest_;
   std::vector<double> edge_scale_m_;  // per edge: shortest edge of the adjacent cells
 };
 

@@ -51,7 +51,8 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                {"sponge_width_m", f.sponge_width_m},
                {"sponge_rate_per_s", f.sponge_rate_per_s},
                {"pressure", f.pressure},
-               {"nonhydrostatic_hull", f.nonhydrostatic_hull}};
+               {"nonhydrostatic_hull", f.nonhydrostatic_hull},
+               {"semi_lagrangian", f.semi_lagrangian}};
   const ContactSolverOptions& k = c.contact;
   j["contact"] = {{"solver", k.type},
                   {"max_newton_iterations", k.max_newton_iterations},
