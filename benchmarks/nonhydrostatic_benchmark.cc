@@ -10,8 +10,8 @@
 // refinement 4. Per configuration 25 warm-up steps, then the timed ones
 // (Advance only).
 //
-//   nonhydrostatic_benchmark            20k and 80k triangles, 50 timed steps
-//   nonhydrostatic_benchmark --quick    5k triangles, 10 timed steps
+//   nonhydrostatic_benchmark            29k and 115k triangles, 50 timed steps
+//   nonhydrostatic_benchmark --quick    7.4k triangles, 10 timed steps
 //   --refactor N                        flow.nonhydrostatic_refactor_iterations
 //
 // Plain executable (not a ctest test); one thread.
@@ -136,8 +136,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // Spacings of about 5k, 20k and 80k triangles on the 24 m x 12 m
-  // rectangle (elevation_step_benchmark's).
+  // Spacings giving 7.4k (--quick), 29k and 115k triangles on the
+  // 24 m x 12 m rectangle.
   const std::vector<double> spacings = quick ? std::vector<double>{0.3} : std::vector<double>{0.152, 0.076};
   const int timed = quick ? 10 : 50;
   const std::vector<Config> configs = {

@@ -467,8 +467,9 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
         const Eigen::Vector2d foot = mesh_.cell_centroid(i) - dt * cell_vectors[k][i];
         double w_foot = cell_sampler_.Sample(nodal, foot, &hint).value_or(0.0);
         if (exact_at_rest) {
-          int own = i;
-          w_foot += wk[i] - cell_sampler_.Sample(nodal, mesh_.cell_centroid(i), &own).value_or(wk[i]);
+          // The interpolant at the centroid: the mean of the cell's nodes.
+          const auto& nd = mesh_.cell_nodes(i);
+          w_foot += wk[i] - (nodal[nd[0]] + nodal[nd[1]] + nodal[nd[2]]) / 3.0;
         }
         wbar(k, i) = w_foot / (1.0 + dt * sponge_cell_rate_per_s_[i]);
       }
@@ -481,7 +482,7 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
     in.hull_cells = hull && rigid_lid ? &hull->cells : nullptr;
     in.theta = theta;
     Eigen::VectorXd eta_change;
-    if (!nonhydrostatic_->Apply(in, &u_new, &wbar, &q, &eta_change, &diag->nonhydrostatic)) {
+    if (!nonhydrostatic_->Apply(in, &u_new, &wbar, &q, &eta_change, &diag->nonhydrostatic, &w)) {
       diag->message = diag->nonhydrostatic.message;
       return false;
     }
@@ -492,7 +493,6 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
       if (lambda_new[i] > 0.0)
         diag->nonhydrostatic.max_hull_surface_rise_m =
             std::max(diag->nonhydrostatic.max_hull_surface_rise_m, eta_change[i]);
-    w = nonhydrostatic_->InterfaceVerticalVelocity(in, u_new);
     state->q_m2_s2 = std::move(q);
     max_courant = 0.0;
     for (int j = 0; j < ne; ++j)

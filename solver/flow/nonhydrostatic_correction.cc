@@ -108,8 +108,12 @@ Eigen::MatrixXd NonHydrostaticCorrection::LayerDivergence(const Input& in, const
 Eigen::MatrixXd NonHydrostaticCorrection::ConstraintResidual(const Input& in, const Eigen::MatrixXd& u,
                                                              const Eigen::MatrixXd& wbar,
                                                              const Eigen::VectorXd& w_top) const {
+  return ResidualOf(LayerDivergence(in, u), wbar, w_top);
+}
+
+Eigen::MatrixXd NonHydrostaticCorrection::ResidualOf(const Eigen::MatrixXd& d, const Eigen::MatrixXd& wbar,
+                                                     const Eigen::VectorXd& w_top) const {
   const int nl = num_layers_, nc = mesh_.num_cells();
-  const Eigen::MatrixXd d = LayerDivergence(in, u);
   Eigen::MatrixXd c = Eigen::MatrixXd::Zero(nl + 1, nc);
   for (int i = 0; i < nc; ++i) {
     for (int p = 0; p <= nl; ++p) {
@@ -122,7 +126,10 @@ Eigen::MatrixXd NonHydrostaticCorrection::ConstraintResidual(const Input& in, co
 }
 
 Eigen::MatrixXd NonHydrostaticCorrection::InterfaceVerticalVelocity(const Input& in, const Eigen::MatrixXd& u) const {
-  const Eigen::MatrixXd d = LayerDivergence(in, u);
+  return VerticalVelocityOf(LayerDivergence(in, u));
+}
+
+Eigen::MatrixXd NonHydrostaticCorrection::VerticalVelocityOf(const Eigen::MatrixXd& d) const {
   Eigen::MatrixXd w(num_layers_, mesh_.num_cells());
   for (int i = 0; i < mesh_.num_cells(); ++i) {
     double below = 0.0;
@@ -198,7 +205,7 @@ void NonHydrostaticCorrection::Assemble(const Input& in) {
 
 bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen::MatrixXd* wbar,
                                      Eigen::MatrixXd* q_out, Eigen::VectorXd* eta_change,
-                                     NonHydrostaticSummary* summary) {
+                                     NonHydrostaticSummary* summary, Eigen::MatrixXd* w_interface) {
   *summary = NonHydrostaticSummary();
   const int nl = num_layers_, nc = mesh_.num_cells(), ne = mesh_.num_edges();
   const double dt = in.dt_s;
@@ -225,12 +232,10 @@ bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen:
   Assemble(in);
 
   // Right-hand side -c(u~, wbar~) / dt, zero on inactive rows.
+  const Eigen::MatrixXd d0 = LayerDivergence(in, *u);
   Eigen::VectorXd w_top(nc);
-  {
-    const Eigen::MatrixXd d = LayerDivergence(in, *u);
-    for (int i = 0; i < nc; ++i) w_top[i] = -d.col(i).sum() / area_[i];
-  }
-  const Eigen::MatrixXd c0 = ConstraintResidual(in, *u, *wbar, w_top);
+  for (int i = 0; i < nc; ++i) w_top[i] = -d0.col(i).sum() / area_[i];
+  const Eigen::MatrixXd c0 = ResidualOf(d0, *wbar, w_top);
   const int n = static_cast<int>(s_.rows());
   Eigen::VectorXd b(n), x(n);
   for (int i = 0; i < nc; ++i)
@@ -325,7 +330,10 @@ bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen:
   const Eigen::MatrixXd ddiv = LayerDivergence(in, du);
   eta_change->resize(nc);
   for (int i = 0; i < nc; ++i) (*eta_change)[i] = -in.theta * dt * ddiv.col(i).sum() / area_[i];
-  const Eigen::MatrixXd c1 = ConstraintResidual(in, *u, *wbar, w_top);
+  // The divergence is linear in u: the corrected one without another pass.
+  const Eigen::MatrixXd d1 = d0 + ddiv;
+  const Eigen::MatrixXd c1 = ResidualOf(d1, *wbar, w_top);
+  if (w_interface) *w_interface = VerticalVelocityOf(d1);
   for (int i = 0; i < nc; ++i)
     for (int p = 0; p <= nl; ++p)
       if (p < nl || contact[i])

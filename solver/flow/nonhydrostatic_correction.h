@@ -113,10 +113,12 @@ class NonHydrostaticCorrection {
   // and open boundary edges corrected; walls keep theirs). wbar: on entry wbar~
   // (num_layers x num_cells), on exit wbar^{n+1}. q: out, (num_layers + 1) x
   // num_cells, m^2/s^2. eta_change: out, per cell, the change of eta^{n+1}
-  // the corrected fluxes make, m. Returns false (outputs unspecified) when
-  // the solve does not converge; summary->message says why.
+  // the corrected fluxes make, m. w_interface (optional): out,
+  // InterfaceVerticalVelocity of u^{n+1}. Returns false (outputs
+  // unspecified) when the solve does not converge; summary->message says why.
   bool Apply(const Input& in, Eigen::MatrixXd* u, Eigen::MatrixXd* wbar, Eigen::MatrixXd* q,
-             Eigen::VectorXd* eta_change, NonHydrostaticSummary* summary);
+             Eigen::VectorXd* eta_change, NonHydrostaticSummary* summary,
+             Eigen::MatrixXd* w_interface = nullptr);
 
   // Constraint residuals c_p,i (as in the header comment; (num_layers + 1) x
   // num_cells, m^3/s) of velocities u, wbar with w_top the columns' target
@@ -143,6 +145,10 @@ class NonHydrostaticCorrection {
   void BuildPattern(const std::vector<int>& hull_cells);
   // Layer divergence D_k,i of u (num_layers x num_cells), m^3/s.
   Eigen::MatrixXd LayerDivergence(const Input& in, const Eigen::MatrixXd& u) const;
+  // ConstraintResidual and InterfaceVerticalVelocity from a layer divergence.
+  Eigen::MatrixXd ResidualOf(const Eigen::MatrixXd& d, const Eigen::MatrixXd& wbar,
+                             const Eigen::VectorXd& w_top) const;
+  Eigen::MatrixXd VerticalVelocityOf(const Eigen::MatrixXd& d) const;
   void Assemble(const Input& in);
 
   const Mesh& mesh_;

@@ -125,7 +125,7 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     // Distances from the bow; deep-water theory for the prescribed speed.
     const HullPose pose = fc.PoseInFrame(state.time_s);
     const double x_bow = pose.x_m + fc.hull_shape()->footprint_max_m().x();
-    CellFieldSampler sampler(fc.mesh(), fc.step().locator());
+    const CellFieldSampler sampler(fc.mesh(), fc.step().locator());
     sum.kelvin = MeasureKelvinWake(fc.mesh(), sampler, state.eta_m, x_bow, pose.y_m, cfg.output.kelvin);
     const double u = cfg.motion.speed_m_s, g = cfg.flow.gravity_m_s2;
     out["theory_kelvin_half_angle_deg"] = std::asin(1.0 / 3.0) * 180.0 / M_PI;
