@@ -1,5 +1,7 @@
 #include "adjoint/flow_step_linearization.h"
 
+#include "adjoint/nonhydrostatic_linearization.h"
+
 #include <fmt/format.h>
 
 #include <Eigen/LU>
@@ -85,6 +87,8 @@ struct FlowStepLinearization::Impl {
   int m_body() const { return body ? body->num_dofs : 0; }
   // Per layer: the primal nodal vectors of u^n (semi-Lagrangian).
   std::vector<std::vector<Eigen::Vector2d>> nodal;
+  // The correction step (flow.pressure = "nonhydrostatic"), else null.
+  std::unique_ptr<NonHydrostaticLinearization> nonhydrostatic;
 
   int nl() const { return o.num_layers; }
   // A factor of pass p's K: the borrowed one while the forward solver has
@@ -232,14 +236,13 @@ void FlowStepLinearization::Impl::SemiLagrangianAdjoint(const Eigen::MatrixXd& f
 FlowStepLinearization::FlowStepLinearization(const HydrostaticStep& step,
                                              const FlowLinearizationOptions& options)
     : impl_(nullptr) {
-  if (step.options().nonhydrostatic())
-    throw std::invalid_argument(
-        "the flow step's linearization does not differentiate flow.pressure = \"nonhydrostatic\" yet");
   if (step.options().semi_lagrangian != "smoothing")
     throw std::invalid_argument(
         "the flow step's linearization does not differentiate flow.semi_lagrangian = \"" +
         step.options().semi_lagrangian + "\" yet");
   impl_ = std::make_unique<Impl>(step, options);
+  if (step.options().nonhydrostatic())
+    impl_->nonhydrostatic = std::make_unique<NonHydrostaticLinearization>(step);
   std::string error;
   if (!options.IsValid(&error)) throw std::invalid_argument(error);
 }
@@ -309,7 +312,7 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
     }
     for (int i = 0; i < nc; ++i) {
       const double s = m.step.sponge_cell_rate_per_s()[i];
-      if (s > 0) k.AddDiagonal(i, dt * s * area[i]);
+      if (s > 0 && m.step.elevation_sponge()) k.AddDiagonal(i, dt * s * area[i]);
     }
     std::vector<double> diag(area.data(), area.data() + nc);
     pd.pressed.clear();
@@ -379,6 +382,7 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
     m.z_ready = false;
     m.schur.compute(d - m.e_rows * m.y_cols);
   }
+  if (m.nonhydrostatic && !m.nonhydrostatic->Linearize(dt, before, trace, &summary.message)) return summary;
   summary.ok = true;
   return summary;
 }
@@ -390,6 +394,7 @@ FlowStepInputs FlowStepLinearization::ZeroInputs() const {
   z.head_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
   z.eta_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
   z.psi_m = Eigen::VectorXd::Zero(m.hull ? m.hull->psi_m.size() : 0);
+  if (m.nonhydrostatic) z.w_m_s = Eigen::MatrixXd::Zero(m.nl(), m.mesh.num_cells());
   z.body_rhs = Eigen::VectorXd::Zero(m.m_body());
   return z;
 }
@@ -400,6 +405,7 @@ FlowStepOutputs FlowStepLinearization::ZeroOutputs() const {
   z.u_m_s = Eigen::MatrixXd::Zero(m.nl(), m.mesh.num_edges());
   z.head_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
   z.eta_m = Eigen::VectorXd::Zero(m.mesh.num_cells());
+  if (m.nonhydrostatic) z.w_m_s = Eigen::MatrixXd::Zero(m.nl(), m.mesh.num_cells());
   z.body_dofs = Eigen::VectorXd::Zero(m.m_body());
   return z;
 }
@@ -612,10 +618,37 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
   out->head_m = dh;
   out->eta_m = deta_new;
   out->body_dofs = m.body ? dq : Eigen::VectorXd();
+
+  // 6. The correction step.
+  if (m.nonhydrostatic) {
+    NonHydrostaticLinearization::Inputs nd;
+    nd.u_tilde_m_s = std::move(out->u_m_s);
+    nd.u_before_m_s = d.u_m_s;
+    nd.w_before_m_s = d.w_m_s.size() ? d.w_m_s : Eigen::MatrixXd(Eigen::MatrixXd::Zero(nl, nc));
+    nd.eta_depth_m = deta_depth;
+    NonHydrostaticLinearization::Outputs no;
+    m.nonhydrostatic->Tangent(nd, &no);
+    out->u_m_s = std::move(no.u_m_s);
+    out->w_m_s = std::move(no.w_m_s);
+    out->head_m += no.eta_change_m;
+    out->eta_m += no.eta_change_m;
+  }
 }
 
-void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* in) const {
+void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar_out, FlowStepInputs* in) const {
   const Impl& m = *impl_;
+  // 6. The correction step: bar then holds the hydrostatic step's outputs'.
+  FlowStepOutputs bar = bar_out;
+  NonHydrostaticLinearization::Inputs nh_bar;
+  if (m.nonhydrostatic) {
+    NonHydrostaticLinearization::Outputs no;
+    no.u_m_s = bar_out.u_m_s;
+    no.w_m_s = bar_out.w_m_s.size() ? bar_out.w_m_s
+                                    : Eigen::MatrixXd(Eigen::MatrixXd::Zero(m.nl(), m.mesh.num_cells()));
+    no.eta_change_m = bar_out.head_m + bar_out.eta_m;
+    m.nonhydrostatic->Adjoint(no, &nh_bar);
+    bar.u_m_s = nh_bar.u_tilde_m_s;
+  }
   const Mesh& mesh = m.mesh;
   const FlowOptions& o = m.o;
   const FlowStepTrace& tr = *m.trace;
@@ -725,6 +758,7 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* 
       }
     in->eta_m += area.cwiseProduct(b_bar);
     eta_depth_bar.setZero();
+    if (m.nonhydrostatic && p == np - 1) eta_depth_bar = nh_bar.eta_depth_m;
     for (int j = 0; j < ne; ++j) {
       const bool boundary = mesh.is_boundary_edge(j);
       if (boundary && m.Regime(j) == HydrostaticStep::OpenRegime::kWall) continue;
@@ -881,6 +915,10 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar, FlowStepInputs* 
   // u_ext = -V^{n+1}; a_f = (V^{n+1} - V^n) / dt.
   in->frame_velocity_new_m_s += -u_ext_bar + a_f_bar / dt;
   in->frame_velocity_old_m_s -= a_f_bar / dt;
+  if (m.nonhydrostatic) {
+    in->u_m_s += nh_bar.u_before_m_s;
+    in->w_m_s = std::move(nh_bar.w_before_m_s);
+  }
 }
 
 }  // namespace rowflow::adjoint

@@ -34,6 +34,11 @@
 // body's equations from outside the flow step (the caller differentiates
 // them); Psi then moves with the body by S dq, plus any dPsi_ext given.
 //
+// With flow.pressure = "nonhydrostatic" (nonhydrostatic_hull = "split")
+// the correction step follows (adjoint/nonhydrostatic_linearization.h):
+// w^n becomes an input and w^{n+1} an output, and the correction's change
+// of eta is added to eta^{n+1} and to the head.
+//
 // Not differentiated here: the time step (a fixed input). The body
 // coupling needs surface_iterations = 1.
 //
@@ -59,6 +64,9 @@ struct FlowStepInputs {
   Eigen::Vector2d frame_velocity_old_m_s = Eigen::Vector2d::Zero();  // V^n
   Eigen::Vector2d frame_velocity_new_m_s = Eigen::Vector2d::Zero();  // V^{n+1}
   double chezy_m05_s = 0.0;
+  // flow.pressure = "nonhydrostatic" only (empty otherwise): w^n on the
+  // layer tops, num_layers x num_cells, m/s (prognostic with the correction).
+  Eigen::MatrixXd w_m_s;
   // Coupled body only: right side of its linearized equations (m values,
   // the units of its residual rows: kg m, kg m^2).
   Eigen::VectorXd body_rhs;
@@ -68,6 +76,7 @@ struct FlowStepInputs {
 struct FlowStepOutputs {
   Eigen::MatrixXd u_m_s;
   Eigen::VectorXd head_m, eta_m;
+  Eigen::MatrixXd w_m_s;      // nonhydrostatic only: w^{n+1} (as FlowStepInputs::w_m_s)
   Eigen::VectorXd body_dofs;  // coupled body only: its free DOFs at t^{n+1} (m, rad)
 };
 

@@ -4,8 +4,9 @@
 // exercises every differentiated part at once: a boat-fixed frame that
 // accelerates (frame force, exterior velocity), open Flather boundaries and
 // a sponge, two layers with vertical viscosity, Chezy friction, horizontal
-// viscosity, subgrid Psi samples (Q = 4) and both one and two passes of the
-// elevation solve.
+// viscosity, subgrid Psi samples (Q = 4), both one and two passes of the
+// elevation solve, and the step with and without the non-hydrostatic
+// correction (w^n an input and w^{n+1} an output with it).
 #include "adjoint/flow_step_linearization.h"
 
 #include <fmt/format.h>
@@ -21,7 +22,7 @@
 namespace rowflow::adjoint {
 namespace {
 
-std::string CaseToml(int surface_iterations) {
+std::string CaseToml(int surface_iterations, const std::string& pressure = "hydrostatic") {
   return fmt::format(R"(
 frame = "boat_fixed"
 [mesh]
@@ -40,6 +41,8 @@ horizontal_viscosity_m2_s = 5e-3
 chezy_m05_s = 30.0
 sponge_width_m = 1.0
 surface_iterations = {}
+pressure = "{}"
+nonhydrostatic_tolerance = 1e-13
 [hull]
 shape = "semi_ellipsoid"
 length_m = 2.0
@@ -54,7 +57,7 @@ pitch_deg = 1.0
 [time]
 dt_s = 0.02
 end_time_s = 1.0
-)", surface_iterations);
+)", surface_iterations, pressure);
 }
 
 const Eigen::Rotation2Dd kOblique(20 * M_PI / 180);
@@ -83,14 +86,20 @@ FlowState WarmedUpState(FlowCase& fc) {
   return state;
 }
 
-FlowStepOutputs Outputs(const FlowState& s) { return {s.u_m_s, s.head_m, s.eta_m, {}}; }
+// The step's outputs; w^{n+1} only with the correction (prognostic there).
+FlowStepOutputs Outputs(const FlowState& s) {
+  return {s.u_m_s, s.head_m, s.eta_m, s.q_m2_s2.size() ? s.w_m_s : Eigen::MatrixXd(), {}};
+}
 
+double MatrixDot(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.size() ? (a.array() * b.array()).sum() : 0.0;
+}
 double Dot(const FlowStepOutputs& a, const FlowStepOutputs& b) {
-  return (a.u_m_s.array() * b.u_m_s.array()).sum() + a.head_m.dot(b.head_m) +
-         a.eta_m.dot(b.eta_m) + a.body_dofs.dot(b.body_dofs);
+  return MatrixDot(a.u_m_s, b.u_m_s) + a.head_m.dot(b.head_m) + a.eta_m.dot(b.eta_m) +
+         MatrixDot(a.w_m_s, b.w_m_s) + a.body_dofs.dot(b.body_dofs);
 }
 double Dot(const FlowStepInputs& a, const FlowStepInputs& b) {
-  return (a.u_m_s.array() * b.u_m_s.array()).sum() + a.head_m.dot(b.head_m) +
+  return MatrixDot(a.u_m_s, b.u_m_s) + MatrixDot(a.w_m_s, b.w_m_s) + a.head_m.dot(b.head_m) +
          a.eta_m.dot(b.eta_m) + a.psi_m.dot(b.psi_m) +
          a.frame_velocity_old_m_s.dot(b.frame_velocity_old_m_s) +
          a.frame_velocity_new_m_s.dot(b.frame_velocity_new_m_s) + a.chezy_m05_s * b.chezy_m05_s +
@@ -98,7 +107,7 @@ double Dot(const FlowStepInputs& a, const FlowStepInputs& b) {
 }
 FlowStepOutputs Combine(double a, const FlowStepOutputs& x, double b, const FlowStepOutputs& y) {
   return {a * x.u_m_s + b * y.u_m_s, a * x.head_m + b * y.head_m, a * x.eta_m + b * y.eta_m,
-          a * x.body_dofs + b * y.body_dofs};
+          a * x.w_m_s + b * y.w_m_s, a * x.body_dofs + b * y.body_dofs};
 }
 
 // The forward step (with the body, when there is one) at the inputs moved by
@@ -130,8 +139,9 @@ void CheckLinearization(const std::string& name, const FlowStepLinearization& li
   // direction keeps its differences above the solver's round-off.
   d.chezy_m05_s = 50.0;
   fill(d.body_rhs, 0.02);
+  fill(d.w_m_s, 0.01);
   const double eps = 2e-3;
-  for (const std::string group : {"u", "head", "eta", "psi", "V_old", "V_new", "chezy", "body"}) {
+  for (const std::string group : {"u", "head", "eta", "w", "psi", "V_old", "V_new", "chezy", "body"}) {
     FlowStepInputs dir = lin.ZeroInputs();
     if (group == "u") dir.u_m_s = d.u_m_s;
     if (group == "head") dir.head_m = d.head_m;
@@ -140,6 +150,10 @@ void CheckLinearization(const std::string& name, const FlowStepLinearization& li
     if (group == "V_old") dir.frame_velocity_old_m_s = d.frame_velocity_old_m_s;
     if (group == "V_new") dir.frame_velocity_new_m_s = d.frame_velocity_new_m_s;
     if (group == "chezy") dir.chezy_m05_s = d.chezy_m05_s;
+    if (group == "w") {
+      if (d.w_m_s.size() == 0) continue;
+      dir.w_m_s = d.w_m_s;
+    }
     if (group == "body") {
       if (d.body_rhs.size() == 0) continue;
       dir.body_rhs = d.body_rhs;
@@ -170,6 +184,7 @@ void CheckLinearization(const std::string& name, const FlowStepLinearization& li
   fill(w.head_m, 1.0);
   fill(w.eta_m, 1.0);
   fill(w.body_dofs, 100.0);
+  fill(w.w_m_s, 1.0);
   FlowStepInputs adj;
   lin.Adjoint(w, &adj);
   const double lhs = Dot(tangent, w), rhs = Dot(d, adj);
@@ -192,6 +207,7 @@ struct MovedInputs {
     state.u_m_s += e * d.u_m_s;
     state.head_m += e * d.head_m;
     state.eta_m += e * d.eta_m;
+    if (d.w_m_s.size()) state.w_m_s += e * d.w_m_s;
     frame.velocity_old_m_s += e * d.frame_velocity_old_m_s;
     frame.velocity_new_m_s += e * d.frame_velocity_new_m_s;
   }
@@ -201,10 +217,12 @@ struct MovedInputs {
   }
 };
 
-class FlowStepLinearizationTest : public ::testing::TestWithParam<int> {};
+// (passes of the elevation solve, flow.pressure)
+class FlowStepLinearizationTest : public ::testing::TestWithParam<std::tuple<int, std::string>> {};
 
 TEST_P(FlowStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTranspose) {
-  FlowCase fc(testing::CaseFromToml(CaseToml(GetParam())));
+  const auto [passes, pressure] = GetParam();
+  FlowCase fc(testing::CaseFromToml(CaseToml(passes, pressure)));
   const double dt = fc.config().time.dt_s;
   const FlowState state = WarmedUpState(fc);
   const double t0 = state.time_s, t1 = t0 + dt;
@@ -225,10 +243,10 @@ TEST_P(FlowStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTransp
   FlowStepLinearization lin(fc.step());
   const FlowLinearizationSummary ls = lin.Linearize(dt, state, &hull, frame, trace);
   ASSERT_TRUE(ls.ok) << ls.message;
-  EXPECT_EQ(ls.factorizations + ls.borrowed_factors, GetParam());
-  fmt::print("passes {}: degenerate samples {}, pressed cells {}\n", GetParam(),
+  EXPECT_EQ(ls.factorizations + ls.borrowed_factors, passes);
+  fmt::print("{}, passes {}: degenerate samples {}, pressed cells {}\n", pressure, passes,
              ls.degenerate_samples, pressed);
-  CheckLinearization(fmt::format("passes {}", GetParam()), lin,
+  CheckLinearization(fmt::format("{}, passes {}", pressure, passes), lin,
                      [&](const FlowStepInputs& d, double e) {
                        MovedInputs in(fc, fc.step().options(), state, frame, d, e);
                        HullSamples moved = hull;
@@ -246,8 +264,10 @@ TEST_P(FlowStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTransp
 // scull's (adjoint/hull_coupling_linearization.h). body_rhs moves r_ext
 // (R_in d(in) = -d r_ext); psi shifts the constraint's samples, the arms
 // are the hull's.
-TEST(FlowStepLinearization, CoupledBodyMatchesDifferencesAndAdjointIsItsTranspose) {
-  FlowCase fc(testing::CaseFromToml(CaseToml(1)));
+class CoupledBodyTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CoupledBodyTest, MatchesDifferencesAndAdjointIsItsTranspose) {
+  FlowCase fc(testing::CaseFromToml(CaseToml(1, GetParam())));
   const double dt = fc.config().time.dt_s, theta_b = 0.25;
   const HullShape& shape = *fc.hull_shape();
   const FlowState state = WarmedUpState(fc);
@@ -312,6 +332,7 @@ TEST(FlowStepLinearization, CoupledBodyMatchesDifferencesAndAdjointIsItsTranspos
   zero.u_m_s = Eigen::MatrixXd::Zero(state.u_m_s.rows(), state.u_m_s.cols());
   zero.head_m = zero.eta_m = Eigen::VectorXd::Zero(state.head_m.size());
   zero.psi_m = Eigen::VectorXd::Zero(predicted.psi_m.size());
+  if (fc.step().options().nonhydrostatic()) zero.w_m_s = Eigen::MatrixXd::Zero(state.w_m_s.rows(), state.w_m_s.cols());
   FlowStepTrace trace;
   const Eigen::Vector2d q_star = coupled_step(zero, 0.0, &trace).body_dofs;
   fmt::print("coupled body: q* - q_ref = ({:.3e} m, {:.3e} rad)\n", q_star[0] - q_ref[0],
@@ -329,21 +350,25 @@ TEST(FlowStepLinearization, CoupledBodyMatchesDifferencesAndAdjointIsItsTranspos
   FlowStepLinearization lin(fc.step());
   const FlowLinearizationSummary ls = lin.Linearize(dt, state, &at_star, frame, trace, &block);
   ASSERT_TRUE(ls.ok) << ls.message;
-  CheckLinearization("coupled body", lin,
+  CheckLinearization("coupled body, " + GetParam(), lin,
                      [&](const FlowStepInputs& d, double e) { return coupled_step(d, e, nullptr); });
 }
 
-INSTANTIATE_TEST_SUITE_P(Passes, FlowStepLinearizationTest, ::testing::Values(1, 2));
+INSTANTIATE_TEST_SUITE_P(PassesAndPressure, FlowStepLinearizationTest,
+                         ::testing::Combine(::testing::Values(1, 2),
+                                            ::testing::Values("hydrostatic", "nonhydrostatic")));
+INSTANTIATE_TEST_SUITE_P(Pressure, CoupledBodyTest, ::testing::Values("hydrostatic", "nonhydrostatic"));
 
-TEST(FlowStepLinearization, RefusesTheNonHydrostaticCorrectionByName) {
-  // The correction step is not differentiated yet: say so, do not return a
-  // wrong gradient.
+TEST(FlowStepLinearization, RefusesTheRigidLidByName) {
+  // The experimental rigid lid under the hull is not differentiated: say
+  // so, do not return a wrong gradient.
   FlowCase fc(testing::CaseFromToml(R"(
 [mesh]
 spacing_m = 1.0
 [flow]
 num_layers = 2
 pressure = "nonhydrostatic"
+nonhydrostatic_hull = "rigid_lid"
 [hull]
 enabled = false
 [time]
@@ -354,7 +379,7 @@ end_time_s = 1.0
     FlowStepLinearization lin(fc.step(), FlowLinearizationOptions{});
     ADD_FAILURE() << "constructed";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("flow.pressure = \"nonhydrostatic\""), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("flow.nonhydrostatic_hull = \"rigid_lid\""), std::string::npos) << e.what();
   }
 }
 

@@ -21,6 +21,7 @@ double ScullStateVector::Dot(const ScullStateVector& o) const {
              frame_velocity_m_s * o.frame_velocity_m_s;
   if (u_m_s.size()) s += (u_m_s.array() * o.u_m_s.array()).sum();
   if (head_m.size()) s += head_m.dot(o.head_m) + eta_m.dot(o.eta_m);
+  if (w_m_s.size()) s += (w_m_s.array() * o.w_m_s.array()).sum();
   return s;
 }
 
@@ -321,12 +322,18 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   }
   const Eigen::Vector2d o(m.boat_fixed ? model.config().motion.x0_m : before.q[0], before.q[1]);
   // Only the pressed samples (Psi_q <= H_i, the flow linearization's
-  // convention) enter the block.
+  // convention, H the elevation solve's: the correction step, when there
+  // is one, moves the state's head after the body's solve) enter the block.
+  if (tr.flow.passes.empty()) {
+    FlowLinearizationSummary fs;
+    fs.message = "the step's flow trace is empty (ScullModel::Step fills it)";
+    return fs;
+  }
   std::vector<char> pressed(m.coupled_hull.psi_m.size(), 0);
   for (size_t slot = 0; slot < m.coupled_hull.cells.size(); ++slot) {
     const int qn = m.coupled_hull.samples_per_cell, i = m.coupled_hull.cells[slot];
     for (int a = 0; a < qn; ++a)
-      pressed[slot * qn + a] = m.coupled_hull.psi_m[slot * qn + a] <= after.flow.head_m[i];
+      pressed[slot * qn + a] = m.coupled_hull.psi_m[slot * qn + a] <= tr.flow.passes.back().head_m[i];
   }
   const HullCouplingGeometry g = LinearizeHullCoupling(
       model.hull_shape(), model.PoseOf(after.q), m.coupled_hull, m.dofs, m.boat_fixed, o, &pressed);
@@ -348,7 +355,7 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
     const int i = ch.cells[slot];
     for (int a = 0; a < qn; ++a) {
       const size_t k = slot * qn + a;
-      const double depth = after.flow.head_m[i] - ch.psi_m[k];
+      const double depth = tr.flow.passes.back().head_m[i] - ch.psi_m[k];
       if (depth <= 0) continue;
       for (int r = 0; r < nm; ++r)
         for (int c = 0; c < 2; ++c)
@@ -384,6 +391,7 @@ ScullStateVector ScullStepLinearization::Zero() const {
   v.u_m_s = z.u_m_s;
   v.head_m = z.head_m;
   v.eta_m = z.eta_m;
+  v.w_m_s = z.w_m_s;
   return v;
 }
 
@@ -441,6 +449,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   in.u_m_s = d.u_m_s;
   in.head_m = d.head_m;
   in.eta_m = d.eta_m;
+  if (in.w_m_s.size() && d.w_m_s.size()) in.w_m_s = d.w_m_s;
   in.frame_velocity_old_m_s = {m.boat_fixed ? d.frame_velocity_m_s : 0.0, 0.0};
   in.frame_velocity_new_m_s = {dv_new, 0.0};
   in.chezy_m05_s = dp.chezy_m05_s;
@@ -484,6 +493,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   out->u_m_s = fo.u_m_s;
   out->head_m = fo.head_m;
   out->eta_m = fo.eta_m;
+  out->w_m_s = fo.w_m_s;
 }
 
 // pbar->crew += partials^T residual_bar.
@@ -524,6 +534,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   fo_bar.u_m_s = bar.u_m_s;
   fo_bar.head_m = bar.head_m;
   fo_bar.eta_m = bar.eta_m;
+  if (fo_bar.w_m_s.size() && bar.w_m_s.size()) fo_bar.w_m_s = bar.w_m_s;
   Vec3 dq_new_bar = bar.q, dpose_bar = Vec3::Zero();
   Eigen::Vector2d dref_bar = Eigen::Vector2d::Zero();
   const ScullState& af = *m.after;
@@ -562,6 +573,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   out->u_m_s = in_bar.u_m_s;
   out->head_m = in_bar.head_m;
   out->eta_m = in_bar.eta_m;
+  out->w_m_s = in_bar.w_m_s;
   pbar->chezy_m05_s += in_bar.chezy_m05_s;
   if (m.boat_fixed) out->frame_velocity_m_s += in_bar.frame_velocity_old_m_s.x();
   // V^{n+1} drives the flow and is the state's frame velocity.

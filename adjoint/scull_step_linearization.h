@@ -42,6 +42,9 @@ struct ScullStateVector {
   double frame_velocity_m_s = 0.0;
   Eigen::MatrixXd u_m_s;          // num_layers x num_edges
   Eigen::VectorXd head_m, eta_m;  // per cell
+  // flow.pressure = "nonhydrostatic" only (prognostic there): w on the
+  // layer tops, num_layers x num_cells; empty otherwise.
+  Eigen::MatrixXd w_m_s;
   double Dot(const ScullStateVector& o) const;
 };
 

@@ -30,6 +30,7 @@ ScullStateVector FromState(const ScullState& s) {
   v.u_m_s = s.flow.u_m_s;
   v.head_m = s.flow.head_m;
   v.eta_m = s.flow.eta_m;
+  if (s.flow.q_m2_s2.size()) v.w_m_s = s.flow.w_m_s;  // prognostic with the correction only
   return v;
 }
 
@@ -46,6 +47,7 @@ ScullState Moved(const ScullState& s, const ScullStateVector& d, double e) {
   r.flow.u_m_s += e * d.u_m_s;
   r.flow.head_m += e * d.head_m;
   r.flow.eta_m += e * d.eta_m;
+  if (d.w_m_s.size()) r.flow.w_m_s += e * d.w_m_s;
   return r;
 }
 
@@ -60,6 +62,7 @@ ScullStateVector Combine(double a, const ScullStateVector& x, double b, const Sc
   r.u_m_s = a * x.u_m_s + b * y.u_m_s;
   r.head_m = a * x.head_m + b * y.head_m;
   r.eta_m = a * x.eta_m + b * y.eta_m;
+  r.w_m_s = a * x.w_m_s + b * y.w_m_s;
   return r;
 }
 
@@ -81,7 +84,10 @@ DifferenceErrors AgainstDifferences(const std::function<ScullStateVector(double)
   return {error(d1), error(d2), error(ex)};
 }
 
-TEST(ScullStepLinearization, TangentMatchesDifferencesAndAdjointIsItsTranspose) {
+// flow.pressure: the step with and without the correction.
+class ScullStepLinearizationTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ScullStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTranspose) {
   CaseConfig config = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) +
                                             testing::QuadCiMeshTables() + R"(
 [run]
@@ -100,6 +106,9 @@ average_strokes = 1
   // Direct-solve accuracy for the differences: friction changes a step by
   // parts in 1e6, below the default CG tolerance's noise over eps.
   config.contact.pcg_relative_tolerance = 1e-15;
+  config.flow.pressure = GetParam();
+  config.flow.nonhydrostatic_tolerance = 1e-14;
+  fmt::print("flow.pressure = {}, {} layers\n", config.flow.pressure, config.flow.num_layers);
   ScullModel model(config);
   ScullState state = model.InitialState();
   ScullStepRecord rec;
@@ -138,6 +147,7 @@ average_strokes = 1
   fill(d.u_m_s, 0.01);
   fill(d.head_m, 1e-3);
   fill(d.eta_m, 1e-3);
+  fill(d.w_m_s, 1e-3);
 
   auto step = [&](const ScullStateVector& dir, double e) {
     ScullState s = Moved(before, dir, e);
@@ -149,7 +159,7 @@ average_strokes = 1
   };
   const double eps = 1e-3;
   for (const std::string group : {"q_old", "q", "flow_wrench", "flow_wrench_old", "wetted_area",
-                                  "frame_velocity", "u", "head", "eta"}) {
+                                  "frame_velocity", "u", "head", "eta", "w"}) {
     ScullStateVector dir = lin.Zero();
     if (group == "q_old") dir.q_old = d.q_old;
     if (group == "q") dir.q = d.q;
@@ -160,6 +170,10 @@ average_strokes = 1
     if (group == "u") dir.u_m_s = d.u_m_s;
     if (group == "head") dir.head_m = d.head_m;
     if (group == "eta") dir.eta_m = d.eta_m;
+    if (group == "w") {
+      if (d.w_m_s.size() == 0) continue;
+      dir.w_m_s = d.w_m_s;
+    }
     ScullStateVector t;
     lin.Tangent(dir, {}, &t);
     auto difference = [&](double e) { return Combine(0.5 / e, step(dir, e), -0.5 / e, step(dir, -e)); };
@@ -244,7 +258,7 @@ average_strokes = 1
   const std::map<std::string, double> crew_steps = {
       {"crew.rower_2.mass_kg", 1.0},         {"crew.rower_1.seat_x_m", 0.01},
       {"crew.rower_3.phase_offset", 0.002},  {"stroke.drive_fraction", 0.002},
-      {"stroke.seat_travel_m", 0.005},       {"stroke.drive_trunk_start", 0.2},
+      {"stroke.seat_travel_m", 0.005},       {"stroke.drive_trunk_start", 0.5},
       {"boat.center_of_mass_x_m", 0.01},     {"crew.rower_4.mass_kg", 1.0}};
   dp.crew = Eigen::VectorXd::Zero(names.size());
   for (const auto& [name, scale] : crew_steps) {
@@ -279,6 +293,7 @@ average_strokes = 1
   fill(w.u_m_s, 1e-2);
   fill(w.head_m, 1e-2);
   fill(w.eta_m, 1e-2);
+  fill(w.w_m_s, 1e-2);
   ScullParameterVector pbar;
   lin.Adjoint(w, &adj, &pbar);
   const double lhs = tangent.Dot(w),
@@ -289,6 +304,9 @@ average_strokes = 1
              std::abs(lhs - rhs) / std::abs(lhs));
   EXPECT_LT(std::abs(lhs - rhs), 1e-10 * std::abs(lhs));
 }
+
+INSTANTIATE_TEST_SUITE_P(Pressure, ScullStepLinearizationTest,
+                         ::testing::Values("hydrostatic", "nonhydrostatic"));
 
 }  // namespace
 }  // namespace rowflow::adjoint

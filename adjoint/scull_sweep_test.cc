@@ -128,6 +128,19 @@ double Dot(const ScullParameterVector& a, const ScullParameterVector& b) {
          (a.crew.size() > 0 && b.crew.size() > 0 ? a.crew.dot(b.crew) : 0.0);
 }
 
+// A random direction in the step's constants, each of its own scale
+// (Chezy, a, b, k, the oar force scale).
+ScullParameterVector RandomConstants(std::mt19937& rng) {
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  ScullParameterVector dp;
+  dp.chezy_m05_s = 3.0 * uni(rng);
+  dp.ittc_a = 0.01 * uni(rng);
+  dp.ittc_b = 0.1 * uni(rng);
+  dp.form_factor_k = 0.05 * uni(rng);
+  dp.oar_force_scale = 0.1 * uni(rng);
+  return dp;
+}
+
 TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
   const CaseConfig config = SweepCase();
   // The start: two strokes from the case's initial state.
@@ -156,12 +169,7 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
   //    start state) against the adjoint's gradient dotted with it.
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  ScullParameterVector dp;
-  dp.chezy_m05_s = 3.0 * uni(rng);
-  dp.ittc_a = 0.01 * uni(rng);
-  dp.ittc_b = 0.1 * uni(rng);
-  dp.form_factor_k = 0.05 * uni(rng);
-  dp.oar_force_scale = 0.1 * uni(rng);
+  ScullParameterVector dp = RandomConstants(rng);
   // Every crew parameter, a few thousandths of its range.
   {
     const std::vector<std::string> crew = CrewParameterNames(config);
@@ -242,6 +250,79 @@ TEST(ScullSweep, AdjointMatchesTangentDifferencesAndTaylor) {
     }
     fmt::print("Taylor, {}: remainders{} (h = 0.8 / 2^k), rates{}\n", text, remainders, rates);
   }
+}
+
+// With the non-hydrostatic correction (flow.pressure = "nonhydrostatic",
+// w prognostic and part of the swept state): the dot product between the
+// sweeps with a start direction in every state group, the adjoint against
+// whole-run differences for a drag constant and two crew parameters, and
+// the Taylor test of the mixed objective.
+TEST(ScullSweep, NonHydrostaticAdjointMatchesTangentDifferencesAndTaylor) {
+  CaseConfig config = SweepCase();
+  config.flow.pressure = "nonhydrostatic";
+  config.flow.nonhydrostatic_tolerance = 1e-13;
+  const ScullState start = WarmStart(config, 2);
+  ASSERT_EQ(start.flow.w_m_s.rows(), config.flow.num_layers);
+  ASSERT_GT(start.flow.w_m_s.cwiseAbs().maxCoeff(), 0.0);
+  const Objective objective = MixedObjective();
+  ScullModel model(config);
+  CheckpointOptions budget;
+  budget.budget_states = 6;
+  const SweepResult adj = AdjointSweep(model, start, objective, budget);
+  ASSERT_TRUE(adj.ok) << adj.message;
+  const double j_forward = ObjectiveAt(config, start, objective, {}, 0.0);
+  fmt::print("nonhydrostatic: J = {:.15g} (forward {:.15g}), recompute factor {:.2f}\n",
+             adj.reduced_objective, j_forward, adj.checkpoints.recompute_factor);
+  EXPECT_NEAR(adj.reduced_objective, j_forward, 1e-12 * std::abs(j_forward));
+  const ScullParameterVector& g = adj.parameter_gradient;
+
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  const ScullParameterVector dp = RandomConstants(rng);
+  ScullStepLinearization shape(model);
+  ScullStateVector ds = shape.Zero();
+  ASSERT_EQ(ds.w_m_s.size(), start.flow.w_m_s.size());
+  ds.q[1] = 1e-3 * uni(rng);
+  ds.q_old[0] = 1e-3 * uni(rng);
+  for (Eigen::Index i = 0; i < ds.head_m.size(); ++i) ds.head_m[i] = 1e-4 * uni(rng);
+  for (Eigen::Index i = 0; i < ds.u_m_s.size(); ++i) ds.u_m_s.data()[i] = 1e-3 * uni(rng);
+  for (Eigen::Index i = 0; i < ds.w_m_s.size(); ++i) ds.w_m_s.data()[i] = 1e-4 * uni(rng);
+  const SweepResult tan = TangentSweep(model, start, ds, dp, objective);
+  ASSERT_TRUE(tan.ok) << tan.message;
+  const double via_adjoint = Dot(g, dp) + adj.start_gradient.Dot(ds);
+  // The start's w alone: its share of the dot product is not negligible.
+  ScullStateVector w_only = shape.Zero();
+  w_only.w_m_s = ds.w_m_s;
+  fmt::print("nonhydrostatic dot product: tangent dJ = {:.15e}, adjoint {:.15e}, rel {:.2e}; "
+             "w^0's share {:.3e}\n",
+             tan.d_objective, via_adjoint, std::abs(tan.d_objective - via_adjoint) / std::abs(tan.d_objective),
+             adj.start_gradient.Dot(w_only));
+  EXPECT_LT(std::abs(tan.d_objective - via_adjoint), 1e-10 * std::abs(tan.d_objective));
+  EXPECT_NE(adj.start_gradient.Dot(w_only), 0.0);
+
+  for (const std::string name : {"ittc_a", "crew.rower_3.phase_offset", "stroke.drive_fraction"}) {
+    const DifferenceCheck c = CheckByDifferences(config, start, objective, g, name,
+                                                 name.find('.') != std::string::npos ? 2.5e-4 : 2.5e-3);
+    if (c.rel >= 1e-6) {
+      EXPECT_LT(c.rel, 2 * c.resolution) << name << ": worse than the differences resolve";
+      EXPECT_LT(c.rel, 1e-5) << name;
+    }
+  }
+
+  const double j0 = adj.objective, slope = Dot(g, dp);
+  double previous = 0;
+  std::string rates;
+  for (int k = 0; k < 5; ++k) {
+    const double h = 0.8 / (1 << k);
+    const double r = std::abs(ObjectiveAt(config, start, objective, dp, h) - j0 - h * slope);
+    if (k > 0) {
+      const double rate = std::log2(previous / r);
+      rates += fmt::format(" {:.2f}", rate);
+      EXPECT_GT(rate, 1.8) << "halving " << k;
+    }
+    previous = r;
+  }
+  fmt::print("nonhydrostatic Taylor, {}: rates{}\n", objective.text(), rates);
 }
 
 // The surge-only mode (linear hydrostatic restoring and damping, no flow):

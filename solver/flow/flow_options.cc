@@ -46,6 +46,7 @@ bool FlowOptions::IsValid(std::string* error) const {
          InRange("min_depth_m", min_depth_m, 1e-9, 1.0, error) &&
          ValidPressure(pressure, error) && ValidHull(nonhydrostatic_hull, error) &&
          ValidSemiLagrangian(semi_lagrangian, error) &&
+         InRange("semi_lagrangian_defect_damping", semi_lagrangian_defect_damping, 0.0, 1.0, error) &&
          InRange("nonhydrostatic_tolerance", nonhydrostatic_tolerance, 1e-16, 1e-2, error) &&
          InRange("nonhydrostatic_max_iterations", nonhydrostatic_max_iterations, 1, 100000, error) &&
          InRange("nonhydrostatic_refactor_iterations", nonhydrostatic_refactor_iterations, 0, 100000, error) &&

@@ -49,6 +49,18 @@ struct FlowOptions {
   // stream over 3 m it blew up after 3.2 s, as the exact interpolants noted
   // in flow/semi_lagrangian.h did. Not differentiated by the gradients yet).
   std::string semi_lagrangian = "smoothing";
+  // With "exact_at_rest": the fraction of the interpolation defect (the
+  // value minus the interpolant's there) removed at each step, in [0, 1]
+  // (1 is the smoothing form). The incremental form carries the modes the
+  // P1 interpolant does not see (grid-scale noise, as the moving hull's
+  // contact set sheds behind it) without any damping; a fraction beta
+  // damps them by 1 - beta per step and resolved waves at beta times the
+  // smoothing form's rate (semi_lagrangian.h).
+  double semi_lagrangian_defect_damping = 0.0;
+  // The weight of the defect kept at the foot (SemiLagrangian's).
+  double SemiLagrangianDefectWeight() const {
+    return semi_lagrangian == "exact_at_rest" ? 1.0 - semi_lagrangian_defect_damping : 0.0;
+  }
   int max_backtrack_substeps = 50;
   // Absorbing layer along open boundaries: momentum and elevation relax
   // toward the exterior state at rate sponge_rate_per_s * ((w - d) / w)^2

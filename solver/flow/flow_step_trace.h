@@ -55,6 +55,19 @@ struct FlowStepTrace {
     Eigen::VectorXd head_m;
   };
   std::vector<Pass> passes;
+  // The correction step (flow.pressure = "nonhydrostatic"; empty
+  // otherwise): the cell layer thicknesses it used (num_layers x num_cells,
+  // from the last pass's eta_depth_m), its pressure q ((num_layers + 1) x
+  // num_cells, m^2/s^2) and corrected velocity u^{n+1} (num_layers x
+  // num_edges, m/s); per layer k and cell i (index k * num_cells + i) the
+  // foot of the vertical velocity's characteristic from the centroid and
+  // the cell it fell in (-1: outside omega, w = 0 there).
+  struct NonHydrostatic {
+    Eigen::MatrixXd dz_cell_m, q_m2_s2, u_m_s;
+    std::vector<Eigen::Vector2d> foot_m;
+    std::vector<int> foot_cell;
+  };
+  NonHydrostatic nonhydrostatic;
 };
 
 }  // namespace rowflow

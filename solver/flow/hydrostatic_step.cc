@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 namespace rowflow {
@@ -34,7 +35,7 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
       locator_(mesh),
       reconstruction_(mesh),
       semi_lagrangian_(mesh, locator_, reconstruction_, flow.backtrack_courant,
-                       flow.max_backtrack_substeps, flow.semi_lagrangian == "exact_at_rest"),
+                       flow.max_backtrack_substeps, flow.SemiLagrangianDefectWeight()),
       wave_operator_(mesh),
       contact_(ConstrainedElevationSolver::Create(contact, mesh)),
       cell_sampler_(mesh, locator_) {
@@ -456,20 +457,29 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
     // wbar~: the layer means of w^n at the foot of the characteristic
     // through the centroid (the undisturbed exterior has w = 0), relaxed
     // toward 0 in the sponge like the horizontal momentum (implicit).
+    if (trace) {
+      trace->nonhydrostatic.foot_m.resize(static_cast<size_t>(nl) * nc);
+      trace->nonhydrostatic.foot_cell.resize(static_cast<size_t>(nl) * nc);
+    }
     for (int k = 0; k < nl; ++k) {
       Eigen::VectorXd wk(nc);
       for (int i = 0; i < nc; ++i)
         wk[i] = 0.5 * ((k > 0 ? state->w_m_s(k - 1, i) : 0.0) + state->w_m_s(k, i));
       const Eigen::VectorXd nodal = cell_sampler_.NodalValues(wk);
-      const bool exact_at_rest = o.semi_lagrangian == "exact_at_rest";
+      const double defect_weight = o.SemiLagrangianDefectWeight();
       for (int i = 0; i < nc; ++i) {
         int hint = i;
         const Eigen::Vector2d foot = mesh_.cell_centroid(i) - dt * cell_vectors[k][i];
-        double w_foot = cell_sampler_.Sample(nodal, foot, &hint).value_or(0.0);
-        if (exact_at_rest) {
+        const std::optional<double> sampled = cell_sampler_.Sample(nodal, foot, &hint);
+        double w_foot = sampled.value_or(0.0);
+        if (trace) {
+          trace->nonhydrostatic.foot_m[k * nc + i] = foot;
+          trace->nonhydrostatic.foot_cell[k * nc + i] = sampled ? hint : -1;
+        }
+        if (defect_weight > 0) {
           // The interpolant at the centroid: the mean of the cell's nodes.
           const auto& nd = mesh_.cell_nodes(i);
-          w_foot += wk[i] - (nodal[nd[0]] + nodal[nd[1]] + nodal[nd[2]]) / 3.0;
+          w_foot += defect_weight * (wk[i] - (nodal[nd[0]] + nodal[nd[1]] + nodal[nd[2]]) / 3.0);
         }
         wbar(k, i) = w_foot / (1.0 + dt * sponge_cell_rate_per_s_[i]);
       }
@@ -493,6 +503,11 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
       if (lambda_new[i] > 0.0)
         diag->nonhydrostatic.max_hull_surface_rise_m =
             std::max(diag->nonhydrostatic.max_hull_surface_rise_m, eta_change[i]);
+    if (trace) {
+      trace->nonhydrostatic.dz_cell_m = dz_cell;
+      trace->nonhydrostatic.q_m2_s2 = q;
+      trace->nonhydrostatic.u_m_s = u_new;
+    }
     state->q_m2_s2 = std::move(q);
     max_courant = 0.0;
     for (int j = 0; j < ne; ++j)

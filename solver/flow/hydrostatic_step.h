@@ -101,6 +101,8 @@ class HydrostaticStep {
   const std::vector<double>& layer_bottom_m() const { return layer_bottom_m_; }
   const std::vector<double>& sponge_rate_per_s() const { return sponge_rate_per_s_; }
   const std::vector<double>& sponge_cell_rate_per_s() const { return sponge_cell_rate_per_s_; }
+  // The sponge relaxes the elevation too (the hydrostatic model only).
+  bool elevation_sponge() const { return elevation_sponge_; }
   // The horizontal viscosity's vector Laplacian on one layer's edge
   // velocities, lap = L u (1/m^2; rows of boundary edges empty), and the
   // number of explicit sub-steps it takes over dt_s: per sub-step

@@ -93,16 +93,87 @@ void NonHydrostaticCorrection::BuildPattern(const std::vector<int>& hull_cells) 
 
 NonHydrostaticCorrection::~NonHydrostaticCorrection() = default;
 
-Eigen::MatrixXd NonHydrostaticCorrection::LayerDivergence(const Input& in, const Eigen::MatrixXd& u) const {
+Eigen::MatrixXd NonHydrostaticCorrection::LayerDivergence(const Eigen::MatrixXd& dz_edge,
+                                                          const Eigen::MatrixXd& u) const {
   const int nl = num_layers_, nc = mesh_.num_cells();
   Eigen::MatrixXd d = Eigen::MatrixXd::Zero(nl, nc);
   for (int i = 0; i < nc; ++i)
     for (int a = 0; a < 3; ++a) {
       const int j = mesh_.cell_edge(i, a);
       const double sl = mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j);
-      for (int k = 0; k < nl; ++k) d(k, i) += sl * (*in.dz_edge_m)(k, j) * u(k, j);
+      for (int k = 0; k < nl; ++k) d(k, i) += sl * dz_edge(k, j) * u(k, j);
     }
   return d;
+}
+
+Eigen::MatrixXd NonHydrostaticCorrection::LayerDivergenceTranspose(const Eigen::MatrixXd& d_bar) const {
+  const int nl = num_layers_, nc = mesh_.num_cells();
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(nl, mesh_.num_edges());
+  for (int i = 0; i < nc; ++i)
+    for (int a = 0; a < 3; ++a) {
+      const int j = mesh_.cell_edge(i, a);
+      const double sl = mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j);
+      for (int k = 0; k < nl; ++k) g(k, j) += sl * d_bar(k, i);
+    }
+  return g;
+}
+
+Eigen::MatrixXd NonHydrostaticCorrection::Residual(const Eigen::MatrixXd& d, const Eigen::MatrixXd& wbar) const {
+  return ResidualOf(d, wbar, Eigen::VectorXd::Zero(mesh_.num_cells()));
+}
+
+void NonHydrostaticCorrection::ResidualTranspose(const Eigen::MatrixXd& c_bar, Eigen::MatrixXd* d_bar,
+                                                 Eigen::MatrixXd* wbar_bar) const {
+  const int nl = num_layers_, nc = mesh_.num_cells();
+  d_bar->resize(nl, nc);
+  wbar_bar->resize(nl, nc);
+  // D_k and wbar_k enter c_k (from below) and c_k+1 (from above, p < N).
+  for (int i = 0; i < nc; ++i)
+    for (int k = 0; k < nl; ++k) {
+      const double above = k + 1 < nl ? c_bar(k + 1, i) : 0.0;
+      (*d_bar)(k, i) = 0.5 * (c_bar(k, i) + above);
+      (*wbar_bar)(k, i) = area_[i] * (c_bar(k, i) - above);
+    }
+}
+
+Eigen::MatrixXd NonHydrostaticCorrection::PressureVelocity(const Eigen::MatrixXd& dz_edge, double dt,
+                                                           const Eigen::MatrixXd& q) const {
+  const int nl = num_layers_, ne = mesh_.num_edges();
+  Eigen::MatrixXd du = Eigen::MatrixXd::Zero(nl, ne);
+  for (int j = 0; j < ne; ++j) {
+    const bool open = CorrectedBoundary(mesh_, j);
+    if (!open && mesh_.is_boundary_edge(j)) continue;
+    const int l = mesh_.edge_cells(j)[0], r = open ? -1 : mesh_.edge_cells(j)[1];
+    const double c = dt / mesh_.edge_delta_m(j);
+    for (int k = 0; k < nl; ++k) {
+      if (!(dz_edge(k, j) > 0)) continue;
+      const double ql = 0.5 * (q(k, l) + q(k + 1, l));
+      du(k, j) = open ? c * ql : -c * (0.5 * (q(k, r) + q(k + 1, r)) - ql);
+    }
+  }
+  return du;
+}
+
+Eigen::MatrixXd NonHydrostaticCorrection::PressureVelocityTranspose(const Eigen::MatrixXd& dz_edge, double dt,
+                                                                    const Eigen::MatrixXd& du_bar) const {
+  const int nl = num_layers_, ne = mesh_.num_edges();
+  Eigen::MatrixXd q_bar = Eigen::MatrixXd::Zero(nl + 1, mesh_.num_cells());
+  for (int j = 0; j < ne; ++j) {
+    const bool open = CorrectedBoundary(mesh_, j);
+    if (!open && mesh_.is_boundary_edge(j)) continue;
+    const int l = mesh_.edge_cells(j)[0], r = open ? -1 : mesh_.edge_cells(j)[1];
+    const double c = dt / mesh_.edge_delta_m(j);
+    for (int k = 0; k < nl; ++k) {
+      if (!(dz_edge(k, j) > 0)) continue;
+      const double half = 0.5 * c * du_bar(k, j);
+      q_bar(k, l) += half;
+      q_bar(k + 1, l) += half;
+      if (open) continue;
+      q_bar(k, r) -= half;
+      q_bar(k + 1, r) -= half;
+    }
+  }
+  return q_bar;
 }
 
 Eigen::MatrixXd NonHydrostaticCorrection::ConstraintResidual(const Input& in, const Eigen::MatrixXd& u,
@@ -139,6 +210,18 @@ Eigen::MatrixXd NonHydrostaticCorrection::VerticalVelocityOf(const Eigen::Matrix
     }
   }
   return w;
+}
+
+Eigen::MatrixXd NonHydrostaticCorrection::VerticalVelocityTranspose(const Eigen::MatrixXd& w_bar) const {
+  Eigen::MatrixXd d_bar(num_layers_, mesh_.num_cells());
+  for (int i = 0; i < mesh_.num_cells(); ++i) {
+    double above = 0.0;
+    for (int k = num_layers_ - 1; k >= 0; --k) {
+      above -= w_bar(k, i) / area_[i];
+      d_bar(k, i) = above;
+    }
+  }
+  return d_bar;
 }
 
 void NonHydrostaticCorrection::Assemble(const Input& in) {
@@ -203,16 +286,13 @@ void NonHydrostaticCorrection::Assemble(const Input& in) {
     if (!contact[i]) v[diagonal_entries_[Unknown(nl, i)]] = 1.0;
 }
 
-bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen::MatrixXd* wbar,
-                                     Eigen::MatrixXd* q_out, Eigen::VectorXd* eta_change,
-                                     NonHydrostaticSummary* summary, Eigen::MatrixXd* w_interface) {
-  *summary = NonHydrostaticSummary();
-  const int nl = num_layers_, nc = mesh_.num_cells(), ne = mesh_.num_edges();
-  const double dt = in.dt_s;
+bool NonHydrostaticCorrection::Prepare(const Input& in, NonHydrostaticSummary* summary) {
+  const int nl = num_layers_, nc = mesh_.num_cells();
   const std::vector<char>& contact = *in.contact;
   static const std::vector<int> kNoCells;
   const std::vector<int>& hull_cells = in.hull_cells ? *in.hull_cells : kNoCells;
   if (hull_cells != hull_cells_) BuildPattern(hull_cells);
+  summary->contact_cells = 0;
   for (int i = 0; i < nc; ++i) {
     if (contact[i]) ++summary->contact_cells;
     if (contact[i] && top_unknown_[i] < 0) {
@@ -230,12 +310,16 @@ bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen:
       }
   }
   Assemble(in);
+  return true;
+}
 
-  // Right-hand side -c(u~, wbar~) / dt, zero on inactive rows.
-  const Eigen::MatrixXd d0 = LayerDivergence(in, *u);
-  Eigen::VectorXd w_top(nc);
-  for (int i = 0; i < nc; ++i) w_top[i] = -d0.col(i).sum() / area_[i];
-  const Eigen::MatrixXd c0 = ResidualOf(d0, *wbar, w_top);
+bool NonHydrostaticCorrection::SolvePressure(const Input& in, const Eigen::MatrixXd& c,
+                                             const Eigen::MatrixXd* guess, Eigen::MatrixXd* q_out,
+                                             NonHydrostaticSummary* summary) {
+  const int nl = num_layers_, nc = mesh_.num_cells();
+  const double dt = in.dt_s;
+  const std::vector<char>& contact = *in.contact;
+  if (!Prepare(in, summary)) return false;
   const int n = static_cast<int>(s_.rows());
   Eigen::VectorXd b(n), x(n);
   for (int i = 0; i < nc; ++i)
@@ -243,8 +327,8 @@ bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen:
       const int u = Unknown(p, i);
       if (u < 0) continue;
       const bool on = p < nl || contact[i];
-      b[u] = on ? -c0(p, i) / dt : 0.0;
-      x[u] = on ? q_guess_(p, i) : 0.0;
+      b[u] = on ? -c(p, i) / dt : 0.0;
+      x[u] = on && guess ? (*guess)(p, i) : 0.0;
     }
 
   // Conjugate gradients preconditioned by the kept factorization.
@@ -285,7 +369,7 @@ bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen:
       rz = rz_new;
     }
   }
-  summary->cg_iterations = it;
+  summary->cg_iterations += it;
   summary->relative_residual = b_norm > 0 ? r_norm / b_norm : 0.0;
   last_iterations_ = it;
   if (b_norm > 0 && r_norm > options_.nonhydrostatic_tolerance * b_norm) {
@@ -296,34 +380,33 @@ bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen:
     factor_valid_ = false;
     return false;
   }
-  // The projection.
   q_out->setZero(nl + 1, nc);
   for (int i = 0; i < nc; ++i)
     for (int p = 0; p <= nl; ++p)
       if (Unknown(p, i) >= 0) (*q_out)(p, i) = x[Unknown(p, i)];
+  return true;
+}
+
+bool NonHydrostaticCorrection::Apply(const Input& in, Eigen::MatrixXd* u, Eigen::MatrixXd* wbar,
+                                     Eigen::MatrixXd* q_out, Eigen::VectorXd* eta_change,
+                                     NonHydrostaticSummary* summary, Eigen::MatrixXd* w_interface) {
+  *summary = NonHydrostaticSummary();
+  const int nl = num_layers_, nc = mesh_.num_cells();
+  const double dt = in.dt_s;
+  const std::vector<char>& contact = *in.contact;
+  const Eigen::MatrixXd d0 = LayerDivergence(in, *u);
+  Eigen::VectorXd w_top(nc);
+  for (int i = 0; i < nc; ++i) w_top[i] = -d0.col(i).sum() / area_[i];
+  const Eigen::MatrixXd c0 = ResidualOf(d0, *wbar, w_top);
+  if (!SolvePressure(in, c0, &q_guess_, q_out, summary)) return false;
   q_guess_ = *q_out;
   const Eigen::MatrixXd& q = *q_out;
-  Eigen::MatrixXd du = Eigen::MatrixXd::Zero(nl, ne);
-  for (int j = 0; j < ne; ++j) {
-    if (CorrectedBoundary(mesh_, j)) {
-      const int l = mesh_.edge_cells(j)[0];
-      double flux = 0.0;
-      for (int k = 0; k < nl; ++k) {
-        if (!((*in.dz_edge_m)(k, j) > 0)) continue;
-        du(k, j) = dt * 0.5 * (q(k, l) + q(k + 1, l)) / mesh_.edge_delta_m(j);
-        flux += (*in.dz_edge_m)(k, j) * du(k, j);
-      }
-      summary->boundary_outflow_m3 += in.theta * dt * mesh_.edge_length_m(j) * flux;
-      continue;
-    }
-    if (mesh_.is_boundary_edge(j)) continue;
-    const int l = mesh_.edge_cells(j)[0], rc = mesh_.edge_cells(j)[1];
-    for (int k = 0; k < nl; ++k) {
-      if (!((*in.dz_edge_m)(k, j) > 0)) continue;
-      const double ql = 0.5 * (q(k, l) + q(k + 1, l)), qr = 0.5 * (q(k, rc) + q(k + 1, rc));
-      du(k, j) = -dt * (qr - ql) / mesh_.edge_delta_m(j);
-    }
-  }
+  // The projection.
+  const Eigen::MatrixXd du = PressureVelocity(*in.dz_edge_m, dt, q);
+  for (int j = 0; j < mesh_.num_edges(); ++j)
+    if (CorrectedBoundary(mesh_, j))
+      summary->boundary_outflow_m3 +=
+          in.theta * dt * mesh_.edge_length_m(j) * in.dz_edge_m->col(j).dot(du.col(j));
   *u += du;
   for (int i = 0; i < nc; ++i)
     for (int k = 0; k < nl; ++k) (*wbar)(k, i) -= dt * (q(k + 1, i) - q(k, i)) / (*in.dz_cell_m)(k, i);

@@ -129,6 +129,39 @@ class NonHydrostaticCorrection {
   // top of each layer) from continuity with u, bottom (w = 0) up.
   Eigen::MatrixXd InterfaceVerticalVelocity(const Input& in, const Eigen::MatrixXd& u) const;
 
+  // The step's linear pieces, for its tangent and adjoint
+  // (adjoint/nonhydrostatic_linearization.h), with the free surface's
+  // q_N = 0 in every cell (the splitting's). dz_edge as Input::dz_edge_m.
+  //
+  // Layer divergence D_k,i = sum_j s_ij l_j dz_kj u_kj (num_layers x
+  // num_cells, m^3/s), and for an adjoint d_bar the per-edge factor
+  // g_kj = l_j sum_i s_ij d_bar_k,i of both its derivatives
+  // (u_bar = dz o g, dz_bar = u o g).
+  Eigen::MatrixXd LayerDivergence(const Eigen::MatrixXd& dz_edge, const Eigen::MatrixXd& u) const;
+  Eigen::MatrixXd LayerDivergenceTranspose(const Eigen::MatrixXd& d_bar) const;
+  // The constraints c_p (p < N) of a divergence D and layer-mean w, and the
+  // transpose: d_bar, wbar_bar from c_bar (its row N ignored).
+  Eigen::MatrixXd Residual(const Eigen::MatrixXd& d, const Eigen::MatrixXd& wbar) const;
+  void ResidualTranspose(const Eigen::MatrixXd& c_bar, Eigen::MatrixXd* d_bar,
+                         Eigen::MatrixXd* wbar_bar) const;
+  // The projection's change of u for a pressure q ((N + 1) x num_cells):
+  // -dt (Q_r - Q_l) / delta on interior edges, dt Q_l / delta on corrected
+  // open boundaries, 0 on dry layers and walls; and its transpose.
+  Eigen::MatrixXd PressureVelocity(const Eigen::MatrixXd& dz_edge, double dt, const Eigen::MatrixXd& q) const;
+  Eigen::MatrixXd PressureVelocityTranspose(const Eigen::MatrixXd& dz_edge, double dt,
+                                            const Eigen::MatrixXd& du_bar) const;
+  // InterfaceVerticalVelocity from a divergence, and its transpose (d_bar
+  // from w_bar).
+  Eigen::MatrixXd VerticalVelocityOf(const Eigen::MatrixXd& d) const;
+  Eigen::MatrixXd VerticalVelocityTranspose(const Eigen::MatrixXd& w_bar) const;
+  // Solves S q = -c / dt with S assembled for `in` (c: (N + 1) x num_cells,
+  // the rows of inactive unknowns ignored; q: out, zero there), by the
+  // same preconditioned conjugate gradients and kept factor as Apply,
+  // started from `guess` (null: zero). Returns false when it does not
+  // converge (summary->message).
+  bool SolvePressure(const Input& in, const Eigen::MatrixXd& c, const Eigen::MatrixXd* guess,
+                     Eigen::MatrixXd* q, NonHydrostaticSummary* summary);
+
   // S of the last Apply, full symmetric storage (for tests).
   const Eigen::SparseMatrix<double>& matrix() const { return s_; }
   // Index of q_p of a cell among S's unknowns; -1 for a q_N that is not one.
@@ -144,11 +177,14 @@ class NonHydrostaticCorrection {
   // hull cells `hull_cells`.
   void BuildPattern(const std::vector<int>& hull_cells);
   // Layer divergence D_k,i of u (num_layers x num_cells), m^3/s.
-  Eigen::MatrixXd LayerDivergence(const Input& in, const Eigen::MatrixXd& u) const;
-  // ConstraintResidual and InterfaceVerticalVelocity from a layer divergence.
+  Eigen::MatrixXd LayerDivergence(const Input& in, const Eigen::MatrixXd& u) const {
+    return LayerDivergence(*in.dz_edge_m, u);
+  }
+  // ConstraintResidual from a layer divergence.
   Eigen::MatrixXd ResidualOf(const Eigen::MatrixXd& d, const Eigen::MatrixXd& wbar,
                              const Eigen::VectorXd& w_top) const;
-  Eigen::MatrixXd VerticalVelocityOf(const Eigen::MatrixXd& d) const;
+  // Checks `in` and brings S's pattern and values to it.
+  bool Prepare(const Input& in, NonHydrostaticSummary* summary);
   void Assemble(const Input& in);
 
   const Mesh& mesh_;

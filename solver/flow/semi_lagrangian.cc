@@ -7,13 +7,13 @@ namespace rowflow {
 
 SemiLagrangian::SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
                                const VelocityReconstruction& reconstruction, double courant,
-                               int max_substeps, bool exact_at_rest)
+                               int max_substeps, double defect_weight)
     : mesh_(mesh),
       locator_(locator),
       reconstruction_(reconstruction),
       courant_(courant),
       max_substeps_(max_substeps),
-      exact_at_rest_(exact_at_rest) {
+      defect_weight_(defect_weight) {
   edge_scale_m_.resize(mesh.num_edges());
   for (int j = 0; j < mesh.num_edges(); ++j) {
     double s = mesh.edge_length_m(j);
@@ -90,8 +90,8 @@ void SemiLagrangian::Advect(const Eigen::MatrixXd& u, const Eigen::Vector2d& u_e
           trace->point_m.push_back(x);
         }
       }
-      (*fu)(k, j) = exact_at_rest_ ? u(k, j) + v.dot(mesh_.edge_normal(j)) - v_start_n
-                                   : v.dot(mesh_.edge_normal(j));
+      (*fu)(k, j) = defect_weight_ > 0 ? v.dot(mesh_.edge_normal(j)) + defect_weight_ * (u(k, j) - v_start_n)
+                                       : v.dot(mesh_.edge_normal(j));
       if (trace) {
         const int path = k * ne + j;
         trace->substep_s[path] = h;

@@ -25,13 +25,18 @@ namespace rowflow {
 
 class SemiLagrangian {
  public:
-  // exact_at_rest: the incremental form u_j + (v(X) - v(x_j)) . n_j, with v
-  // the P1 interpolant: the smoothing of the interpolant cancels at zero
-  // displacement, and for a uniform stream the symbol S e^{-i k U dt} +
-  // (1 - S) (S in [0, 1] the smoothing's) keeps |G| <= 1 (flow_options.h).
+  // defect_weight r in [0, 1]: the value at the foot is
+  // v(X) . n_j + r (u_j - v(x_j) . n_j), v the P1 interpolant. r = 0 is the
+  // smoothing form; r = 1 the incremental form, exact at zero displacement
+  // (the interpolant's smoothing cancels there), whose symbol for a uniform
+  // stream S e^{-i k U dt} + (1 - S) (S in [0, 1] the smoothing's) keeps
+  // |G| <= 1; r < 1 removes the fraction 1 - r of the interpolation defect
+  // each step, which damps the modes the interpolant does not see (grid
+  // scale) at 1 - r per step and resolved waves at (1 - r) times the
+  // smoothing form's rate (flow_options.h).
   SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
                  const VelocityReconstruction& reconstruction, double courant, int max_substeps,
-                 bool exact_at_rest = false);
+                 double defect_weight = 0.0);
 
   // u: num_layers x num_edges at t^n; exterior_velocity: frame-relative
   // velocity of undisturbed water (m/s). Output fu has the shape of u; it is
@@ -49,7 +54,7 @@ class SemiLagrangian {
   const VelocityReconstruction& reconstruction_;
   double courant_;
   int max_substeps_;
-  bool exact_at_rest_;
+  double defect_weight_;
   std::vector<double> edge_scale_m_;  // per edge: shortest edge of the adjacent cells
 };
 

@@ -76,6 +76,8 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
         f.GetDouble("chezy_regularization_m_s", o.chezy_regularization_m_s, 0, 1);
     o.backtrack_courant = f.GetDouble("backtrack_courant", o.backtrack_courant, 0.01, 10);
     o.semi_lagrangian = f.GetString("semi_lagrangian", o.semi_lagrangian, {"smoothing", "exact_at_rest"});
+    o.semi_lagrangian_defect_damping =
+        f.GetDouble("semi_lagrangian_defect_damping", o.semi_lagrangian_defect_damping, 0.0, 1.0);
     o.surface_iterations = f.GetInt("surface_iterations", o.surface_iterations, 1, 10);
     o.sponge_width_m = f.GetDouble("sponge_width_m", o.sponge_width_m, 0, 1e5);
     o.sponge_rate_per_s = f.GetDouble("sponge_rate_per_s", o.sponge_rate_per_s, 0, 1e3);

@@ -52,7 +52,8 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                {"sponge_rate_per_s", f.sponge_rate_per_s},
                {"pressure", f.pressure},
                {"nonhydrostatic_hull", f.nonhydrostatic_hull},
-               {"semi_lagrangian", f.semi_lagrangian}};
+               {"semi_lagrangian", f.semi_lagrangian},
+               {"semi_lagrangian_defect_damping", f.semi_lagrangian_defect_damping}};
   const ContactSolverOptions& k = c.contact;
   j["contact"] = {{"solver", k.type},
                   {"max_newton_iterations", k.max_newton_iterations},
