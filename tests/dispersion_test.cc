@@ -19,6 +19,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <string>
 
 #include "solver/flow/layer_dispersion.h"
 #include "tests/test_support.h"
@@ -38,7 +41,7 @@ double g_last_amplitude = 0.0;
 
 // The measured period of mode n, or 0 when fewer than three zero crossings.
 double MeasurePeriod(int mode, double depth_m, int layers, const std::string& pressure,
-                     const std::string& semi_lagrangian = "smoothing") {
+                     const std::string& semi_lagrangian = "smoothing", double defect_damping = 0.0) {
   const double k = mode * M_PI / kLength, period = ExactPeriod(k, depth_m), dt = period / 64;
   const std::unique_ptr<FlowCase> fc_ptr = std::make_unique<FlowCase>(testing::CaseFromToml(fmt::format(R"(
 [mesh]
@@ -53,12 +56,13 @@ theta = 0.5
 num_layers = {}
 pressure = "{}"
 semi_lagrangian = "{}"
+semi_lagrangian_defect_damping = {}
 [hull]
 enabled = false
 [time]
 dt_s = {}
 end_time_s = 1.0
-)", kLength, kWidth, kSpacing, depth_m, layers, pressure, semi_lagrangian, dt)));
+)", kLength, kWidth, kSpacing, depth_m, layers, pressure, semi_lagrangian, defect_damping, dt)));
   FlowCase& fc = *fc_ptr;
   HullSamples none;
   FlowState s = fc.InitialState(&none);
@@ -109,7 +113,16 @@ struct Case {
 };
 const Case kCases[] = {{1, 1.0}, {2, 1.0}, {3, 1.0}, {4, 1.0}, {4, 5.0 / M_PI}};
 
+// With ROWFLOW_DISPERSION_CSV set, the measured errors and the semi-discrete
+// prediction are written there (kind,kh,layers,phase_speed_error; layers 0
+// is the hydrostatic model) for benchmarks/plot_dispersion.py.
 TEST(Dispersion, TwoLayersKeepThePhaseSpeedWithinTwoPercentUpToKhPi) {
+  const char* csv_path = std::getenv("ROWFLOW_DISPERSION_CSV");
+  std::string csv = "kind,kh,layers,phase_speed_error\n";
+  if (csv_path)
+    for (int layers = 1; layers <= 3; ++layers)
+      for (double kh = 0.05; kh <= 6.0 + 1e-9; kh += 0.05)
+        csv += fmt::format("predicted,{:.4f},{},{:.8e}\n", kh, layers, CompactLayersPhaseSpeedRatio(kh, layers) - 1);
   std::printf("   k h    hydrostatic   1 layer    2 layers   3 layers  (phase-speed error)\n");
   for (const Case& c : kCases) {
     const double kh = c.mode * M_PI / kLength * c.depth_m;
@@ -122,6 +135,9 @@ TEST(Dispersion, TwoLayersKeepThePhaseSpeedWithinTwoPercentUpToKhPi) {
     const double p1 = CompactLayersPhaseSpeedRatio(kh, 1) - 1, p2 = CompactLayersPhaseSpeedRatio(kh, 2) - 1,
                  p3 = CompactLayersPhaseSpeedRatio(kh, 3) - 1;
     std::printf("          predicted:    %+7.3f %%  %+7.3f %%  %+7.3f %%\n", 100 * p1, 100 * p2, 100 * p3);
+    const double measured[4] = {e_h, e1, e2, e3};
+    for (int layers = 0; layers <= 3; ++layers)
+      csv += fmt::format("measured,{:.6f},{},{:.8e}\n", kh, layers, measured[layers]);
     EXPECT_NEAR(e1, p1, 0.005) << "k h = " << kh << ", one layer against the semi-discrete relation";
     EXPECT_NEAR(e2, p2, 0.005) << "k h = " << kh << ", two layers against the semi-discrete relation";
     EXPECT_NEAR(e3, p3, 0.005) << "k h = " << kh << ", three layers against the semi-discrete relation";
@@ -134,6 +150,12 @@ TEST(Dispersion, TwoLayersKeepThePhaseSpeedWithinTwoPercentUpToKhPi) {
     if (kh >= 1.5) {
       EXPECT_GT(e_h, 0.1) << "k h = " << kh;
     }
+  }
+  if (csv_path) {
+    std::ofstream out(csv_path);
+    out << csv;
+    ASSERT_TRUE(out.good()) << csv_path;
+    std::printf("wrote %s\n", csv_path);
   }
 }
 
@@ -153,6 +175,17 @@ TEST(Dispersion, ExactAtRestSemiLagrangianKeepsTheStandingWave) {
   EXPECT_LT(a_smooth, 0.7);
   EXPECT_GT(a_exact, 0.97);
   EXPECT_NEAR(t_exact, t_smooth, 0.005 * t_smooth);
+  // Removing a fraction beta of the interpolation defect per step damps the
+  // resolved wave at beta times the smoothing form's rate (its log
+  // amplitude), semi_lagrangian.h.
+  for (double beta : {0.1, 0.3}) {
+    g_last_amplitude = 0.0;
+    MeasurePeriod(4, 1.0, 2, "nonhydrostatic", "exact_at_rest", beta);
+    const double rate = std::log(g_last_amplitude / a_exact) / std::log(a_smooth / a_exact);
+    std::printf("  defect damping %.1f: amplitude %.4f, log-amplitude loss %.3f of the smoothing form's\n", beta,
+                g_last_amplitude, rate);
+    EXPECT_NEAR(rate, beta, 0.25 * beta);
+  }
 }
 
 }  // namespace

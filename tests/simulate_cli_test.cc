@@ -373,6 +373,30 @@ TEST_F(SimulateCli, GradientByFiniteDifferences) {
   }
 }
 
+// A case with the non-hydrostatic correction (2 layers): the sweeps
+// differentiate it, and --check agrees with the differences.
+TEST_F(SimulateCli, GradientOfANonHydrostaticCaseByAdjointWithCheck) {
+  const fs::path case_path = dir_ / "nh.toml";
+  WriteText(case_path, testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() + R"(
+pressure = "nonhydrostatic"
+num_layers = 2
+[run]
+steps_per_stroke = 30
+fixed_strokes = 1
+average_strokes = 1
+)");
+  const fs::path out = dir_ / "nh_adj";
+  const RunResult r = Run({"gradient", case_path.string(), "--objective", "mean_speed_m_s - 0.001*mean_drag_N",
+                           "--out", out.string(), "--check", "--quiet", "--parameters", "drag.ittc_a",
+                           "drag.form_factor_k", "oars.target_power_W"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "gradient.json"));
+  EXPECT_EQ(j.at("method"), "adjoint");
+  fmt::print("nonhydrostatic case, --check: largest relative error {:.2e}\n",
+             j.at("check_largest_relative_error").get<double>());
+  EXPECT_LT(j.at("check_largest_relative_error").get<double>(), 1e-4) << r.out;
+}
+
 // The adjoint gradient of a coupled flow case and --check: the sweeps'
 // parameters, the checkpoint record, and the check's last line.
 TEST_F(SimulateCli, GradientByAdjointWithCheck) {

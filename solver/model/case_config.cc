@@ -207,6 +207,8 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     ko.sample_spacing_m = kw.GetDouble("sample_spacing_m", ko.sample_spacing_m, 1e-4, 10.0);
     ko.envelope_window_m = kw.GetDouble("envelope_window_m", ko.envelope_window_m, 0.0, 1e3);
     ko.threshold = kw.GetDouble("threshold", ko.threshold, 0.01, 0.99);
+    ko.cusp = kw.GetString("cusp", ko.cusp, {"outermost_maximum", "outer_flank"});
+    ko.flank_baseline_m = kw.GetDouble("flank_baseline_m", ko.flank_baseline_m, 1e-4, 1e4);
     std::string error;
     if (!ko.IsValid(&error)) throw io::ConfigError(fmt::format("{}: {}", src, error));
   }

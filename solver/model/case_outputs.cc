@@ -88,7 +88,8 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                    {"half_width_m", c.output.kelvin.half_width_m}, {"y_inner_m", c.output.kelvin.y_inner_m},
                    {"sample_spacing_m", c.output.kelvin.sample_spacing_m},
                    {"envelope_window_m", c.output.kelvin.envelope_window_m},
-                   {"threshold", c.output.kelvin.threshold}}}};
+                   {"threshold", c.output.kelvin.threshold}, {"cusp", c.output.kelvin.cusp},
+                   {"flank_baseline_m", c.output.kelvin.flank_baseline_m}}}};
   return j;
 }
 

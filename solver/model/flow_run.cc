@@ -137,6 +137,13 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     }
     if (sum.kelvin.transverse_wavelength_m > 0) out["transverse_wavelength_m"] = sum.kelvin.transverse_wavelength_m;
     out["kelvin_cusp_points"] = sum.kelvin.cusp_points;
+    // The other cusp measure's angle too, so that a reader sees both.
+    {
+      KelvinWakeOptions other = cfg.output.kelvin;
+      other.cusp = other.cusp == "outer_flank" ? "outermost_maximum" : "outer_flank";
+      const KelvinWakeResult r = MeasureKelvinWake(fc.mesh(), sampler, state.eta_m, x_bow, pose.y_m, other);
+      if (r.half_angle_deg > 0) out["wake_half_angle_" + other.cusp + "_deg"] = r.half_angle_deg;
+    }
     out["transverse_zero_crossings"] = sum.kelvin.crossings;
     if (!sum.kelvin.ok) sum.message += (sum.message.empty() ? "" : "; ") + sum.kelvin.message;
   }

@@ -58,6 +58,12 @@ bool KelvinWakeOptions::IsValid(std::string* error) const {
     return fail(fmt::format(
         "output.kelvin_wake.envelope_window_m = {} is out of range [0, {}] (d_max_m - d_min_m)",
         envelope_window_m, d_max_m - d_min_m));
+  if (!(flank_baseline_m > 0 && flank_baseline_m <= half_width_m - y_inner_m))
+    return fail(fmt::format("output.kelvin_wake.flank_baseline_m = {} is out of range (0, {}] (half_width_m - y_inner_m)",
+                            flank_baseline_m, half_width_m - y_inner_m));
+  if (cusp != "outermost_maximum" && cusp != "outer_flank")
+    return fail(fmt::format(
+        "output.kelvin_wake.cusp = \"{}\" is not one of \"outermost_maximum\", \"outer_flank\"", cusp));
   if (!(threshold >= 0.01 && threshold <= 0.99))
     return fail(
         fmt::format("output.kelvin_wake.threshold = {} is out of range [0.01, 0.99]", threshold));
@@ -123,6 +129,38 @@ KelvinWakeResult MeasureKelvinWake(const Mesh& mesh, const CellFieldSampler& sam
       if (outside) break;
       const auto [lo, hi] = std::minmax_element(envelope.begin(), envelope.end());
       if (!(*hi > 0) || *hi - *lo <= kFlatEnvelope * *hi) continue;
+      if (o.cusp == "outer_flank") {
+        if (envelope[ny - 1] >= o.threshold * *hi) continue;  // the flank reaches the band edge
+        // The flank starts at the outermost maximum above the threshold (the
+        // largest sample when the envelope only falls).
+        int start = static_cast<int>(hi - envelope.begin());
+        for (int k = ny - 2; k > start; --k)
+          if (envelope[k] >= o.threshold * *hi && envelope[k] > envelope[k + 1] && envelope[k] >= envelope[k - 1]) {
+            start = k;
+            break;
+          }
+        // Descent over the baseline 2 m samples, centred on sample j.
+        const int m = std::max(1, static_cast<int>(std::lround(0.5 * o.flank_baseline_m / h)));
+        int best = -1;
+        double steepest = 0.0;
+        for (int j = std::max(start, m); j + m < ny; ++j) {
+          const double descent = envelope[j - m] - envelope[j + m];
+          if (descent > steepest) {
+            steepest = descent;
+            best = j;
+          }
+        }
+        if (best < 0) continue;
+        double off = 0.0;
+        if (best - m - 1 >= 0 && best + m + 1 < ny) {
+          const double a = envelope[best - 1 - m] - envelope[best - 1 + m];
+          const double c = envelope[best + 1 - m] - envelope[best + 1 + m];
+          const double denom = a - 2 * steepest + c;
+          if (denom != 0) off = std::clamp(0.5 * (a - c) / denom, -0.5, 0.5);
+        }
+        res.cusp_points_m.push_back({d, o.y_inner_m + (best + off) * h});
+        continue;
+      }
       const double level = o.threshold * *hi;
       // Still rising above the threshold at the outer edge: the outermost
       // maximum lies at or beyond half_width_m.

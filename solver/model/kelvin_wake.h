@@ -33,6 +33,21 @@
 // at aliased phases and can leave the angle off by up to about 1 deg: a
 // case that measures sets `sections` (experiments/kelvin_wake.toml: 81).
 //
+// cusp = "outer_flank" takes instead, per section and side, the point of
+// steepest outward descent A(y - b/2) - A(y + b/2) (b = flank_baseline_m,
+// longer than the mesh spacing so that the interpolant's piecewise-constant
+// slope averages out) outward of the outermost maximum above the threshold
+// (of the largest sample when the envelope only falls), located by the same
+// parabola: the inflection of the envelope's outer flank. Near a caustic the wave
+// amplitude is Airy's, A ~ Ai(xi) with xi the scaled distance outward from
+// the cusp line, and Ai'' = xi Ai vanishes at xi = 0: the caustic is where
+// the amplitude descends steepest, while Ai's maximum lies inside it at
+// xi = -1.02, a lateral distance that grows as d^(1/3) (so the outermost
+// maximum underestimates the angle), and where damping or a finite hull's
+// near field leave the envelope a single broad hump, with no maximum at the
+// cusp line at all, the flank is still there. The side needs the envelope
+// below the threshold at half_width_m.
+//
 // Transverse wavelength (m). eta is sampled on the track from d = d_min to
 // d = d_max every sample_spacing_m; the zero crossings of eta minus its mean
 // over that segment (linear interpolation between samples) give
@@ -66,8 +81,14 @@ struct KelvinWakeOptions {
   // Length along x over which |eta| is maximised at each section, metres; at
   // least half the wavelength of the waves at the cusp removes their phase.
   double envelope_window_m = 1.0;
-  // Fraction of the side's largest envelope that a cusp maximum must exceed.
+  // Fraction of the side's largest envelope (or steepest descent, for
+  // "outer_flank") that a cusp point must exceed.
   double threshold = 0.2;
+  // How a section's cusp point is found: "outermost_maximum" of the
+  // envelope or the "outer_flank"'s inflection (see above).
+  std::string cusp = "outermost_maximum";
+  // "outer_flank": the baseline of the envelope's descent, metres.
+  double flank_baseline_m = 0.1;
 
   // False, with the key, its value and the allowed range in *error, when an
   // option is out of range (keys prefixed "output.kelvin_wake.").

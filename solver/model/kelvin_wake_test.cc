@@ -244,6 +244,67 @@ TEST(KelvinWake, SkipsASideWhoseEnvelopeStillRisesAtTheBandEdge) {
   EXPECT_NEAR(r.half_angle_deg, wake.alpha_deg, 0.5);
 }
 
+// Airy's function from Bessel functions (Abramowitz & Stegun 10.4.14-15),
+// zeta = (2/3) |x|^(3/2).
+double Airy(double x) {
+  if (std::abs(x) < 1e-9) return 0.355028053887817;
+  const double z = std::abs(x), zeta = 2.0 / 3.0 * z * std::sqrt(z);
+  if (x > 0) return std::sqrt(z / 3.0) * std::cyl_bessel_k(1.0 / 3.0, zeta) / M_PI;
+  return std::sqrt(z) / 3.0 *
+         (1.5 * std::cyl_bessel_j(1.0 / 3.0, zeta) - std::sqrt(3.0) / 2.0 * std::cyl_neumann(1.0 / 3.0, zeta));
+}
+
+// Near the cusp line the amplitude is Airy's, Ai((|y| - L(d)) / s(d)) with
+// the caustic scale s(d) = 0.3 m (d / 2 m)^(1/3); inside its main maximum
+// (xi = -1.0188) the envelope is held flat (a single broad hump, as damping
+// leaves it). The caustic is the inflection of the outer flank: the
+// outer-flank measure finds the cusp line and its angle; the outermost
+// maximum lies 1.02 s(d) inside it, and, s growing with d, under-reads the
+// angle.
+TEST(KelvinWake, OuterFlankFindsTheCausticOfAnAiryProfile) {
+  EXPECT_NEAR(Airy(-1.018792972), 0.535656656, 1e-8);
+  EXPECT_NEAR(Airy(1.0), 0.135292416, 1e-8);
+  const SyntheticWake wake;
+  auto scale = [](double d) { return 0.3 * std::cbrt(std::max(d, 0.5) / 2.0); };
+  auto eta = [&](double d, double y) {
+    const double xi = std::max((std::abs(y) - wake.CuspLine(d)) / scale(d), -1.018792972);
+    return wake.amplitude_m * SmoothStep(d) * Airy(xi);
+  };
+  KelvinWakeOptions o = ProfileOnly();
+  o.sections = 41;
+  o.cusp = "outer_flank";
+  const Eigen::VectorXd field = CellField(eta);
+  const KelvinWakeResult flank = Measure(field, o);
+  ASSERT_EQ(flank.cusp_points, 2 * o.sections) << flank.message;
+  for (const auto& p : flank.cusp_points_m)
+    EXPECT_NEAR(p[1], wake.CuspLine(p[0]), 0.03) << "cusp point at d = " << p[0] << " m";
+  EXPECT_NEAR(flank.half_angle_deg, wake.alpha_deg, 0.1);
+  o.cusp = "outermost_maximum";
+  const KelvinWakeResult maximum = Measure(field, o);
+  ASSERT_EQ(maximum.cusp_points, 2 * o.sections) << maximum.message;
+  // On the hump's flat top, inside the caustic by about its scale.
+  for (const auto& p : maximum.cusp_points_m)
+    EXPECT_LT(p[1], wake.CuspLine(p[0]) - 0.5 * scale(p[0])) << "maximum at d = " << p[0] << " m";
+  EXPECT_LT(maximum.half_angle_deg, wake.alpha_deg - 0.4);
+  fmt::print("Airy caustic at {} deg: outer flank {:.3f} deg, outermost maximum {:.3f} deg\n", wake.alpha_deg,
+             flank.half_angle_deg, maximum.half_angle_deg);
+}
+
+// On the synthetic wake (Gaussian cusp ridge of width sigma, transverse
+// waves, the inner decoy, the ripple) the outer flank's inflection lies
+// sigma outside the ridge's crest at every distance: the angle is the same.
+TEST(KelvinWake, OuterFlankMeasuresTheSyntheticWake) {
+  const SyntheticWake wake;
+  KelvinWakeOptions o = FineSections();
+  o.cusp = "outer_flank";
+  const KelvinWakeResult r = Measure(CellField([&](double d, double y) { return wake.Eta(d, y); }), o);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NEAR(r.half_angle_deg, wake.alpha_deg, 0.5);
+  EXPECT_GT(r.cusp_points, o.sections);
+  fmt::print("synthetic wake, outer flank: {:.3f} deg ({} points, fit rms {:.3f} m)\n", r.half_angle_deg,
+             r.cusp_points, r.fit_rms_m);
+}
+
 TEST(KelvinWake, FailsOnAFlatFieldNamingTheReason) {
   for (double level_m : {0.0, 0.01}) {
     SCOPED_TRACE(level_m);
