@@ -22,6 +22,8 @@ foreach(name ${OPT_TESTS})
   target_link_libraries(${name} PRIVATE rowflow_optimize)
 endforeach()
 
+add_subdirectory(calibration)
+
 # The report's own test (python3 + matplotlib, optimize/report/).
 add_test(NAME study_report_test COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/report/test_study_report.py)
 set_tests_properties(study_report_test PROPERTIES LABELS unit)
