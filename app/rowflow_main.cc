@@ -7,11 +7,13 @@
 //   rowflow gradient experiments/quad_measured_kinematics.toml --objective mean_speed_m_s --out out/g
 //   rowflow simulate experiments/quad_scull.toml --set stroke.rate_spm=36 --out out/q36
 //   rowflow optimize experiments/quad_study.toml --out out/quad_study
+//   rowflow synthesize experiments/quad_scull.toml --noise-m 0.002 --out out/waves.nc
 #include <CLI/CLI.hpp>
 
 #include "app/gradient_command.h"
 #include "app/optimize_command.h"
 #include "app/simulate_command.h"
+#include "app/synthesize_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"rowflow: free-surface flow, hull constraint and scull dynamics workbench"};
@@ -62,6 +64,25 @@ int main(int argc, char** argv) {
   optimize->add_option("--out", opt.out_dir, "output directory")->required();
   optimize->add_flag("--resume", opt.resume, "continue DIR/history.csv without repeating its evaluations");
   optimize->add_flag("--quiet", opt.quiet, "no progress output");
+
+  rowflow::app::SynthesizeArgs syn;
+  CLI::App* synthesize = app.add_subcommand(
+      "synthesize", "wave data for twin experiments: a scull case's waves as stereo video would give them");
+  synthesize->add_option("case", syn.case_path, "scull case file (TOML), flow mode")->required()->check(CLI::ExistingFile);
+  synthesize->add_option("--out", syn.out_path, "data file (.nc); the track and provenance go beside it")->required();
+  synthesize->add_option("--set", syn.sets, "parameter NAME=VALUE of the truth (repeatable)");
+  synthesize->add_option("--noise-m", syn.video.noise_m, "standard deviation of the added noise, m [0]");
+  synthesize->add_option("--seed", syn.video.seed, "seed of the noise and the glare patches [1]");
+  synthesize->add_option("--frame", syn.video.frame, "data frame: earth_fixed | boat_fixed [earth_fixed]");
+  synthesize->add_option("--fov", syn.fov, "field of view x_min,x_max,y_min,y_max in the data frame, m [-4,4,-2,2]")
+      ->delimiter(',');
+  synthesize->add_option("--pixel-m", syn.video.pixel_m, "pixel spacing, m [0.1]");
+  synthesize->add_option("--frame-rate-hz", syn.video.frame_rate_hz, "frame rate, Hz [15]");
+  synthesize->add_option("--start-s", syn.video.start_s, "first frame's model time, s [0]");
+  synthesize->add_option("--hull-margin-m", syn.video.hull_margin_m, "masked margin around the hull, m [0.1]");
+  synthesize->add_option("--glare", syn.video.glare_patches, "number of glare patches [2]");
+  synthesize->add_option("--glare-radius-m", syn.video.glare_radius_m, "glare patch radius, m [0.3]");
+  synthesize->add_flag("--quiet", syn.quiet, "no progress output");
   for (int i = 0; i < argc; ++i) opt.command_line += (i ? " " : "") + std::string(argv[i]);
 
   try {
@@ -78,5 +99,6 @@ int main(int argc, char** argv) {
   if (parameters->parsed()) return rowflow::app::RunParameters(par);
   if (gradient->parsed()) return rowflow::app::RunGradient(grad);
   if (optimize->parsed()) return rowflow::app::RunOptimize(opt);
+  if (synthesize->parsed()) return rowflow::app::RunSynthesize(syn);
   return 2;
 }

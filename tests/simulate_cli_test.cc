@@ -5,6 +5,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "optimize/calibration/wave_frames.h"
 #include "tests/test_support.h"
 
 #ifndef ROWFLOW_BINARY
@@ -373,18 +376,65 @@ TEST_F(SimulateCli, GradientByFiniteDifferences) {
   }
 }
 
+// One stroke of the CI quad (30 steps), with `flow_keys` added to its
+// [flow] table.
+std::string OneStrokeCiQuad(const std::string& flow_keys = "") {
+  return testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() + flow_keys +
+         "[run]\nsteps_per_stroke = 30\nfixed_strokes = 1\naverage_strokes = 1\n";
+}
+
+// rowflow synthesize: a stroke of the CI quad as earth-fixed stereo video
+// (15 Hz, 0.2 m pixels, glare, noise): the frames read back through the
+// data reader, the track beside them matches the frame times, the
+// provenance says what was done; bad input exits 2 writing nothing.
+TEST_F(SimulateCli, SynthesizeWritesVideoDataTheReaderAccepts) {
+  const fs::path case_path = dir_ / "syn.toml";
+  WriteText(case_path, OneStrokeCiQuad());
+  const fs::path out = dir_ / "waves.nc";
+  const RunResult r = Run({"synthesize", case_path.string(), "--out", out.string(), "--noise-m", "0.002",
+                           "--fov", "-6,6,-2,2", "--pixel-m", "0.2", "--seed", "5", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const calibration::WaveFrames f = calibration::ReadWaveFrames(out);
+  EXPECT_EQ(f.frame, "earth_fixed");
+  EXPECT_EQ(f.nx(), 60u);
+  EXPECT_EQ(f.ny(), 20u);
+  EXPECT_EQ(f.standard_deviation_m, 0.002);
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir_ / "waves.json"));
+  EXPECT_EQ(j.at("model_steps").get<int>(), 30);
+  EXPECT_EQ(j.at("frames_written").get<size_t>(), f.nt());
+  EXPECT_GT(f.nt(), 10u);
+  for (size_t t = 1; t < f.nt(); ++t) EXPECT_NEAR(f.time_s[t] - f.time_s[t - 1], 1.0 / 15, 1e-9);
+  // The hull and the glare are masked; most of the view is water.
+  const double masked = j.at("masked_fraction").get<double>();
+  EXPECT_GT(masked, 0.01);
+  EXPECT_LT(masked, 0.5);
+  const std::string track = ReadText(dir_ / "waves_track.csv");
+  EXPECT_EQ(track.substr(0, track.find('\n')), "time_s,surge_m,heave_m,pitch_rad");
+  EXPECT_EQ(static_cast<size_t>(std::count(track.begin(), track.end(), '\n')), f.nt() + 1);
+  // Same seed, same data; the waves are there (well above the noise).
+  double largest = 0.0;
+  for (double e : f.eta_m)
+    if (!std::isnan(e)) largest = std::max(largest, std::abs(e));
+  EXPECT_GT(largest, 0.01);
+
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--fov", "1,2,3"}, {"--frame-rate-hz", "0"}, {"--frame", "camera"}}) {
+    std::vector<std::string> a = {"synthesize", case_path.string(), "--out", (dir_ / "bad.nc").string(), "--quiet"};
+    a.insert(a.end(), bad.begin(), bad.end());
+    const RunResult rb = Run(a);
+    EXPECT_EQ(rb.exit_code, 2) << bad[0] << ": " << rb.err;
+    EXPECT_FALSE(fs::exists(dir_ / "bad.nc")) << bad[0];
+  }
+  const RunResult rx = Run({"synthesize", case_path.string(), "--out", (dir_ / "bad.txt").string(), "--quiet"});
+  EXPECT_EQ(rx.exit_code, 2);
+  EXPECT_NE(rx.err.find("ends in .nc"), std::string::npos) << rx.err;
+}
+
 // A case with the non-hydrostatic correction (2 layers): the sweeps
 // differentiate it, and --check agrees with the differences.
 TEST_F(SimulateCli, GradientOfANonHydrostaticCaseByAdjointWithCheck) {
   const fs::path case_path = dir_ / "nh.toml";
-  WriteText(case_path, testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() + R"(
-pressure = "nonhydrostatic"
-num_layers = 2
-[run]
-steps_per_stroke = 30
-fixed_strokes = 1
-average_strokes = 1
-)");
+  WriteText(case_path, OneStrokeCiQuad("pressure = \"nonhydrostatic\"\nnum_layers = 2\n"));
   const fs::path out = dir_ / "nh_adj";
   const RunResult r = Run({"gradient", case_path.string(), "--objective", "mean_speed_m_s - 0.001*mean_drag_N",
                            "--out", out.string(), "--check", "--quiet", "--parameters", "drag.ittc_a",

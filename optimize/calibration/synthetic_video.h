@@ -1,0 +1,104 @@
+// Synthetic stereo-video wave data for twin experiments (issue 7): the
+// model's free surface sampled at the pixel centres of a limited field of
+// view, at a video frame rate, with what real video has: pixels masked
+// around the hull and in glare patches, pixels outside the model's domain
+// missing, and Gaussian noise.
+//
+// The observation operator. The model's eta is piecewise constant per
+// cell; it is sampled through its continuous P1 reconstruction (area-
+// weighted nodal values, CellFieldSampler), which has a derivative with
+// respect to position. A frame time between two steps takes the linear
+// interpolation in time of the two steps' fields, and of the boat's
+// position. Coordinates: the data's frame is "earth_fixed" (the basin's x)
+// or "boat_fixed" (x measured from the hull's reference point, forward
+// along the track); the model runs in the earth frame (x_model = x_earth)
+// or boat-fixed (the hull at x0, x_model = x_earth - S_x + x0, S_x the
+// surge position). y is the basin's in every frame.
+//
+// Ownership: keeps references to the mesh and the locator (they must
+// outlive it); owns the frames it accumulates.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "optimize/calibration/wave_frames.h"
+#include "solver/mesh/cell_field_sampler.h"
+
+namespace rowflow::calibration {
+
+struct VideoOptions {
+  std::string frame = "earth_fixed";  // the data's frame
+  // Field of view in the data's frame, metres, and the pixel spacing: the
+  // pixel centres are x_min + (i + 1/2) pixel, i < (x_max - x_min) / pixel.
+  double x_min_m = -4.0, x_max_m = 4.0, y_min_m = -2.0, y_max_m = 2.0;
+  double pixel_m = 0.1;
+  double frame_rate_hz = 15.0;  // stereo video: 10-25 Hz
+  // Frames from start_s on (model time, s), at most max_frames.
+  double start_s = 0.0;
+  int max_frames = 100000;
+  // Pixels within this distance of the hull's waterline rectangle (length
+  // by breadth, at its pose) are masked, m.
+  double hull_margin_m = 0.1;
+  // Glare: patches of this radius fixed in the data's frame, centres drawn
+  // in the field of view from the seed.
+  int glare_patches = 2;
+  double glare_radius_m = 0.3;
+  double noise_m = 0.0;  // standard deviation of the added noise
+  std::uint64_t seed = 1;
+  bool IsValid(std::string* error) const;
+};
+
+// The boat at one time: surge position S_x (earth), heave (m), pitch (rad),
+// and the hull's reference point in model coordinates (m).
+struct BoatTrackPoint {
+  double time_s = 0.0, surge_m = 0.0, heave_m = 0.0, pitch_rad = 0.0;
+  double hull_x_model_m = 0.0, hull_y_model_m = 0.0;
+};
+
+class VideoSynthesizer {
+ public:
+  // model_boat_fixed: the model's frame; x0_m: the hull's reference x in a
+  // boat-fixed model; hull_length_m, hull_breadth_m: the waterline
+  // rectangle masked around the hull. Throws std::invalid_argument for bad
+  // options (the message names the key).
+  VideoSynthesizer(const Mesh& mesh, const PointLocator& locator, const VideoOptions& options,
+                   bool model_boat_fixed, double x0_m, double hull_length_m, double hull_breadth_m);
+
+  // One step of the model from (t0, eta0, boat0) to (t1, eta1, boat1),
+  // eta per cell (m): every frame time in [t0, t1) (and t1 itself for the
+  // run's last step, last = true) is sampled.
+  void AddStep(const BoatTrackPoint& boat0, const Eigen::VectorXd& eta0, const BoatTrackPoint& boat1,
+               const Eigen::VectorXd& eta1, bool last = false);
+
+  // The frames so far, masked, with the noise added (deterministic for the
+  // seed), and the boat's track at their times.
+  WaveFrames Frames() const;
+  const std::vector<BoatTrackPoint>& Track() const { return track_; }
+  // The model point a data-frame point is at, at the boat's surge S_x.
+  Eigen::Vector2d ModelPoint(double x_data, double y_data, double surge_m) const;
+  // The pixel centres of one frame (x, then y), as the frames hold them.
+  const std::vector<double>& x_m() const { return x_; }
+  const std::vector<double>& y_m() const { return y_; }
+
+ private:
+  void SampleFrame(double t, const BoatTrackPoint& boat, const Eigen::VectorXd& nodal0,
+                   const Eigen::VectorXd& nodal1, double w);
+
+  const Mesh& mesh_;
+  CellFieldSampler sampler_;
+  VideoOptions o_;
+  bool model_boat_fixed_;
+  double x0_m_, half_length_m_, half_breadth_m_;
+  std::vector<double> x_, y_;
+  std::vector<std::array<double, 2>> glare_;  // centres in the data's frame
+  std::vector<double> time_s_;
+  std::vector<double> eta_m_;  // frames so far, noise-free, NaN where masked
+  std::vector<BoatTrackPoint> track_;
+  int next_frame_ = 0;
+};
+
+}  // namespace rowflow::calibration
