@@ -19,20 +19,7 @@
 namespace rowflow::adjoint {
 namespace {
 
-CaseConfig SweepCase() {
-  CaseConfig c = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) +
-                                       testing::QuadCiMeshTables() + R"(
-[run]
-steps_per_stroke = 30
-fixed_strokes = 1
-average_strokes = 1
-)");
-  c.scull->coupling_tolerance = 1e-11;
-  c.contact.pcg_relative_tolerance = 1e-15;
-  c.flow.depth_m = 2.0;
-  c.flow.chezy_m05_s = 15.0;
-  return c;
-}
+CaseConfig SweepCase() { return testing::CiQuadDerivativeCase(true); }
 
 // The objective at the constants moved by e * dp, from `start`.
 double ObjectiveAt(const CaseConfig& base, const ScullState& start, const Objective& objective,

@@ -19,18 +19,7 @@
 namespace rowflow::adjoint {
 namespace {
 
-CaseConfig Case() {
-  CaseConfig c = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) +
-                                       testing::QuadCiMeshTables() + R"(
-[run]
-steps_per_stroke = 30
-fixed_strokes = 1
-average_strokes = 1
-)");
-  c.scull->coupling_tolerance = 1e-11;
-  c.contact.pcg_relative_tolerance = 1e-15;
-  return c;
-}
+CaseConfig Case() { return testing::CiQuadDerivativeCase(false); }
 
 TEST(KeptVelocityStart, IsTheIdentityForTheSameCrewAndKeepsVForAnother) {
   const CaseConfig config = Case();

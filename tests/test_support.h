@@ -210,4 +210,20 @@ sponge_width_m = 1.5
 )";
 }
 
+// One stroke (30 steps) of the CI quad in flow mode for derivative tests:
+// the coupled Newton converged to 1e-11 and the constraint's CG to 1e-15 (so
+// that differences resolve the derivatives), and, with `friction`, 2 m of
+// water and Chezy 15 (bottom friction large enough to be seen).
+inline CaseConfig CiQuadDerivativeCase(bool friction) {
+  CaseConfig c = CaseFromToml(QuadCrewTables("flow", 5.8) + QuadCiMeshTables() +
+                              "[run]\nsteps_per_stroke = 30\nfixed_strokes = 1\naverage_strokes = 1\n");
+  c.scull->coupling_tolerance = 1e-11;
+  c.contact.pcg_relative_tolerance = 1e-15;
+  if (friction) {
+    c.flow.depth_m = 2.0;
+    c.flow.chezy_m05_s = 15.0;
+  }
+  return c;
+}
+
 }  // namespace rowflow::testing

@@ -1,0 +1,115 @@
+#include "optimize/calibration/observation_operator.h"
+
+#include <cmath>
+#include <limits>
+
+namespace rowflow::calibration {
+
+ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& locator, const WaveFrames& data,
+                                         bool model_boat_fixed, double x0_m)
+    : mesh_(mesh),
+      locator_(locator),
+      sampler_(mesh, locator),
+      model_boat_fixed_(model_boat_fixed),
+      data_earth_(data.frame == "earth_fixed"),
+      x0_m_(x0_m),
+      frame_time_s_(data.time_s) {
+  std::vector<double> values;
+  for (size_t t = 0; t < data.nt(); ++t) {
+    frame_begin_.push_back(pixel_frame_.size());
+    for (size_t j = 0; j < data.ny(); ++j)
+      for (size_t i = 0; i < data.nx(); ++i) {
+        const double e = data.eta(t, j, i);
+        if (std::isnan(e)) continue;
+        pixel_frame_.push_back(t);
+        pixel_.emplace_back(data.x_m[i], data.y_m[j]);
+        values.push_back(e);
+      }
+  }
+  frame_begin_.push_back(pixel_frame_.size());
+  data_ = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+  Begin();
+}
+
+void ObservationOperator::Begin() {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  values_ = Eigen::VectorXd::Constant(num_observations(), nan);
+  tangent_ = Eigen::VectorXd::Constant(num_observations(), nan);
+  cell_.assign(num_observations(), -1);
+  has_previous_ = false;
+  next_frame_ = 0;
+}
+
+int ObservationOperator::uncovered() const {
+  int n = 0;
+  for (Eigen::Index k = 0; k < values_.size(); ++k) n += std::isnan(values_[k]);
+  return n;
+}
+
+Eigen::Vector2d ObservationOperator::Gradient(const Eigen::VectorXd& nodal, int cell) const {
+  const auto& t = mesh_.cell_nodes(cell);
+  const Eigen::Matrix2d& gb = locator_.BarycentricGradient(cell);
+  return gb.row(0).transpose() * (nodal[t[1]] - nodal[t[0]]) + gb.row(1).transpose() * (nodal[t[2]] - nodal[t[0]]);
+}
+
+void ObservationOperator::AddLevel(double t, const Eigen::VectorXd& eta, double surge, const Eigen::VectorXd* d_eta,
+                                   double d_surge) {
+  Level level;
+  level.t = t;
+  level.surge = surge;
+  level.d_surge = d_surge;
+  level.nodal = sampler_.NodalValues(eta);
+  if (d_eta) {
+    level.d_nodal = sampler_.NodalValues(*d_eta);
+    level.tangent = true;
+  }
+  if (has_previous_) {
+    while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] < previous_.t) ++next_frame_;
+    while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] < t) {
+      const double w = (frame_time_s_[next_frame_] - previous_.t) / (t - previous_.t);
+      Sample(next_frame_, previous_, level, w);
+      ++next_frame_;
+    }
+  }
+  previous_ = std::move(level);
+  has_previous_ = true;
+}
+
+void ObservationOperator::Finish() {
+  if (!has_previous_) return;
+  while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] < previous_.t) ++next_frame_;
+  while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] <= previous_.t + 1e-12) {
+    Sample(next_frame_, previous_, previous_, 0.0);
+    ++next_frame_;
+  }
+}
+
+void ObservationOperator::Sample(size_t frame, const Level& a, const Level& b, double w) {
+  const double surge = (1 - w) * a.surge + w * b.surge;
+  const double d_surge = (1 - w) * a.d_surge + w * b.d_surge;
+  // dX/dS of the frame map (synthetic_video.h).
+  const double dx_ds = data_earth_ && model_boat_fixed_ ? -1.0 : (!data_earth_ && !model_boat_fixed_ ? 1.0 : 0.0);
+  int hint = -1;
+  for (size_t k = frame_begin_[frame]; k < frame_begin_[frame + 1]; ++k) {
+    const Eigen::Vector2d& x = pixel_[k];
+    double xm = x.x();
+    if (data_earth_ && model_boat_fixed_) xm = x.x() + x0_m_ - surge;
+    if (!data_earth_ && model_boat_fixed_) xm = x.x() + x0_m_;
+    if (!data_earth_ && !model_boat_fixed_) xm = x.x() + surge;
+    const Eigen::Vector2d p(xm, x.y());
+    const PointLocator::Walk walk = hint >= 0 ? locator_.Locate(hint, p) : locator_.LocateFromScratch(p);
+    if (!walk.inside) continue;  // off the model's domain: stays NaN
+    hint = walk.cell;
+    cell_[k] = walk.cell;
+    const Eigen::Vector3d bc = locator_.Barycentric(walk.cell, p);
+    const auto& t = mesh_.cell_nodes(walk.cell);
+    auto at = [&](const Eigen::VectorXd& n) { return bc[0] * n[t[0]] + bc[1] * n[t[1]] + bc[2] * n[t[2]]; };
+    values_[k] = (1 - w) * at(a.nodal) + w * at(b.nodal);
+    if (a.tangent && b.tangent) {
+      const Eigen::Vector2d grad = (1 - w) * Gradient(a.nodal, walk.cell) + w * Gradient(b.nodal, walk.cell);
+      tangent_[k] = (1 - w) * at(a.d_nodal) + w * at(b.d_nodal) + grad.x() * dx_ds * d_surge;
+    }
+  }
+}
+
+}  // namespace rowflow::calibration
