@@ -15,19 +15,6 @@ namespace rowflow::app {
 
 namespace fs = std::filesystem;
 
-namespace {
-calibration::BoatTrackPoint TrackPoint(const ScullModel& model, const ScullState& s) {
-  calibration::BoatTrackPoint b;
-  b.time_s = s.time_s;
-  b.surge_m = s.q[0];
-  b.heave_m = s.q[1];
-  b.pitch_rad = s.q[2];
-  const HullPose pose = model.PoseOf(s.q);
-  b.hull_x_model_m = pose.x_m;
-  b.hull_y_model_m = pose.y_m;
-  return b;
-}
-}  // namespace
 
 int RunSynthesize(const SynthesizeArgs& args) {
   CaseConfig config;
@@ -58,35 +45,24 @@ int RunSynthesize(const SynthesizeArgs& args) {
     return 2;
   }
 
-  ScullModel model(config);
-  const FlowCase& fc = *model.flow_case();
-  const HullShape& hull = model.hull_shape();
-  const Eigen::Vector2d lo = hull.footprint_min_m(), hi = hull.footprint_max_m();
-  calibration::VideoSynthesizer synth(fc.mesh(), fc.step().locator(), video, config.frame == "boat_fixed",
-                                      config.motion.x0_m, hi.x() - lo.x(), hi.y() - lo.y());
-  int steps = 0;
-  const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after, const ScullStepRecord&,
-                                 const ScullStepTrace&, std::string*) {
-    synth.AddStep(TrackPoint(model, before), before.flow.eta_m, TrackPoint(model, after), after.flow.eta_m);
-    ++steps;
-    return true;
-  };
   const ScullObserver observer = [&](const ScullProgress& p, const ScullState&) {
     if (!args.quiet && p.step % 200 == 0)
       fmt::print("  step {:6d}  t = {:8.3f} s  wall {:7.1f} s  speed {:.3f} m/s\n", p.step, p.time_s, p.wall_time_s,
                  p.speed_m_s);
   };
   if (!args.quiet)
-    fmt::print("rowflow synthesize: {} -> {} ({} frame, {:.0f} Hz, {} x {} pixels of {} m, noise {} m)\n",
-               args.case_path, args.out_path, video.frame, video.frame_rate_hz, synth.x_m().size(),
-               synth.y_m().size(), video.pixel_m, video.noise_m);
-  const ScullRunSummary sum = RunScull(model, observer, nullptr, nullptr, hook);
-  if (!sum.ok()) {
-    fmt::print(stderr, "rowflow synthesize: the run failed: {}\n", sum.message);
+    fmt::print("rowflow synthesize: {} -> {} ({} frame, {:.0f} Hz, pixels of {} m, noise {} m)\n", args.case_path,
+               args.out_path, video.frame, video.frame_rate_hz, video.pixel_m, video.noise_m);
+  calibration::SynthesizedVideo film;
+  try {
+    film = calibration::SynthesizeScullVideo(config, video, observer);
+  } catch (const std::runtime_error& e) {
+    fmt::print(stderr, "rowflow synthesize: {}\n", e.what());
     return 1;
   }
+  const int steps = film.steps;
   // Frames the view saw nothing of are dropped (the reader refuses them).
-  const calibration::WaveFrames all = synth.Frames();
+  const calibration::WaveFrames& all = film.frames;
   calibration::WaveFrames kept = all;
   kept.time_s.clear();
   kept.eta_m.clear();
@@ -102,7 +78,7 @@ int RunSynthesize(const SynthesizeArgs& args) {
     masked += n - valid;
     kept.time_s.push_back(all.time_s[t]);
     kept.eta_m.insert(kept.eta_m.end(), all.eta_m.begin() + t * n, all.eta_m.begin() + (t + 1) * n);
-    const calibration::BoatTrackPoint& b = synth.Track()[t];
+    const calibration::BoatTrackPoint& b = film.track[t];
     track.AddRow({b.time_s, b.surge_m, b.heave_m, b.pitch_rad});
   }
   if (kept.nt() == 0) {

@@ -4,8 +4,10 @@
 # its tangent.
 pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)
 
-add_library(rowflow_calibration STATIC wave_frames.cc synthetic_video.cc observation_operator.cc)
-target_link_libraries(rowflow_calibration PUBLIC rowflow_solver PRIVATE PkgConfig::NETCDF)
+add_library(rowflow_calibration STATIC wave_frames.cc synthetic_video.cc observation_operator.cc
+  wave_calibration.cc)
+find_package(Ceres REQUIRED)
+target_link_libraries(rowflow_calibration PUBLIC rowflow_adjoint PRIVATE PkgConfig::NETCDF Ceres::ceres)
 
 rowflow_add_test(wave_frames_test wave_frames_test.cc unit)
 target_link_libraries(wave_frames_test PRIVATE rowflow_calibration PkgConfig::NETCDF)
@@ -15,3 +17,6 @@ target_link_libraries(synthetic_video_test PRIVATE rowflow_calibration)
 
 rowflow_add_test(observation_operator_test observation_operator_test.cc unit)
 target_link_libraries(observation_operator_test PRIVATE rowflow_calibration rowflow_adjoint)
+
+rowflow_add_test(wave_calibration_test wave_calibration_test.cc unit)
+target_link_libraries(wave_calibration_test PRIVATE rowflow_calibration)

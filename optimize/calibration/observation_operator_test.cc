@@ -30,27 +30,16 @@ VideoOptions View() {
   return o;
 }
 
-// The run of `config` from its initial state fed to `op` (and, optional,
-// to a synthesizer).
-void Observe(const CaseConfig& config, ObservationOperator* op, VideoSynthesizer* synth = nullptr) {
+// The run of `config` from its initial state fed to `op`.
+void Observe(const CaseConfig& config, ObservationOperator* op) {
   ScullModel model(config);
   op->Begin();
   bool first = true;
   const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after,
-                                          const ScullStepRecord&, const ScullStepTrace&, std::string*) {
+                                 const ScullStepRecord&, const ScullStepTrace&, std::string*) {
     if (first) op->AddLevel(before.time_s, before.flow.eta_m, before.q[0]);
     first = false;
     op->AddLevel(after.time_s, after.flow.eta_m, after.q[0]);
-    if (synth) {
-      BoatTrackPoint a, b;
-      a.time_s = before.time_s;
-      a.surge_m = before.q[0];
-      a.hull_x_model_m = model.PoseOf(before.q).x_m;
-      b.time_s = after.time_s;
-      b.surge_m = after.q[0];
-      b.hull_x_model_m = model.PoseOf(after.q).x_m;
-      synth->AddStep(a, before.flow.eta_m, b, after.flow.eta_m);
-    }
     return true;
   };
   ASSERT_TRUE(RunScull(model, nullptr, nullptr, nullptr, hook).ok());
@@ -58,29 +47,7 @@ void Observe(const CaseConfig& config, ObservationOperator* op, VideoSynthesizer
 }
 
 // Noise-free data of the case at its own parameters.
-WaveFrames Truth(const CaseConfig& config) {
-  ScullModel model(config);
-  const FlowCase& fc = *model.flow_case();
-  VideoSynthesizer synth(fc.mesh(), fc.step().locator(), View(), true, config.motion.x0_m, 0.0, 0.0);
-  ScullState s = model.InitialState();
-  ScullStepRecord rec;
-  std::string msg;
-  ScullState before = s;
-  auto track = [&](const ScullState& st) {
-    BoatTrackPoint b;
-    b.time_s = st.time_s;
-    b.surge_m = st.q[0];
-    b.hull_x_model_m = model.PoseOf(st.q).x_m;
-    return b;
-  };
-  const int steps = 30;
-  for (int n = 0; n < steps; ++n) {
-    before = s;
-    EXPECT_TRUE(model.Step(&s, &rec, &msg)) << msg;
-    synth.AddStep(track(before), before.flow.eta_m, track(s), s.flow.eta_m, n + 1 == steps);
-  }
-  return synth.Frames();
-}
+WaveFrames Truth(const CaseConfig& config) { return SynthesizeScullVideo(config, View()).frames; }
 
 TEST(ObservationOperator, ReproducesTheSynthesizedFramesAndItsSurgeDerivative) {
   const CaseConfig config = OneStroke();

@@ -9,6 +9,8 @@
 #include <random>
 #include <stdexcept>
 
+#include "solver/model/scull_run.h"
+
 namespace rowflow::calibration {
 
 namespace {
@@ -160,6 +162,40 @@ WaveFrames VideoSynthesizer::Frames() const {
       if (!std::isnan(v)) v += noise(rng);
   }
   return f;
+}
+
+SynthesizedVideo SynthesizeScullVideo(const CaseConfig& config, const VideoOptions& video,
+                                      const ScullObserver& observer) {
+  if (!config.scull || config.scull->mode != "flow")
+    throw std::invalid_argument("synthesize: the case must be a scull case in flow mode (scull.mode = \"flow\")");
+  ScullModel model(config);
+  const FlowCase& fc = *model.flow_case();
+  const Eigen::Vector2d lo = model.hull_shape().footprint_min_m(), hi = model.hull_shape().footprint_max_m();
+  VideoSynthesizer synth(fc.mesh(), fc.step().locator(), video, config.frame == "boat_fixed", config.motion.x0_m,
+                         hi.x() - lo.x(), hi.y() - lo.y());
+  auto point = [&](const ScullState& s) {
+    BoatTrackPoint b;
+    b.time_s = s.time_s;
+    b.surge_m = s.q[0];
+    b.heave_m = s.q[1];
+    b.pitch_rad = s.q[2];
+    const HullPose pose = model.PoseOf(s.q);
+    b.hull_x_model_m = pose.x_m;
+    b.hull_y_model_m = pose.y_m;
+    return b;
+  };
+  SynthesizedVideo out;
+  const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after, const ScullStepRecord&,
+                                 const ScullStepTrace&, std::string*) {
+    synth.AddStep(point(before), before.flow.eta_m, point(after), after.flow.eta_m);
+    ++out.steps;
+    return true;
+  };
+  const ScullRunSummary sum = RunScull(model, observer, nullptr, nullptr, hook);
+  if (!sum.ok()) throw std::runtime_error("synthesize: the run failed: " + sum.message);
+  out.frames = synth.Frames();
+  out.track = synth.Track();
+  return out;
 }
 
 }  // namespace rowflow::calibration

@@ -27,6 +27,8 @@
 
 #include "optimize/calibration/wave_frames.h"
 #include "solver/mesh/cell_field_sampler.h"
+#include "solver/model/case_config.h"
+#include "solver/model/scull_run.h"
 
 namespace rowflow::calibration {
 
@@ -100,5 +102,22 @@ class VideoSynthesizer {
   std::vector<BoatTrackPoint> track_;
   int next_frame_ = 0;
 };
+
+// What a run gives: the frames (all of them, some possibly without a
+// valid pixel), the boat's track at their times, the model's steps.
+struct SynthesizedVideo {
+  WaveFrames frames;
+  std::vector<BoatTrackPoint> track;
+  int steps = 0;
+};
+
+// Runs the scull case `config` (flow mode) from its initial state through
+// RunScull and films it: every step goes to a VideoSynthesizer with the
+// hull's waterline footprint masked. Throws std::runtime_error naming the
+// failure when the run fails, std::invalid_argument for a case that is not
+// a flow-mode scull or bad options.
+// observer (optional): RunScull's progress.
+SynthesizedVideo SynthesizeScullVideo(const CaseConfig& config, const VideoOptions& video,
+                                      const ScullObserver& observer = nullptr);
 
 }  // namespace rowflow::calibration

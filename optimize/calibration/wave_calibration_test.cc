@@ -1,0 +1,96 @@
+// Calibration against wave frames (optimize/calibration/wave_calibration.h)
+// on twin data of the CI quad (one stroke, 2 m deep, earth-fixed video at
+// 15 Hz, 0.25 m pixels, 1 mm noise): the friction scale (1 + k) a recovered
+// from a distant start within two standard deviations, and the Chezy
+// coefficient reported as not identified in this deep water (the friction
+// time scale h C^2 / (g |u|) is minutes against 2 s of video). The data
+// come from the same model and mesh (an inverse crime, acceptable for a
+// unit test of the machinery; the twin experiment of the issue uses a
+// finer truth).
+#include "optimize/calibration/wave_calibration.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "optimize/calibration/synthetic_video.h"
+#include "solver/model/scull_model.h"
+#include "tests/test_support.h"
+
+namespace rowflow::calibration {
+namespace {
+
+WaveFrames TwinData(const CaseConfig& truth, double noise_m, std::uint64_t seed) {
+  VideoOptions o;
+  o.x_min_m = -6.0;
+  o.x_max_m = 6.0;
+  o.y_min_m = -2.0;
+  o.y_max_m = 2.0;
+  o.pixel_m = 0.25;
+  o.noise_m = noise_m;
+  o.seed = seed;
+  return SynthesizeScullVideo(truth, o).frames;
+}
+
+TEST(WaveCalibration, RecoversTheFrictionScaleWithinTwoStandardDeviations) {
+  const CaseConfig truth = testing::CiQuadDerivativeCase(true);
+  const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
+  const WaveFrames data = TwinData(truth, 0.001, 3);
+  CalibrationOptions o;
+  o.progress = false;
+  const CalibrationResult r = CalibrateWaves(truth, data, {{"drag.friction_scale", 1.3 * f0, 0.5 * f0, 2.0 * f0}}, o);
+  ASSERT_TRUE(r.ok) << r.message;
+  fmt::print("friction scale: true {:.6e}, start {:.6e}, estimate {:.6e} +- {:.2e} ({:.2f} sd off); cost {:.4e} -> "
+             "{:.4e} in {} iterations, {} forward runs, {} tangent sweeps, {:.1f} s; {} observations\n",
+             f0, 1.3 * f0, r.estimate[0], r.standard_deviation[0], (r.estimate[0] - f0) / r.standard_deviation[0],
+             r.initial_cost, r.final_cost, r.iterations, r.forward_runs, r.tangent_sweeps, r.wall_time_s,
+             r.observations);
+  EXPECT_TRUE(r.identified[0]);
+  EXPECT_LT(std::abs(r.estimate[0] - f0), 2 * r.standard_deviation[0]);
+  EXPECT_LT(r.standard_deviation[0], 0.05 * f0);
+  // The final cost is the noise's: about half the number of observations.
+  EXPECT_NEAR(r.final_cost / (0.5 * r.observations), 1.0, 0.1);
+  EXPECT_EQ(r.sigma_m, 0.001);  // the data's own
+}
+
+TEST(WaveCalibration, ReportsTheChezyCoefficientAsNotIdentifiedInDeepWater) {
+  const CaseConfig truth = testing::CiQuadDerivativeCase(true);
+  const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
+  const WaveFrames data = TwinData(truth, 0.001, 4);
+  CalibrationOptions o;
+  o.progress = false;
+  o.max_iterations = 8;
+  const CalibrationResult r = CalibrateWaves(
+      truth, data, {{"drag.friction_scale", 1.2 * f0, 0.5 * f0, 2.0 * f0}, {"flow.chezy_m05_s", 30.0, 5.0, 200.0}}, o);
+  ASSERT_TRUE(r.ok) << r.message;
+  fmt::print("singular values {:.3e} {:.3e}; friction {:.4e} +- {:.2e} (identified {}), chezy {:.3g} +- {:.3g} "
+             "(identified {})\n",
+             r.singular_values[0], r.singular_values[1], r.estimate[0], r.standard_deviation[0], r.identified[0],
+             r.estimate[1], r.standard_deviation[1], r.identified[1]);
+  EXPECT_TRUE(r.identified[0]);
+  EXPECT_FALSE(r.identified[1]);
+  EXPECT_TRUE(std::isnan(r.standard_deviation[1]));
+  EXPECT_LT(std::abs(r.estimate[0] - f0), 2 * r.standard_deviation[0]);
+}
+
+TEST(WaveCalibration, RefusesBadParametersNamingThem) {
+  const CaseConfig truth = testing::CiQuadDerivativeCase(false);
+  WaveFrames data;
+  data.frame = "earth_fixed";
+  data.time_s = {0.1};
+  data.x_m = {0.0};
+  data.y_m = {0.0};
+  data.eta_m = {0.0};
+  CalibrationOptions o;
+  o.progress = false;
+  const CalibrationResult a = CalibrateWaves(truth, data, {{"drag.form_factor_k", 0.1, 0.0, 1.0}}, o);
+  EXPECT_FALSE(a.ok);
+  EXPECT_NE(a.message.find("\"drag.form_factor_k\" is not one of"), std::string::npos) << a.message;
+  const CalibrationResult b = CalibrateWaves(truth, data, {{"drag.friction_scale", 3.0, 0.0, 1.0}}, o);
+  EXPECT_FALSE(b.ok);
+  EXPECT_NE(b.message.find("initial 3 must lie in [lower 0, upper 1]"), std::string::npos) << b.message;
+}
+
+}  // namespace
+}  // namespace rowflow::calibration
