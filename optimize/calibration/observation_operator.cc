@@ -112,4 +112,19 @@ void ObservationOperator::Sample(size_t frame, const Level& a, const Level& b, d
   }
 }
 
+ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op) {
+  op->Begin();
+  bool first = true;
+  const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after, const ScullStepRecord&,
+                                 const ScullStepTrace&, std::string*) {
+    if (first) op->AddLevel(before.time_s, before.flow.eta_m, before.q[0]);
+    first = false;
+    op->AddLevel(after.time_s, after.flow.eta_m, after.q[0]);
+    return true;
+  };
+  const ScullRunSummary sum = RunScull(model, nullptr, nullptr, nullptr, hook);
+  if (sum.ok()) op->Finish();
+  return sum;
+}
+
 }  // namespace rowflow::calibration

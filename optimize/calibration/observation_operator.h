@@ -25,6 +25,7 @@
 
 #include "optimize/calibration/wave_frames.h"
 #include "solver/mesh/cell_field_sampler.h"
+#include "solver/model/scull_run.h"
 
 namespace rowflow::calibration {
 
@@ -83,5 +84,9 @@ class ObservationOperator {
   bool has_previous_ = false;
   size_t next_frame_ = 0;
 };
+
+// Runs `model` from its initial state (RunScull) and feeds every level to
+// `op` (Begin, AddLevel per level, Finish): the model at the observations.
+ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op);
 
 }  // namespace rowflow::calibration

@@ -33,17 +33,7 @@ VideoOptions View() {
 // The run of `config` from its initial state fed to `op`.
 void Observe(const CaseConfig& config, ObservationOperator* op) {
   ScullModel model(config);
-  op->Begin();
-  bool first = true;
-  const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after,
-                                 const ScullStepRecord&, const ScullStepTrace&, std::string*) {
-    if (first) op->AddLevel(before.time_s, before.flow.eta_m, before.q[0]);
-    first = false;
-    op->AddLevel(after.time_s, after.flow.eta_m, after.q[0]);
-    return true;
-  };
-  ASSERT_TRUE(RunScull(model, nullptr, nullptr, nullptr, hook).ok());
-  op->Finish();
+  ASSERT_TRUE(ObserveScullRun(model, op).ok());
 }
 
 // Noise-free data of the case at its own parameters.

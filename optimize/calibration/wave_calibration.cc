@@ -80,22 +80,12 @@ class Evaluator {
     const CaseConfig config = ConfigAt(z);
     ScullModel model(config);
     if (!same) {
-      op_->Begin();
-      bool first = true;
-      const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after,
-                                     const ScullStepRecord&, const ScullStepTrace&, std::string*) {
-        if (first) op_->AddLevel(before.time_s, before.flow.eta_m, before.q[0]);
-        first = false;
-        op_->AddLevel(after.time_s, after.flow.eta_m, after.q[0]);
-        return true;
-      };
-      const ScullRunSummary sum = RunScull(model, nullptr, nullptr, nullptr, hook);
+      const ScullRunSummary sum = ObserveScullRun(model, op_.get());
       ++forward_runs;
       if (!sum.ok()) {
         message = "forward run failed: " + sum.message;
         return false;
       }
-      op_->Finish();
       residual_.resize(m());
       uncovered = 0;
       for (int k = 0; k < m(); ++k) {
