@@ -10,6 +10,7 @@
 //   rowflow synthesize experiments/quad_scull.toml --noise-m 0.002 --out out/waves.nc
 #include <CLI/CLI.hpp>
 
+#include "app/calibrate_command.h"
 #include "app/gradient_command.h"
 #include "app/optimize_command.h"
 #include "app/simulate_command.h"
@@ -83,6 +84,13 @@ int main(int argc, char** argv) {
   synthesize->add_option("--glare", syn.video.glare_patches, "number of glare patches [2]");
   synthesize->add_option("--glare-radius-m", syn.video.glare_radius_m, "glare patch radius, m [0.3]");
   synthesize->add_flag("--quiet", syn.quiet, "no progress output");
+
+  rowflow::app::CalibrateArgs cal;
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate", "fit a scull case's Chezy coefficient and drag constants to wave frames (Ceres)");
+  calibrate->add_option("study", cal.study_path, "calibration study file (TOML)")->required()->check(CLI::ExistingFile);
+  calibrate->add_option("--out", cal.out_dir, "output directory")->required();
+  calibrate->add_flag("--quiet", cal.quiet, "no progress output");
   for (int i = 0; i < argc; ++i) opt.command_line += (i ? " " : "") + std::string(argv[i]);
 
   try {
@@ -100,5 +108,6 @@ int main(int argc, char** argv) {
   if (gradient->parsed()) return rowflow::app::RunGradient(grad);
   if (optimize->parsed()) return rowflow::app::RunOptimize(opt);
   if (synthesize->parsed()) return rowflow::app::RunSynthesize(syn);
+  if (calibrate->parsed()) return rowflow::app::RunCalibrate(cal);
   return 2;
 }

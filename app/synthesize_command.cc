@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "optimize/calibration/wave_calibration.h"
 #include "solver/io/atomic_file.h"
 #include "solver/io/config_reader.h"
 #include "solver/io/csv_writer.h"
@@ -115,6 +116,9 @@ int RunSynthesize(const SynthesizeArgs& args) {
     j["frames_dropped_without_valid_pixels"] = dropped;
     j["masked_fraction"] = static_cast<double>(masked) / static_cast<double>(kept.nt() * n);
     j["model_steps"] = steps;
+    // The calibration parameters' values in the case run (the twin's truth).
+    for (const char* name : {"flow.chezy_m05_s", "drag.friction_scale", "drag.ittc_b"})
+      j["truth"][name] = calibration::CalibrationParameterValue(config, name);
     j["model_frame"] = config.frame;
     io::WriteJsonAtomically(stem.string() + ".json", j);
     if (!args.quiet)

@@ -5,7 +5,8 @@
 //   data.nc            gridded elevation frames (optimize/calibration/wave_frames.h)
 //   data_track.csv     the boat's track at the frame times: time_s, surge_m, heave_m, pitch_rad
 //   data.json          provenance: the case, the parameters set, the video options, the seed,
-//                      the frames written and dropped, the masked fraction
+//                      the frames written and dropped, the masked fraction, and the truth:
+//                      the calibration parameters' values (rowflow calibrate reports them)
 // The video (optimize/calibration/synthetic_video.h): a field of view in the
 // data's frame (--frame earth_fixed | boat_fixed, --fov x_min,x_max,y_min,y_max,
 // --pixel-m), a frame rate (--frame-rate-hz, 10-25 Hz for stereo video),

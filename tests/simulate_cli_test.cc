@@ -430,6 +430,56 @@ TEST_F(SimulateCli, SynthesizeWritesVideoDataTheReaderAccepts) {
   EXPECT_NE(rx.err.find("ends in .nc"), std::string::npos) << rx.err;
 }
 
+// rowflow calibrate on data from rowflow synthesize (the CI quad, 1 mm
+// noise): the friction scale from 1.3x its truth back within two standard
+// deviations, calibrated.json with estimate, std and true, a best_case.toml
+// that reads back with the estimate; a bad study exits 2 writing nothing.
+TEST_F(SimulateCli, CalibrateRecoversTheFrictionScaleFromSynthesizedData) {
+  const fs::path case_path = dir_ / "quad.toml";
+  WriteText(case_path, OneStrokeCiQuad());
+  ASSERT_EQ(Run({"synthesize", case_path.string(), "--out", (dir_ / "waves.nc").string(), "--noise-m", "0.001",
+                 "--fov", "-6,6,-2,2", "--pixel-m", "0.25", "--seed", "3", "--quiet"})
+                .exit_code,
+            0);
+  const nlohmann::json syn = nlohmann::json::parse(ReadText(dir_ / "waves.json"));
+  const double truth = syn.at("truth").at("drag.friction_scale").get<double>();
+  const fs::path study = dir_ / "study.toml";
+  WriteText(study, fmt::format(R"(case = "quad.toml"
+[data]
+waves = "waves.nc"
+[[parameters]]
+name = "drag.friction_scale"
+initial = {}
+lower = {}
+upper = {}
+)",
+                               1.3 * truth, 0.5 * truth, 2.0 * truth));
+  const fs::path out = dir_ / "cal";
+  const RunResult r = Run({"calibrate", study.string(), "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("iteration"), std::string::npos) << r.out;  // progress per iteration
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "calibrated.json"));
+  const nlohmann::json& p = j.at("parameters").at("drag.friction_scale");
+  const double est = p.at("estimate").get<double>(), sd = p.at("std").get<double>();
+  fmt::print("calibrate: friction scale {:.5e} +- {:.2e}, true {:.5e}; {} iterations, {} forward runs, {} "
+             "tangent sweeps\n",
+             est, sd, p.at("true").get<double>(), j.at("iterations").get<int>(), j.at("forward_runs").get<int>(),
+             j.at("tangent_sweeps").get<int>());
+  fmt::print("{}\n", j.at("message").get<std::string>());
+  EXPECT_EQ(p.at("true").get<double>(), truth);
+  EXPECT_LT(std::abs(est - truth), 2 * sd);
+  EXPECT_TRUE(p.at("identified").get<bool>());
+  const CaseConfig best = ReadCaseConfig((out / "best_case.toml").string());
+  EXPECT_NEAR((1 + best.scull->drag.form_factor_k) * best.scull->drag.ittc_a, est, 1e-12 * est);
+
+  WriteText(dir_ / "bad.toml", "case = \"quad.toml\"\n[data]\nwaves = \"waves.nc\"\n[[parameters]]\nname = "
+                               "\"drag.form_factor_k\"\ninitial = 0.1\nlower = 0\nupper = 1\n");
+  const RunResult rb = Run({"calibrate", (dir_ / "bad.toml").string(), "--out", (dir_ / "bad").string()});
+  EXPECT_EQ(rb.exit_code, 2) << rb.err;
+  EXPECT_NE(rb.err.find("\"drag.form_factor_k\" is not one of"), std::string::npos) << rb.err;
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
+}
+
 // A case with the non-hydrostatic correction (2 layers): the sweeps
 // differentiate it, and --check agrees with the differences.
 TEST_F(SimulateCli, GradientOfANonHydrostaticCaseByAdjointWithCheck) {

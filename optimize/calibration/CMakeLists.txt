@@ -5,7 +5,7 @@
 pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)
 
 add_library(rowflow_calibration STATIC wave_frames.cc synthetic_video.cc observation_operator.cc
-  wave_calibration.cc)
+  wave_calibration.cc calibration_study.cc)
 find_package(Ceres REQUIRED)
 target_link_libraries(rowflow_calibration PUBLIC rowflow_adjoint PRIVATE PkgConfig::NETCDF Ceres::ceres)
 

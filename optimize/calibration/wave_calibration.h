@@ -47,7 +47,14 @@ struct CalibrationOptions {
   // (sigma^2 = sum r^2 / (m - n)).
   double sigma_m = 0.0;
   int max_iterations = 20;
-  double function_tolerance = 1e-10, gradient_tolerance = 1e-12, parameter_tolerance = 1e-10;
+  // Ceres' stopping tolerances. The cost is about half the number of
+  // observations at the optimum and a one-standard-deviation move changes
+  // it by 1/2, so a relative cost change of 1e-8 is far below what matters;
+  // tighter, the one-sided derivatives of the few points that change cell
+  // (observation_operator.h) leave a small gradient the trust region keeps
+  // chasing with vanishing steps (measured: 21 iterations, cost constant to
+  // 7 digits, at 1e-10).
+  double function_tolerance = 1e-8, gradient_tolerance = 1e-10, parameter_tolerance = 1e-8;
   // A direction whose singular value of the weighted J (relative to the
   // largest) is below this is not identified.
   double identifiability_threshold = 1e-4;

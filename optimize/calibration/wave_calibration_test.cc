@@ -54,6 +54,35 @@ TEST(WaveCalibration, RecoversTheFrictionScaleWithinTwoStandardDeviations) {
   EXPECT_EQ(r.sigma_m, 0.001);  // the data's own
 }
 
+// Over ten noise draws (seeds 11..20) the estimates' spread agrees with
+// the reported standard deviation within a factor of 1.5, and their mean
+// with the truth within three standard errors of the mean.
+TEST(WaveCalibration, SpreadOverTenNoiseDrawsAgreesWithTheCovariance) {
+  const CaseConfig truth = testing::CiQuadDerivativeCase(true);
+  const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
+  CalibrationOptions o;
+  o.progress = false;
+  std::vector<double> est;
+  double sd_reported = 0.0;
+  for (std::uint64_t seed = 11; seed <= 20; ++seed) {
+    const CalibrationResult r =
+        CalibrateWaves(truth, TwinData(truth, 0.001, seed), {{"drag.friction_scale", 1.1 * f0, 0.5 * f0, 2.0 * f0}}, o);
+    ASSERT_TRUE(r.ok) << r.message;
+    est.push_back(r.estimate[0]);
+    sd_reported += r.standard_deviation[0] / 10;
+  }
+  double mean = 0, var = 0;
+  for (double e : est) mean += e / est.size();
+  for (double e : est) var += (e - mean) * (e - mean) / (est.size() - 1);
+  const double sd = std::sqrt(var);
+  fmt::print("ten draws: mean {:.5e} (truth {:.5e}, {:.2f} standard errors), spread {:.3e}, reported {:.3e}, ratio "
+             "{:.2f}\n",
+             mean, f0, (mean - f0) / (sd_reported / std::sqrt(10.0)), sd, sd_reported, sd / sd_reported);
+  EXPECT_GT(sd / sd_reported, 1.0 / 1.5);
+  EXPECT_LT(sd / sd_reported, 1.5);
+  EXPECT_LT(std::abs(mean - f0), 3 * sd_reported / std::sqrt(10.0));
+}
+
 TEST(WaveCalibration, ReportsTheChezyCoefficientAsNotIdentifiedInDeepWater) {
   const CaseConfig truth = testing::CiQuadDerivativeCase(true);
   const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
