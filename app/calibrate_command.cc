@@ -105,8 +105,8 @@ int RunCalibrate(const CalibrateArgs& args) {
     j["singular_values"].push_back(r.singular_values[s]);
     j["singular_directions"].push_back(dir);
   }
-  if (r.iterations > 0)
-    j["forward_run_units_per_iteration"] = static_cast<double>(r.forward_runs + r.tangent_sweeps) / r.iterations;
+  j["tangent_sweep_forward_units"] = r.tangent_sweep_forward_units;
+  j["forward_units_per_iteration"] = r.forward_units_per_iteration;
   CaseConfig calibrated = config;
   std::vector<std::string> names;
   for (size_t i = 0; i < n; ++i) {

@@ -75,12 +75,32 @@ class Evaluator {
 
   // Residuals (and the Jacobian, d r / d z) at z; false when a run fails.
   bool Evaluate(const Eigen::VectorXd& z, bool jacobian) {
+    // The trust region comes back to its last accepted point after a
+    // rejected candidate: keep the point before the current one too.
+    if (has_point_ && z != z_ && has_kept_ && z == kept_z_ && (!jacobian || kept_has_jacobian_)) {
+      std::swap(z_, kept_z_);
+      std::swap(residual_, kept_residual_);
+      std::swap(jacobian_, kept_jacobian_);
+      std::swap(has_jacobian_, kept_has_jacobian_);
+      std::swap(uncovered, kept_uncovered_);
+      return true;
+    }
     const bool same = has_point_ && z == z_;
     if (same && (!jacobian || has_jacobian_)) return true;
     const CaseConfig config = ConfigAt(z);
     ScullModel model(config);
     if (!same) {
+      if (has_point_) {
+        kept_z_ = z_;
+        kept_residual_ = residual_;
+        kept_jacobian_ = jacobian_;
+        kept_has_jacobian_ = has_jacobian_;
+        kept_uncovered_ = uncovered;
+        has_kept_ = true;
+      }
+      const auto t0 = std::chrono::steady_clock::now();
       const ScullRunSummary sum = ObserveScullRun(model, op_.get());
+      forward_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       ++forward_runs;
       if (!sum.ok()) {
         message = "forward run failed: " + sum.message;
@@ -111,12 +131,14 @@ class Evaluator {
       if (name == "drag.ittc_b") dp.ittc_b = scale_[i];
       op_->Begin();
       op_->AddLevel(start.time_s, start.flow.eta_m, start.q[0], &zero, 0.0);
+      const auto t0 = std::chrono::steady_clock::now();
       const adjoint::SweepResult t = adjoint::TangentSweep(
           model, start, shape.Zero(), dp, objective,
           [&](int, const ScullState& after, const adjoint::ScullStateVector& d) {
             op_->AddLevel(after.time_s, after.flow.eta_m, after.q[0], &d.eta_m, d.q[0]);
           });
       ++tangent_sweeps;
+      tangent_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (!t.ok) {
         message = "tangent sweep failed: " + t.message;
         return false;
@@ -134,6 +156,7 @@ class Evaluator {
   const Eigen::MatrixXd& jacobian() const { return jacobian_; }
 
   int forward_runs = 0, tangent_sweeps = 0, uncovered = 0;
+  double forward_time_s = 0.0, tangent_time_s = 0.0;
   std::string message;
 
  private:
@@ -146,6 +169,11 @@ class Evaluator {
   Eigen::VectorXd z_, residual_;
   Eigen::MatrixXd jacobian_;
   bool has_point_ = false, has_jacobian_ = false;
+  // The point before, as the trust region may return to it.
+  Eigen::VectorXd kept_z_, kept_residual_;
+  Eigen::MatrixXd kept_jacobian_;
+  bool has_kept_ = false, kept_has_jacobian_ = false;
+  int kept_uncovered_ = 0;
 };
 
 class WaveCost : public ceres::CostFunction {
@@ -293,6 +321,11 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   }
   res.forward_runs = eval.forward_runs;
   res.tangent_sweeps = eval.tangent_sweeps;
+  if (eval.forward_runs > 0 && res.iterations > 0) {
+    const double unit = eval.forward_time_s / eval.forward_runs;
+    res.tangent_sweep_forward_units = eval.tangent_time_s / std::max(1, eval.tangent_sweeps) / unit;
+    res.forward_units_per_iteration = (eval.forward_time_s + eval.tangent_time_s) / unit / res.iterations;
+  }
   res.ok = true;
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;

@@ -78,6 +78,10 @@ struct CalibrationResult {
   double initial_cost = 0.0, final_cost = 0.0, sigma_m = 0.0;
   int iterations = 0, observations = 0, uncovered_observations = 0;
   int forward_runs = 0, tangent_sweeps = 0;
+  // Measured costs: one tangent sweep in forward runs (their mean wall
+  // times), and the model's wall time per iteration in forward runs (the
+  // issue's target: at most 1 + 1.5 x number of parameters).
+  double tangent_sweep_forward_units = 0.0, forward_units_per_iteration = 0.0;
   double wall_time_s = 0.0;
 };
 

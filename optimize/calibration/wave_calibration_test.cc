@@ -46,6 +46,8 @@ TEST(WaveCalibration, RecoversTheFrictionScaleWithinTwoStandardDeviations) {
              f0, 1.3 * f0, r.estimate[0], r.standard_deviation[0], (r.estimate[0] - f0) / r.standard_deviation[0],
              r.initial_cost, r.final_cost, r.iterations, r.forward_runs, r.tangent_sweeps, r.wall_time_s,
              r.observations);
+  fmt::print("cost: a tangent sweep = {:.2f} forward runs; {:.2f} forward runs per iteration (target 1 + 1.5 n = 2.5)\n",
+             r.tangent_sweep_forward_units, r.forward_units_per_iteration);
   EXPECT_TRUE(r.identified[0]);
   EXPECT_LT(std::abs(r.estimate[0] - f0), 2 * r.standard_deviation[0]);
   EXPECT_LT(r.standard_deviation[0], 0.05 * f0);
