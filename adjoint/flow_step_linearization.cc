@@ -116,13 +116,7 @@ struct FlowStepLinearization::Impl {
   // The layer whose thickness follows the edge surface (the top wet layer
   // when the surface lies inside it), or -1.
   int SensitiveLayer(const FlowStepTrace::Pass& p, int j) const {
-    const double eta_e = step.EdgeSurface(p.eta_depth_m, j);
-    const auto& bottom = step.layer_bottom_m();
-    for (int k = nl() - 1; k >= 0; --k) {
-      if (p.dz_m(k, j) <= 0) continue;
-      return (k == nl() - 1 || eta_e < bottom[k + 1]) ? k : -1;
-    }
-    return -1;
+    return step.SurfaceLayer(p.dz_m.col(j).data(), step.EdgeSurface(p.eta_depth_m, j));
   }
   // The primal tridiagonal matrix of interior edge j in pass p.
   void Tridiagonal(const FlowStepTrace::Pass& p, int j, double* dia, double* off) const {
@@ -637,8 +631,9 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
 
 void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar_out, FlowStepInputs* in) const {
   const Impl& m = *impl_;
-  // 6. The correction step: bar then holds the hydrostatic step's outputs'.
-  FlowStepOutputs bar = bar_out;
+  // 6. The correction step: `bar` then holds the hydrostatic step's
+  // outputs' (the head's and eta's pass through; u's is u~'s).
+  FlowStepOutputs corrected;
   NonHydrostaticLinearization::Inputs nh_bar;
   if (m.nonhydrostatic) {
     NonHydrostaticLinearization::Outputs no;
@@ -647,8 +642,10 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar_out, FlowStepInpu
                                     : Eigen::MatrixXd(Eigen::MatrixXd::Zero(m.nl(), m.mesh.num_cells()));
     no.eta_change_m = bar_out.head_m + bar_out.eta_m;
     m.nonhydrostatic->Adjoint(no, &nh_bar);
-    bar.u_m_s = nh_bar.u_tilde_m_s;
+    corrected = bar_out;
+    corrected.u_m_s = std::move(nh_bar.u_tilde_m_s);
   }
+  const FlowStepOutputs& bar = m.nonhydrostatic ? corrected : bar_out;
   const Mesh& mesh = m.mesh;
   const FlowOptions& o = m.o;
   const FlowStepTrace& tr = *m.trace;

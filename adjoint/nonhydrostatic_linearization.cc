@@ -44,23 +44,6 @@ struct NonHydrostaticLinearization::Impl {
     in.theta = o.theta;
     return in;
   }
-  // The top wet layer when the surface lies inside it (its thickness then
-  // follows the surface), else -1; dz one column of thicknesses.
-  int SurfaceLayer(const double* dz, double surface) const {
-    const auto& bottom = step.layer_bottom_m();
-    for (int k = nl() - 1; k >= 0; --k) {
-      if (dz[k] <= 0) continue;
-      return (k == nl() - 1 || surface < bottom[k + 1]) ? k : -1;
-    }
-    return -1;
-  }
-  // Gradient of layer k's nodal interpolant of w in `cell`, 1/s.
-  Eigen::Vector2d Gradient(int k, int cell) const {
-    const auto& t = mesh.cell_nodes(cell);
-    const Eigen::Matrix2d& gb = step.locator().BarycentricGradient(cell);
-    const Eigen::VectorXd& nv = nodal[k];
-    return gb.row(0).transpose() * (nv[t[1]] - nv[t[0]]) + gb.row(1).transpose() * (nv[t[2]] - nv[t[0]]);
-  }
   void Solve(const Eigen::MatrixXd& c, Eigen::MatrixXd* q) const {
     NonHydrostaticSummary summary;
     if (!solver.SolvePressure(SolverInput(), c, nullptr, q, &summary))
@@ -109,9 +92,9 @@ bool NonHydrostaticLinearization::Linearize(double dt, const FlowState& before, 
   const Eigen::VectorXd& eta_depth = trace.passes.back().eta_depth_m;
   m.edge_layer.resize(ne);
   for (int j = 0; j < ne; ++j)
-    m.edge_layer[j] = m.SurfaceLayer(m.dz_edge->col(j).data(), m.step.EdgeSurface(eta_depth, j));
+    m.edge_layer[j] = m.step.SurfaceLayer(m.dz_edge->col(j).data(), m.step.EdgeSurface(eta_depth, j));
   m.cell_layer.resize(nc);
-  for (int i = 0; i < nc; ++i) m.cell_layer[i] = m.SurfaceLayer(t.dz_cell_m.col(i).data(), eta_depth[i]);
+  for (int i = 0; i < nc; ++i) m.cell_layer[i] = m.step.SurfaceLayer(t.dz_cell_m.col(i).data(), eta_depth[i]);
   return true;
 }
 
@@ -148,19 +131,21 @@ void NonHydrostaticLinearization::Tangent(const Inputs& d, Outputs* out) const {
         const Eigen::Vector3d b = m.step.locator().Barycentric(f, t.foot_m[k * nc + i]);
         const auto& tn = mesh.cell_nodes(f);
         v = b[0] * dnodal[tn[0]] + b[1] * dnodal[tn[1]] + b[2] * dnodal[tn[2]] -
-            dt * m.Gradient(k, f).dot(dcell[i]);
+            dt * m.sampler.Gradient(m.nodal[k], f).dot(dcell[i]);
       }
       dwb(k, i) = v / (1.0 + dt * m.step.sponge_cell_rate_per_s()[i]) +
                   dt * (q(k + 1, i) - q(k, i)) * ddz_c(k, i) / (dz_c(k, i) * dz_c(k, i));
     }
   }
   // The pressure's change and the outputs.
-  const Eigen::MatrixXd r = c.Residual(c.LayerDivergence(dz_e, d.u_tilde_m_s) + c.LayerDivergence(ddz_e, t.u_m_s), dwb);
+  // D(ddz_e, u^{n+1}): the thicknesses' share of both the constraints and w^{n+1}.
+  const Eigen::MatrixXd d_thickness = c.LayerDivergence(ddz_e, t.u_m_s);
+  const Eigen::MatrixXd r = c.Residual(c.LayerDivergence(dz_e, d.u_tilde_m_s) + d_thickness, dwb);
   Eigen::MatrixXd dq;
   m.Solve(r, &dq);
   const Eigen::MatrixXd ddu = c.PressureVelocity(dz_e, dt, dq);
   out->u_m_s = d.u_tilde_m_s + ddu;
-  out->w_m_s = c.VerticalVelocityOf(c.LayerDivergence(ddz_e, t.u_m_s) + c.LayerDivergence(dz_e, out->u_m_s));
+  out->w_m_s = c.VerticalVelocityOf(d_thickness + c.LayerDivergence(dz_e, out->u_m_s));
   const Eigen::MatrixXd dec = c.LayerDivergence(ddz_e, m.du_q) + c.LayerDivergence(dz_e, ddu);
   const Eigen::VectorXd& area = m.step.cell_area_m2();
   out->eta_change_m.resize(nc);
@@ -219,7 +204,7 @@ void NonHydrostaticLinearization::Adjoint(const Outputs& bar, Inputs* in) const 
       const Eigen::Vector3d b = m.step.locator().Barycentric(f, t.foot_m[k * nc + i]);
       const auto& tn = mesh.cell_nodes(f);
       for (int a = 0; a < 3; ++a) nodal_bar[tn[a]] += b[a] * v_bar;
-      cell_bar[i] -= dt * v_bar * m.Gradient(k, f);
+      cell_bar[i] -= dt * v_bar * m.sampler.Gradient(m.nodal[k], f);
     }
     // NodalValues^T, then the layer mean of w^n.
     for (int i = 0; i < nc; ++i) {

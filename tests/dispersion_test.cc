@@ -43,26 +43,10 @@ double g_last_amplitude = 0.0;
 double MeasurePeriod(int mode, double depth_m, int layers, const std::string& pressure,
                      const std::string& semi_lagrangian = "smoothing", double defect_damping = 0.0) {
   const double k = mode * M_PI / kLength, period = ExactPeriod(k, depth_m), dt = period / 64;
-  const std::unique_ptr<FlowCase> fc_ptr = std::make_unique<FlowCase>(testing::CaseFromToml(fmt::format(R"(
-[mesh]
-x_min_m = 0.0
-x_max_m = {}
-y_min_m = 0.0
-y_max_m = {}
-spacing_m = {}
-[flow]
-depth_m = {}
-theta = 0.5
-num_layers = {}
-pressure = "{}"
-semi_lagrangian = "{}"
-semi_lagrangian_defect_damping = {}
-[hull]
-enabled = false
-[time]
-dt_s = {}
-end_time_s = 1.0
-)", kLength, kWidth, kSpacing, depth_m, layers, pressure, semi_lagrangian, defect_damping, dt)));
+  const std::unique_ptr<FlowCase> fc_ptr = testing::ClosedChannel(
+      kLength, kWidth, kSpacing, depth_m, 0.5, dt,
+      fmt::format("num_layers = {}\npressure = \"{}\"\nsemi_lagrangian = \"{}\"\nsemi_lagrangian_defect_damping = {}\n",
+                  layers, pressure, semi_lagrangian, defect_damping));
   FlowCase& fc = *fc_ptr;
   HullSamples none;
   FlowState s = fc.InitialState(&none);

@@ -85,9 +85,11 @@ inline CaseConfig CaseFromToml(const std::string& toml) {
 }
 
 // A closed rectangular channel [0, length] x [0, width] of still water,
-// without hull: the basin of the seiche tests.
+// without hull: the basin of the seiche tests. flow_keys: further lines of
+// its [flow] table ("num_layers = 2\n" ...).
 inline std::unique_ptr<FlowCase> ClosedChannel(double length_m, double width_m, double spacing_m,
-                                               double depth_m, double theta, double dt_s) {
+                                               double depth_m, double theta, double dt_s,
+                                               const std::string& flow_keys = "") {
   return std::make_unique<FlowCase>(CaseFromToml(fmt::format(R"(
 [mesh]
 x_min_m = 0.0
@@ -98,12 +100,13 @@ spacing_m = {}
 [flow]
 depth_m = {}
 theta = {}
+{}
 [hull]
 enabled = false
 [time]
 dt_s = {}
 end_time_s = 1.0
-)", length_m, width_m, spacing_m, depth_m, theta, dt_s)));
+)", length_m, width_m, spacing_m, depth_m, theta, flow_keys, dt_s)));
 }
 
 // Advances `state` num_steps times with the case's prescribed hull and

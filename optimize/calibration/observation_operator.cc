@@ -10,9 +10,7 @@ ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& l
     : mesh_(mesh),
       locator_(locator),
       sampler_(mesh, locator),
-      model_boat_fixed_(model_boat_fixed),
-      data_earth_(data.frame == "earth_fixed"),
-      x0_m_(x0_m),
+      map_{data.frame == "earth_fixed", model_boat_fixed, x0_m},
       frame_time_s_(data.time_s) {
   std::vector<double> values;
   for (size_t t = 0; t < data.nt(); ++t) {
@@ -44,12 +42,6 @@ int ObservationOperator::uncovered() const {
   int n = 0;
   for (Eigen::Index k = 0; k < values_.size(); ++k) n += std::isnan(values_[k]);
   return n;
-}
-
-Eigen::Vector2d ObservationOperator::Gradient(const Eigen::VectorXd& nodal, int cell) const {
-  const auto& t = mesh_.cell_nodes(cell);
-  const Eigen::Matrix2d& gb = locator_.BarycentricGradient(cell);
-  return gb.row(0).transpose() * (nodal[t[1]] - nodal[t[0]]) + gb.row(1).transpose() * (nodal[t[2]] - nodal[t[0]]);
 }
 
 void ObservationOperator::AddLevel(double t, const Eigen::VectorXd& eta, double surge, const Eigen::VectorXd* d_eta,
@@ -87,16 +79,9 @@ void ObservationOperator::Finish() {
 void ObservationOperator::Sample(size_t frame, const Level& a, const Level& b, double w) {
   const double surge = (1 - w) * a.surge + w * b.surge;
   const double d_surge = (1 - w) * a.d_surge + w * b.d_surge;
-  // dX/dS of the frame map (synthetic_video.h).
-  const double dx_ds = data_earth_ && model_boat_fixed_ ? -1.0 : (!data_earth_ && !model_boat_fixed_ ? 1.0 : 0.0);
   int hint = -1;
   for (size_t k = frame_begin_[frame]; k < frame_begin_[frame + 1]; ++k) {
-    const Eigen::Vector2d& x = pixel_[k];
-    double xm = x.x();
-    if (data_earth_ && model_boat_fixed_) xm = x.x() + x0_m_ - surge;
-    if (!data_earth_ && model_boat_fixed_) xm = x.x() + x0_m_;
-    if (!data_earth_ && !model_boat_fixed_) xm = x.x() + surge;
-    const Eigen::Vector2d p(xm, x.y());
+    const Eigen::Vector2d p(map_.ModelX(pixel_[k].x(), surge), pixel_[k].y());
     const PointLocator::Walk walk = hint >= 0 ? locator_.Locate(hint, p) : locator_.LocateFromScratch(p);
     if (!walk.inside) continue;  // off the model's domain: stays NaN
     hint = walk.cell;
@@ -106,8 +91,8 @@ void ObservationOperator::Sample(size_t frame, const Level& a, const Level& b, d
     auto at = [&](const Eigen::VectorXd& n) { return bc[0] * n[t[0]] + bc[1] * n[t[1]] + bc[2] * n[t[2]]; };
     values_[k] = (1 - w) * at(a.nodal) + w * at(b.nodal);
     if (a.tangent && b.tangent) {
-      const Eigen::Vector2d grad = (1 - w) * Gradient(a.nodal, walk.cell) + w * Gradient(b.nodal, walk.cell);
-      tangent_[k] = (1 - w) * at(a.d_nodal) + w * at(b.d_nodal) + grad.x() * dx_ds * d_surge;
+      const Eigen::Vector2d grad = (1 - w) * sampler_.Gradient(a.nodal, walk.cell) + w * sampler_.Gradient(b.nodal, walk.cell);
+      tangent_[k] = (1 - w) * at(a.d_nodal) + w * at(b.d_nodal) + grad.x() * map_.ModelXPerSurge() * d_surge;
     }
   }
 }

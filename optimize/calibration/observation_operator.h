@@ -7,12 +7,11 @@
 //   y = (1 - w) P(eta^n)(X) + w P(eta^n+1)(X),  X = M(x, S(t)),
 // with P the P1 reconstruction of the piecewise-constant cell field
 // (CellFieldSampler's area-weighted nodal values), S(t) the surge
-// interpolated the same way and M the frame map of
-// optimize/calibration/synthetic_video.h. Its tangent
+// interpolated the same way and M the frame map (FrameMap, wave_frames.h). Its tangent
 //   dy = (1 - w) P(d eta^n)(X) + w P(d eta^n+1)(X)
 //        + [(1 - w) grad P(eta^n) + w grad P(eta^n+1)](X) . dX/dS dS(t),
-// dX/dS = -1 (earth-fixed data of a boat-fixed model), +1 (boat-fixed data
-// of an earth-frame model), 0 otherwise; the cell holding X is frozen.
+// dX/dS = FrameMap::ModelXPerSurge (wave_frames.h); the cell holding X is
+// frozen.
 // A pixel whose X lies outside the model's domain has no model value: it
 // is reported (NaN, counted in uncovered()) and its residual skipped.
 //
@@ -67,13 +66,11 @@ class ObservationOperator {
     bool tangent = false;
   };
   void Sample(size_t frame, const Level& a, const Level& b, double w);
-  Eigen::Vector2d Gradient(const Eigen::VectorXd& nodal, int cell) const;
 
   const Mesh& mesh_;
   const PointLocator& locator_;
   CellFieldSampler sampler_;
-  bool model_boat_fixed_, data_earth_;
-  double x0_m_;
+  FrameMap map_;
   std::vector<double> frame_time_s_;
   std::vector<size_t> frame_begin_;     // per frame: first observation (size frames + 1)
   std::vector<size_t> pixel_frame_;     // per observation: its frame

@@ -65,8 +65,7 @@ VideoSynthesizer::VideoSynthesizer(const Mesh& mesh, const PointLocator& locator
     : mesh_(mesh),
       sampler_(mesh, locator),
       o_(options),
-      model_boat_fixed_(model_boat_fixed),
-      x0_m_(x0_m),
+      map_{options.frame == "earth_fixed", model_boat_fixed, x0_m},
       half_length_m_(0.5 * hull_length_m),
       half_breadth_m_(0.5 * hull_breadth_m) {
   std::string error;
@@ -82,12 +81,7 @@ VideoSynthesizer::VideoSynthesizer(const Mesh& mesh, const PointLocator& locator
 }
 
 Eigen::Vector2d VideoSynthesizer::ModelPoint(double x, double y, double surge) const {
-  const bool data_earth = o_.frame == "earth_fixed";
-  double xm = x;
-  if (data_earth && model_boat_fixed_) xm = x + x0_m_ - surge;
-  if (!data_earth && model_boat_fixed_) xm = x + x0_m_;
-  if (!data_earth && !model_boat_fixed_) xm = x + surge;
-  return {xm, y};
+  return {map_.ModelX(x, surge), y};
 }
 
 void VideoSynthesizer::AddStep(const BoatTrackPoint& b0, const Eigen::VectorXd& eta0, const BoatTrackPoint& b1,

@@ -9,11 +9,8 @@
 // weighted nodal values, CellFieldSampler), which has a derivative with
 // respect to position. A frame time between two steps takes the linear
 // interpolation in time of the two steps' fields, and of the boat's
-// position. Coordinates: the data's frame is "earth_fixed" (the basin's x)
-// or "boat_fixed" (x measured from the hull's reference point, forward
-// along the track); the model runs in the earth frame (x_model = x_earth)
-// or boat-fixed (the hull at x0, x_model = x_earth - S_x + x0, S_x the
-// surge position). y is the basin's in every frame.
+// position. Coordinates: the data's frame ("earth_fixed" or "boat_fixed")
+// is mapped to the model's by FrameMap (wave_frames.h) through the surge.
 //
 // Ownership: keeps references to the mesh and the locator (they must
 // outlive it); owns the frames it accumulates.
@@ -93,8 +90,8 @@ class VideoSynthesizer {
   const Mesh& mesh_;
   CellFieldSampler sampler_;
   VideoOptions o_;
-  bool model_boat_fixed_;
-  double x0_m_, half_length_m_, half_breadth_m_;
+  FrameMap map_;
+  double half_length_m_, half_breadth_m_;
   std::vector<double> x_, y_;
   std::vector<std::array<double, 2>> glare_;  // centres in the data's frame
   std::vector<double> time_s_;

@@ -58,6 +58,24 @@ struct WaveFrames {
   size_t ValidPixels(size_t t) const;
 };
 
+// Where a point of the data's frame is in the model's: the model runs in
+// the earth frame (x_model = x_earth) or boat-fixed (the hull at x0,
+// x_model = x_earth - S + x0, S the surge); boat-fixed data measure x from
+// the hull's reference point. y is the basin's in every frame.
+struct FrameMap {
+  bool data_earth_fixed = true, model_boat_fixed = true;
+  double x0_m = 0.0;
+  // The model's x of data point x at surge S, and its derivative in S.
+  double ModelX(double x, double surge_m) const {
+    if (data_earth_fixed) return model_boat_fixed ? x + x0_m - surge_m : x;
+    return model_boat_fixed ? x + x0_m : x + surge_m;
+  }
+  double ModelXPerSurge() const {
+    if (data_earth_fixed) return model_boat_fixed ? -1.0 : 0.0;
+    return model_boat_fixed ? 0.0 : 1.0;
+  }
+};
+
 // A file or its contents cannot be used; what() names the file, the
 // variable and the index.
 class WaveDataError : public std::runtime_error {

@@ -151,6 +151,15 @@ void HydrostaticStep::LayerThickness(double eta_edge, double* dz) const {
   }
 }
 
+int HydrostaticStep::SurfaceLayer(const double* dz, double surface) const {
+  const int nl = options_.num_layers;
+  for (int k = nl - 1; k >= 0; --k) {
+    if (dz[k] <= 0) continue;
+    return (k == nl - 1 || surface < layer_bottom_m_[k + 1]) ? k : -1;
+  }
+  return -1;
+}
+
 HydrostaticStep::OpenRegime HydrostaticStep::OpenBoundaryRegime(
     int j, const Eigen::Vector2d& u_ext) const {
   if (mesh_.edge_boundary_kind(j) == BoundaryKind::kWall) return OpenRegime::kWall;

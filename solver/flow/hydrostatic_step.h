@@ -117,6 +117,10 @@ class HydrostaticStep {
   // (the mean of its two cells, or its one cell on the boundary).
   void LayerThickness(double eta_edge_m, double* dz) const;
   double EdgeSurface(const Eigen::VectorXd& eta, int j) const;
+  // The layer whose thickness LayerThickness makes follow the surface (the
+  // top wet layer of dz when the surface lies inside it), or -1: what the
+  // linearizations differentiate the thicknesses through.
+  int SurfaceLayer(const double* dz, double surface_m) const;
   ConstrainedElevationSolver& contact_solver() { return *contact_; }
   const ConstrainedElevationSolver& contact_solver() const { return *contact_; }
   // Depth-averaged velocity vector per cell (frame-relative), m/s.

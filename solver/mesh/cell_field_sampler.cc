@@ -27,4 +27,10 @@ std::optional<double> CellFieldSampler::Sample(const Eigen::VectorXd& nodal,
   return b[0] * nodal[t[0]] + b[1] * nodal[t[1]] + b[2] * nodal[t[2]];
 }
 
+Eigen::Vector2d CellFieldSampler::Gradient(const Eigen::VectorXd& nodal, int cell) const {
+  const auto& t = mesh_.cell_nodes(cell);
+  const Eigen::Matrix2d& gb = locator_.BarycentricGradient(cell);
+  return gb.row(0).transpose() * (nodal[t[1]] - nodal[t[0]]) + gb.row(1).transpose() * (nodal[t[2]] - nodal[t[0]]);
+}
+
 }  // namespace rowflow

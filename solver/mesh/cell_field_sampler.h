@@ -20,6 +20,8 @@ class CellFieldSampler {
   // Value at p; nullopt outside omega. `hint` is a starting cell (updated).
   std::optional<double> Sample(const Eigen::VectorXd& nodal_values, const Eigen::Vector2d& p,
                                int* hint = nullptr) const;
+  // Gradient of the nodal values' P1 interpolant in `cell` (per metre).
+  Eigen::Vector2d Gradient(const Eigen::VectorXd& nodal_values, int cell) const;
 
  private:
   const Mesh& mesh_;
