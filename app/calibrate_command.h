@@ -1,19 +1,14 @@
-// `rowflow calibrate STUDY.toml --out DIR`: fits a scull case's Chezy
-// coefficient and drag constants to wave frames (the study file:
+// `rowflow calibrate STUDY.toml --out DIR [--draws N] [--quiet]`: fits a
+// scull case's Chezy coefficient, drag constants and the data's offsets to
+// wave frames and the boat's track (the study file:
 // optimize/calibration/calibration_study.h; the method:
-// optimize/calibration/wave_calibration.h), with progress per iteration
-// (cost, gradient norm, step). Writes:
-//   DIR/calibrated.json  per parameter its estimate, std (null: not
-//                        identified), identified, initial, bounds and, for
-//                        data from rowflow synthesize, true; the
-//                        correlation and covariance, the weighted
-//                        Jacobian's singular values and directions, initial
-//                        and final cost, iterations, termination, sigma,
-//                        observations, forward runs and tangent sweeps
-//   DIR/best_case.toml   the case with the estimates written in (re-runs
-//                        with rowflow simulate)
-// Exit codes: 0 written; 1 the calibration failed (calibrated.json says
-// why); 2 bad input (nothing written).
+// optimize/calibration/wave_calibration.h; what is written:
+// optimize/calibration/calibration_runner.h), with progress per iteration
+// (cost, gradient norm, step). --draws N repeats a twin experiment's
+// calibration on N noise draws.
+// Exit codes: 0 written; 1 the calibration or the report failed
+// (calibrated.json says why when it got that far); 2 bad input (nothing
+// written).
 #pragma once
 
 #include <string>
@@ -21,7 +16,8 @@
 namespace rowflow::app {
 
 struct CalibrateArgs {
-  std::string study_path, out_dir;
+  std::string study_path, out_dir, command_line;
+  int draws = 0;  // 0: the study's
   bool quiet = false;
 };
 

@@ -83,6 +83,14 @@ int main(int argc, char** argv) {
   synthesize->add_option("--hull-margin-m", syn.video.hull_margin_m, "masked margin around the hull, m [0.1]");
   synthesize->add_option("--glare", syn.video.glare_patches, "number of glare patches [2]");
   synthesize->add_option("--glare-radius-m", syn.video.glare_radius_m, "glare patch radius, m [0.3]");
+  synthesize->add_option("--track-noise-surge-m", syn.noise.surge_m, "standard deviation of the track's surge noise, m [0]");
+  synthesize->add_option("--track-noise-heave-m", syn.noise.heave_m, "standard deviation of the track's heave noise, m [0]");
+  synthesize->add_option("--track-noise-pitch-rad", syn.noise.pitch_rad,
+                         "standard deviation of the track's pitch noise, rad [0]");
+  synthesize->add_option("--time-offset-s", syn.noise.time_offset_s,
+                         "the data's clock lags the model's by this, s (data time = model time - offset) [0]");
+  synthesize->add_option("--datum-offset-m", syn.noise.datum_offset_m,
+                         "the data's elevation zero lies this far below the model's, m (data = eta + offset) [0]");
   synthesize->add_flag("--quiet", syn.quiet, "no progress output");
 
   rowflow::app::CalibrateArgs cal;
@@ -90,8 +98,11 @@ int main(int argc, char** argv) {
       "calibrate", "fit a scull case's Chezy coefficient and drag constants to wave frames (Ceres)");
   calibrate->add_option("study", cal.study_path, "calibration study file (TOML)")->required()->check(CLI::ExistingFile);
   calibrate->add_option("--out", cal.out_dir, "output directory")->required();
+  calibrate->add_option("--draws", cal.draws, "a twin experiment's noise draws (overrides synthesis.draws)")
+      ->check(CLI::Range(1, 1000));
   calibrate->add_flag("--quiet", cal.quiet, "no progress output");
   for (int i = 0; i < argc; ++i) opt.command_line += (i ? " " : "") + std::string(argv[i]);
+  cal.command_line = opt.command_line;
 
   try {
     app.parse(argc, argv);

@@ -12,7 +12,10 @@
 // --pixel-m), a frame rate (--frame-rate-hz, 10-25 Hz for stereo video),
 // from --start-s, masked pixels around the hull (--hull-margin-m) and in
 // glare patches (--glare N, --glare-radius-m), Gaussian noise (--noise-m,
-// --seed). Frames without a valid pixel (the view left the domain) are
+// --seed; the track's: --track-noise-surge-m, --track-noise-heave-m,
+// --track-noise-pitch-rad), and the data's own clock and datum
+// (--time-offset-s, --datum-offset-m; optimize/calibration/twin_data.h).
+// Frames without a valid pixel (the view left the domain) are
 // dropped and counted.
 // Exit codes: 0 written; 1 the run failed (nothing written); 2 bad input
 // (nothing written).
@@ -22,6 +25,7 @@
 #include <vector>
 
 #include "optimize/calibration/synthetic_video.h"
+#include "optimize/calibration/twin_data.h"
 
 namespace rowflow::app {
 
@@ -30,6 +34,8 @@ struct SynthesizeArgs {
   std::vector<std::string> sets;
   std::vector<double> fov;  // x_min, x_max, y_min, y_max (empty: the default)
   calibration::VideoOptions video;
+  // The track's noise and the data's offsets (waves_m and seed come from video).
+  calibration::TwinNoise noise;
   bool quiet = false;
 };
 

@@ -27,3 +27,5 @@ add_subdirectory(calibration)
 # The report's own test (python3 + matplotlib, optimize/report/).
 add_test(NAME study_report_test COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/report/test_study_report.py)
 set_tests_properties(study_report_test PROPERTIES LABELS unit)
+add_test(NAME calibration_report_test COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/report/test_calibration_report.py)
+set_tests_properties(calibration_report_test PROPERTIES LABELS unit)

@@ -480,6 +480,80 @@ upper = {}
   EXPECT_FALSE(fs::exists(dir_ / "bad"));
 }
 
+// A twin study that makes its own data ([synthesis]): the CI quad filmed
+// with a 20 ms clock offset and a 2 mm datum offset, its track fitted too,
+// two noise draws. calibrated.json lists every parameter with estimate,
+// std and true, and the draws' spread; the report, the modelled frames and
+// the track fit are written; bad synthesis keys exit 2 naming them.
+TEST_F(SimulateCli, CalibrateATwinStudyThatSynthesizesItsData) {
+  WriteText(dir_ / "quad.toml", OneStrokeCiQuad());
+  const std::string study_text = R"(case = "quad.toml"
+[synthesis]
+truth_case = "quad.toml"
+time_offset_s = 0.02
+datum_offset_m = 0.002
+noise_m = 0.001
+seed = 4
+draws = 2
+fov_m = [-6.0, 6.0, -2.0, 2.0]
+pixel_m = 0.25
+[[parameters]]
+name = "drag.friction_scale"
+initial = 0.1
+lower = 0.04
+upper = 0.2
+[[parameters]]
+name = "data.time_offset_s"
+initial = 0.0
+lower = -0.1
+upper = 0.1
+[[parameters]]
+name = "data.datum_offset_m"
+initial = 0.0
+lower = -0.01
+upper = 0.01
+)";
+  WriteText(dir_ / "twin.toml", study_text);
+  const fs::path out = dir_ / "twin";
+  const RunResult r = Run({"calibrate", (dir_ / "twin.toml").string(), "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("draw 2 of 2"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "calibrated.json"));
+  for (const char* name : {"drag.friction_scale", "data.time_offset_s", "data.datum_offset_m"}) {
+    const nlohmann::json& p = j.at("parameters").at(name);
+    const double est = p.at("estimate").get<double>(), sd = p.at("std").get<double>(), t = p.at("true").get<double>();
+    fmt::print("twin study: {:<20} {:.5e} +- {:.2e} (true {:.5e}, {:+.2f} sd)\n", name, est, sd, t, (est - t) / sd);
+    EXPECT_LT(std::abs(est - t), 2 * sd) << name;
+  }
+  EXPECT_EQ(j.at("parameters").at("data.datum_offset_m").at("true").get<double>(), 0.002);
+  EXPECT_EQ(j.at("parameters").at("data.time_offset_s").at("unit").get<std::string>(), "s");
+  EXPECT_GT(j.at("observations").at("track").get<int>(), 30);
+  ASSERT_EQ(j.at("draws").size(), 3u);
+  EXPECT_EQ(j.at("draws")[0].at("draws").get<int>(), 2);
+  for (const char* f : {"data.nc", "data_track.csv", "data.json", "modelled.nc", "track_fit.csv", "best_case.toml",
+                        "report.html", "draws.json"})
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  const calibration::WaveFrames modelled = calibration::ReadWaveFrames(out / "modelled.nc");
+  const calibration::WaveFrames data = calibration::ReadWaveFrames(out / "data.nc");
+  EXPECT_EQ(modelled.nt(), j.at("modelled_frames_written").get<size_t>());
+  EXPECT_LE(modelled.nt(), data.nt());
+  EXPECT_GE(modelled.nt() + 2, data.nt());
+  EXPECT_NE(ReadText(out / "report.html").find("data:image/png;base64"), std::string::npos);
+
+  for (const auto& [bad, message] : std::vector<std::pair<std::string, std::string>>{
+           {"noise_m = 0.001", "noise_m = -1.0"},
+           {"draws = 2", "draws = 0"},
+           {"truth_case = \"quad.toml\"", "truth_case = \"none.toml\""}}) {
+    std::string text = study_text;
+    text.replace(text.find(bad), bad.size(), message);
+    WriteText(dir_ / "bad_twin.toml", text);
+    const RunResult rb = Run({"calibrate", (dir_ / "bad_twin.toml").string(), "--out", (dir_ / "bad").string()});
+    EXPECT_EQ(rb.exit_code, 2) << message << ": " << rb.err;
+    EXPECT_NE(rb.err.find(message.substr(0, message.find(' '))), std::string::npos) << rb.err;
+    EXPECT_FALSE(fs::exists(dir_ / "bad")) << message;
+  }
+}
+
 // A case with the non-hydrostatic correction (2 layers): the sweeps
 // differentiate it, and --check agrees with the differences.
 TEST_F(SimulateCli, GradientOfANonHydrostaticCaseByAdjointWithCheck) {

@@ -46,6 +46,14 @@ inline void WriteText(const std::filesystem::path& path, const std::string& text
   std::ofstream(path, std::ios::binary) << text;
 }
 
+// Writes `text` to a file called `name` in the system's temporary
+// directory and returns its path.
+inline std::string WriteTempFile(const std::string& name, const std::string& text) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / name;
+  WriteText(path, text);
+  return path.string();
+}
+
 // What a command-line run gave: its exit code (-1: it did not exit
 // normally) and its standard output and error.
 struct CliRun {

@@ -27,9 +27,66 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
     s.case_text = buf.str();
   }
   io::ConfigTable data = root.Table("data");
-  s.waves_path = resolve(data.RequireString("waves"));
-  if (!fs::is_regular_file(s.waves_path))
-    throw io::ConfigError(fmt::format("{}: data.waves = \"{}\": no such file", path, s.waves_path));
+  if (root.Has("synthesis")) {
+    io::ConfigTable syn = root.Table("synthesis");
+    TwinSynthesis t;
+    t.truth_case_path = resolve(syn.RequireString("truth_case"));
+    if (!fs::is_regular_file(t.truth_case_path))
+      throw io::ConfigError(fmt::format("{}: synthesis.truth_case = \"{}\": no such file", path, t.truth_case_path));
+    t.sets = syn.GetStrings("set", {});
+    t.noise.time_offset_s = syn.GetDouble("time_offset_s", 0.0, -10.0, 10.0);
+    t.noise.datum_offset_m = syn.GetDouble("datum_offset_m", 0.0, -1.0, 1.0);
+    t.noise.waves_m = syn.GetDouble("noise_m", 0.001, 0.0, 1.0);
+    t.noise.surge_m = syn.GetDouble("track_noise_surge_m", 0.005, 0.0, 10.0);
+    t.noise.heave_m = syn.GetDouble("track_noise_heave_m", 0.001, 0.0, 1.0);
+    t.noise.pitch_rad = syn.GetDouble("track_noise_pitch_rad", 0.001, 0.0, 0.1);
+    t.use_track = syn.GetBool("use_track", true);
+    t.noise.seed = static_cast<std::uint64_t>(syn.GetInt("seed", 1, 0, 1 << 30));
+    t.draws = syn.GetInt("draws", 1, 1, 1000);
+    VideoOptions& v = t.video;
+    v.frame = syn.GetString("frame", v.frame, {"earth_fixed", "boat_fixed"});
+    const std::vector<double> fov = syn.GetDoubles("fov_m", {v.x_min_m, v.x_max_m, v.y_min_m, v.y_max_m}, -1e4, 1e4);
+    if (fov.size() != 4)
+      throw io::ConfigError(fmt::format("{}: synthesis.fov_m has {} values: give x_min, x_max, y_min, y_max (m)", path,
+                                        fov.size()));
+    v.x_min_m = fov[0];
+    v.x_max_m = fov[1];
+    v.y_min_m = fov[2];
+    v.y_max_m = fov[3];
+    v.pixel_m = syn.GetDouble("pixel_m", v.pixel_m, 1e-3, 10.0);
+    v.frame_rate_hz = syn.GetDouble("frame_rate_hz", v.frame_rate_hz, 0.1, 1000.0);
+    v.start_s = syn.GetDouble("start_s", v.start_s, 0.0, 1e6);
+    v.max_frames = syn.GetInt("max_frames", v.max_frames, 1, 1000000);
+    v.hull_margin_m = syn.GetDouble("hull_margin_m", v.hull_margin_m, 0.0, 10.0);
+    v.glare_patches = syn.GetInt("glare_patches", v.glare_patches, 0, 1000);
+    v.glare_radius_m = syn.GetDouble("glare_radius_m", v.glare_radius_m, 0.0, 100.0);
+    v.noise_m = t.noise.waves_m;
+    v.seed = t.noise.seed;
+    std::string error;
+    if (!v.IsValid(&error)) throw io::ConfigError(path + ": synthesis: " + error);
+    if (!t.noise.IsValid(&error)) throw io::ConfigError(path + ": synthesis: " + error);
+    if (data.Has("waves") || data.Has("track"))
+      throw io::ConfigError(fmt::format("{}: [synthesis] makes the data: data.waves and data.track must be absent",
+                                        path));
+    if (t.use_track) {
+      s.track.sigma_surge_m = t.noise.surge_m;
+      s.track.sigma_heave_m = t.noise.heave_m;
+      s.track.sigma_pitch_rad = t.noise.pitch_rad;
+    }
+    s.synthesis = t;
+  } else {
+    s.waves_path = resolve(data.RequireString("waves"));
+    if (!fs::is_regular_file(s.waves_path))
+      throw io::ConfigError(fmt::format("{}: data.waves = \"{}\": no such file", path, s.waves_path));
+    if (data.Has("track")) {
+      s.track_path = resolve(data.RequireString("track"));
+      if (!fs::is_regular_file(s.track_path))
+        throw io::ConfigError(fmt::format("{}: data.track = \"{}\": no such file", path, s.track_path));
+    }
+  }
+  s.track.sigma_surge_m = data.GetDouble("track_sigma_surge_m", s.track.sigma_surge_m, 0.0, 10.0);
+  s.track.sigma_heave_m = data.GetDouble("track_sigma_heave_m", s.track.sigma_heave_m, 0.0, 1.0);
+  s.track.sigma_pitch_rad = data.GetDouble("track_sigma_pitch_rad", s.track.sigma_pitch_rad, 0.0, 0.1);
   s.options.sigma_m = data.GetDouble("sigma_m", 0.0, 0.0, 10.0);
   io::ConfigTable names = data.Table("names");
   s.names.time = names.GetString("time", s.names.time);
@@ -43,7 +100,7 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
   const toml::array* params = root_table["parameters"].as_array();
   if (!params || params->empty())
     throw io::ConfigError(fmt::format("{}: [[parameters]] is missing: name at least one of flow.chezy_m05_s, "
-                                      "drag.friction_scale, drag.ittc_b",
+                                      "drag.friction_scale, drag.ittc_b, data.time_offset_s, data.datum_offset_m",
                                       path));
   for (size_t i = 0; i < params->size(); ++i) {
     const toml::table* t = (*params)[i].as_table();
@@ -65,10 +122,13 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
       if (k != "name" && k != "initial" && k != "lower" && k != "upper")
         throw io::ConfigError(fmt::format("{}: unknown key {}.{} (known: name, initial, lower, upper)", path, key,
                                           std::string(k.str())));
-    if (!(p.lower < p.upper) || !(p.initial >= p.lower && p.initial <= p.upper) || p.initial == 0.0)
-      throw io::ConfigError(fmt::format("{}: {} ({}): initial = {} must be non-zero and lie in [lower = {}, upper "
-                                        "= {}]",
-                                        path, key, p.name, p.initial, p.lower, p.upper));
+    if (!(p.lower < p.upper) || !(p.initial >= p.lower && p.initial <= p.upper))
+      throw io::ConfigError(fmt::format("{}: {} ({}): initial = {} must lie in [lower = {}, upper = {}]", path, key,
+                                        p.name, p.initial, p.lower, p.upper));
+    if (!IsNuisanceParameter(p.name) && p.initial == 0.0)
+      throw io::ConfigError(fmt::format("{}: {} ({}): initial = 0: a model parameter's start must be non-zero", path,
+                                        key, p.name));
+
     s.parameters.push_back(p);
   }
   root.Has("parameters");  // read above through toml++: known to the unknown-key check
@@ -76,6 +136,8 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
   s.options.max_iterations = solver.GetInt("max_iterations", s.options.max_iterations, 1, 1000);
   s.options.identifiability_threshold =
       solver.GetDouble("identifiability_threshold", s.options.identifiability_threshold, 1e-12, 0.5);
+  s.options.loss = solver.GetString("loss", s.options.loss, {"none", "huber", "cauchy"});
+  s.options.loss_scale = solver.GetDouble("loss_scale", s.options.loss_scale, 1e-3, 100.0);
   io::CheckOptions(s.options, path);
   root.CheckNoUnknownKeys();
   return s;

@@ -21,6 +21,7 @@ ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& l
         if (std::isnan(e)) continue;
         pixel_frame_.push_back(t);
         pixel_.emplace_back(data.x_m[i], data.y_m[j]);
+        pixel_index_.push_back({static_cast<int>(i), static_cast<int>(j)});
         values.push_back(e);
       }
   }
@@ -33,8 +34,9 @@ void ObservationOperator::Begin() {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   values_ = Eigen::VectorXd::Constant(num_observations(), nan);
   tangent_ = Eigen::VectorXd::Constant(num_observations(), nan);
+  rate_ = Eigen::VectorXd::Constant(num_observations(), nan);
   cell_.assign(num_observations(), -1);
-  has_previous_ = false;
+  has_previous_ = has_before_ = false;
   next_frame_ = 0;
 }
 
@@ -56,22 +58,28 @@ void ObservationOperator::AddLevel(double t, const Eigen::VectorXd& eta, double 
     level.tangent = true;
   }
   if (has_previous_) {
-    while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] < previous_.t) ++next_frame_;
-    while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] < t) {
-      const double w = (frame_time_s_[next_frame_] - previous_.t) / (t - previous_.t);
+    while (next_frame_ < frame_time_s_.size() && FrameTime(next_frame_) < previous_.t) ++next_frame_;
+    while (next_frame_ < frame_time_s_.size() && FrameTime(next_frame_) < t) {
+      const double w = (FrameTime(next_frame_) - previous_.t) / (t - previous_.t);
       Sample(next_frame_, previous_, level, w);
       ++next_frame_;
     }
   }
+  before_ = std::move(previous_);
+  has_before_ = has_previous_;
   previous_ = std::move(level);
   has_previous_ = true;
 }
 
 void ObservationOperator::Finish() {
   if (!has_previous_) return;
-  while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] < previous_.t) ++next_frame_;
-  while (next_frame_ < frame_time_s_.size() && frame_time_s_[next_frame_] <= previous_.t + 1e-12) {
-    Sample(next_frame_, previous_, previous_, 0.0);
+  while (next_frame_ < frame_time_s_.size() && FrameTime(next_frame_) < previous_.t) ++next_frame_;
+  while (next_frame_ < frame_time_s_.size() && FrameTime(next_frame_) <= previous_.t + 1e-12) {
+    // The last level: its values, the last interval's rate.
+    if (has_before_)
+      Sample(next_frame_, before_, previous_, 1.0);
+    else
+      Sample(next_frame_, previous_, previous_, 0.0);
     ++next_frame_;
   }
 }
@@ -90,25 +98,34 @@ void ObservationOperator::Sample(size_t frame, const Level& a, const Level& b, d
     const auto& t = mesh_.cell_nodes(walk.cell);
     auto at = [&](const Eigen::VectorXd& n) { return bc[0] * n[t[0]] + bc[1] * n[t[1]] + bc[2] * n[t[2]]; };
     values_[k] = (1 - w) * at(a.nodal) + w * at(b.nodal);
-    if (a.tangent && b.tangent) {
-      const Eigen::Vector2d grad = (1 - w) * sampler_.Gradient(a.nodal, walk.cell) + w * sampler_.Gradient(b.nodal, walk.cell);
+    const Eigen::Vector2d grad = (1 - w) * sampler_.Gradient(a.nodal, walk.cell) + w * sampler_.Gradient(b.nodal, walk.cell);
+    const double dt = b.t - a.t;
+    rate_[k] = dt > 0 ? (at(b.nodal) - at(a.nodal) + grad.x() * map_.ModelXPerSurge() * (b.surge - a.surge)) / dt : 0.0;
+    if (a.tangent && b.tangent)
       tangent_[k] = (1 - w) * at(a.d_nodal) + w * at(b.d_nodal) + grad.x() * map_.ModelXPerSurge() * d_surge;
-    }
   }
 }
 
-ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op) {
+ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op, TrackObservation* track) {
   op->Begin();
+  if (track) track->Begin();
   bool first = true;
+  const auto add = [&](const ScullState& s) {
+    op->AddLevel(s.time_s, s.flow.eta_m, s.q[0]);
+    if (track) track->AddLevel(s.time_s, Eigen::Vector3d(s.q[0], s.q[1], s.q[2]));
+  };
   const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after, const ScullStepRecord&,
                                  const ScullStepTrace&, std::string*) {
-    if (first) op->AddLevel(before.time_s, before.flow.eta_m, before.q[0]);
+    if (first) add(before);
     first = false;
-    op->AddLevel(after.time_s, after.flow.eta_m, after.q[0]);
+    add(after);
     return true;
   };
   const ScullRunSummary sum = RunScull(model, nullptr, nullptr, nullptr, hook);
-  if (sum.ok()) op->Finish();
+  if (sum.ok()) {
+    op->Finish();
+    if (track) track->Finish();
+  }
   return sum;
 }
 

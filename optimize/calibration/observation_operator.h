@@ -12,6 +12,11 @@
 //        + [(1 - w) grad P(eta^n) + w grad P(eta^n+1)](X) . dX/dS dS(t),
 // dX/dS = FrameMap::ModelXPerSurge (wave_frames.h); the cell holding X is
 // frozen.
+// The data's clock may be offset: a frame at data time t is the model at
+// t + tau (set_time_offset_s), and rate() is dy/dt there, the derivative
+// with respect to tau:
+//   dy/dt = [P(eta^n+1) - P(eta^n)](X) / (t_n+1 - t_n)
+//           + [(1 - w) grad P(eta^n) + w grad P(eta^n+1)](X) . dX/dS (S^n+1 - S^n) / (t_n+1 - t_n).
 // A pixel whose X lies outside the model's domain has no model value: it
 // is reported (NaN, counted in uncovered()) and its residual skipped.
 //
@@ -20,8 +25,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <vector>
 
+#include "optimize/calibration/boat_track.h"
 #include "optimize/calibration/wave_frames.h"
 #include "solver/mesh/cell_field_sampler.h"
 #include "solver/model/scull_run.h"
@@ -42,6 +49,7 @@ class ObservationOperator {
   // the surge S (m), with their tangents when d_eta is given (the same for
   // every level of a trajectory). Frames at or after the last level's time
   // stay unset until Finish, which takes those at exactly that time.
+  void set_time_offset_s(double tau) { time_offset_s_ = tau; }
   void Begin();
   void AddLevel(double t_s, const Eigen::VectorXd& eta_m, double surge_m, const Eigen::VectorXd* d_eta_m = nullptr,
                 double d_surge_m = 0.0);
@@ -50,6 +58,10 @@ class ObservationOperator {
   // The model at the observations (NaN where not covered) and its tangent.
   const Eigen::VectorXd& values() const { return values_; }
   const Eigen::VectorXd& tangent() const { return tangent_; }
+  const Eigen::VectorXd& rate() const { return rate_; }
+  // Per observation, its frame and its pixel (i along x, j along y).
+  size_t frame_of(int k) const { return pixel_frame_[k]; }
+  const std::vector<std::array<int, 2>>& pixel_index() const { return pixel_index_; }
   // Observations the trajectory did not give a value: frame times outside
   // it, or pixels off the model's domain.
   int uncovered() const;
@@ -66,6 +78,7 @@ class ObservationOperator {
     bool tangent = false;
   };
   void Sample(size_t frame, const Level& a, const Level& b, double w);
+  double FrameTime(size_t frame) const { return frame_time_s_[frame] + time_offset_s_; }
 
   const Mesh& mesh_;
   const PointLocator& locator_;
@@ -75,15 +88,18 @@ class ObservationOperator {
   std::vector<size_t> frame_begin_;     // per frame: first observation (size frames + 1)
   std::vector<size_t> pixel_frame_;     // per observation: its frame
   std::vector<Eigen::Vector2d> pixel_;  // per observation: the pixel centre, data frame
-  Eigen::VectorXd data_, values_, tangent_;
+  std::vector<std::array<int, 2>> pixel_index_;  // per observation: (i, j)
+  Eigen::VectorXd data_, values_, tangent_, rate_;
   std::vector<int> cell_;
-  Level previous_;
-  bool has_previous_ = false;
+  double time_offset_s_ = 0.0;
+  Level before_, previous_;  // the last two levels
+  bool has_before_ = false, has_previous_ = false;
   size_t next_frame_ = 0;
 };
 
 // Runs `model` from its initial state (RunScull) and feeds every level to
-// `op` (Begin, AddLevel per level, Finish): the model at the observations.
-ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op);
+// `op` and, when given, `track` (Begin, AddLevel per level, Finish): the
+// model at the observations.
+ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op, TrackObservation* track = nullptr);
 
 }  // namespace rowflow::calibration

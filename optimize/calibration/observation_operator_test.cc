@@ -87,6 +87,50 @@ TEST(ObservationOperator, ReproducesTheSynthesizedFramesAndItsSurgeDerivative) {
   EXPECT_LT(std::sqrt(num / den), 1e-5);
 }
 
+// The derivative with respect to the data's time offset: rate() against
+// central differences of whole runs observed with offsets +-h. Frame times
+// at 15 Hz against levels every period / 30 (1/20 s): every third frame
+// falls on a level, where the rate jumps (one-sided); those frames are
+// left out, and so are the points that change cell between the runs (the
+// P1 field's gradient jumps across edges); the others are linear in time
+// to round-off.
+TEST(ObservationOperator, TimeRateMatchesDifferencesOfTheTimeOffset) {
+  const CaseConfig config = OneStroke();
+  const WaveFrames data = Truth(config);
+  ScullModel model(config);
+  const FlowCase& fc = *model.flow_case();
+  ObservationOperator op(fc.mesh(), fc.step().locator(), data, true, config.motion.x0_m);
+  const double dt = config.scull->crew.stroke.period_s() / config.scull->steps_per_stroke;
+  auto at = [&](double tau) {
+    op.set_time_offset_s(tau);
+    Observe(config, &op);
+    return Eigen::VectorXd(op.values());
+  };
+  const Eigen::VectorXd v0 = at(0.0), rate = op.rate();
+  const std::vector<int> cells = op.cells();
+  std::vector<char> same(cells.size(), 1);
+  const double h = 1e-6;
+  const Eigen::VectorXd plus = at(h);
+  for (size_t k = 0; k < cells.size(); ++k) same[k] &= op.cells()[k] == cells[k];
+  const Eigen::VectorXd minus = at(-h);
+  for (size_t k = 0; k < cells.size(); ++k) same[k] &= op.cells()[k] == cells[k];
+  const Eigen::VectorXd fd = (plus - minus) / (2 * h);
+  double num = 0, den = 0;
+  int counted = 0;
+  for (Eigen::Index k = 0; k < v0.size(); ++k) {
+    const double t = data.time_s[op.frame_of(static_cast<int>(k))];
+    const double phase = t / dt - std::round(t / dt);
+    if (std::abs(phase) < 1e-3 || !same[k] || std::isnan(v0[k]) || std::isnan(fd[k])) continue;
+    num += (fd[k] - rate[k]) * (fd[k] - rate[k]);
+    den += rate[k] * rate[k];
+    ++counted;
+  }
+  ASSERT_GT(counted, 5000);
+  fmt::print("d y / d tau: {} observations, |y_t| = {:.3e} m/s, |FD - rate| / |rate| = {:.2e}\n", counted,
+             std::sqrt(den), std::sqrt(num / den));
+  EXPECT_LT(std::sqrt(num / den), 1e-6);
+}
+
 // The calibration's Jacobian columns: the tangent sweep of a step constant
 // through the operator against central differences of whole runs, over the
 // observations whose points stay in their cells in every run of the

@@ -141,20 +141,28 @@ void VideoSynthesizer::SampleFrame(double t, const BoatTrackPoint& boat, const E
   track_.push_back(boat);
 }
 
-WaveFrames VideoSynthesizer::Frames() const {
+void AddFrameNoise(WaveFrames* f, double noise_m, std::uint64_t seed) {
+  f->standard_deviation_m = noise_m;
+  if (!(noise_m > 0)) return;
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  std::normal_distribution<double> noise(0.0, noise_m);
+  for (double& v : f->eta_m)
+    if (!std::isnan(v)) v += noise(rng);
+}
+
+WaveFrames VideoSynthesizer::CleanFrames() const {
   WaveFrames f;
   f.frame = o_.frame;
   f.time_s = time_s_;
   f.x_m = x_;
   f.y_m = y_;
   f.eta_m = eta_m_;
-  f.standard_deviation_m = o_.noise_m;
-  if (o_.noise_m > 0) {
-    std::mt19937_64 rng(o_.seed ^ 0x9e3779b97f4a7c15ULL);
-    std::normal_distribution<double> noise(0.0, o_.noise_m);
-    for (double& v : f.eta_m)
-      if (!std::isnan(v)) v += noise(rng);
-  }
+  return f;
+}
+
+WaveFrames VideoSynthesizer::Frames() const {
+  WaveFrames f = CleanFrames();
+  AddFrameNoise(&f, o_.noise_m, o_.seed);
   return f;
 }
 
@@ -188,6 +196,7 @@ SynthesizedVideo SynthesizeScullVideo(const CaseConfig& config, const VideoOptio
   const ScullRunSummary sum = RunScull(model, observer, nullptr, nullptr, hook);
   if (!sum.ok()) throw std::runtime_error("synthesize: the run failed: " + sum.message);
   out.frames = synth.Frames();
+  out.clean = synth.CleanFrames();
   out.track = synth.Track();
   return out;
 }

@@ -76,6 +76,7 @@ class VideoSynthesizer {
   // The frames so far, masked, with the noise added (deterministic for the
   // seed), and the boat's track at their times.
   WaveFrames Frames() const;
+  WaveFrames CleanFrames() const;
   const std::vector<BoatTrackPoint>& Track() const { return track_; }
   // The model point a data-frame point is at, at the boat's surge S_x.
   Eigen::Vector2d ModelPoint(double x_data, double y_data, double surge_m) const;
@@ -100,10 +101,16 @@ class VideoSynthesizer {
   int next_frame_ = 0;
 };
 
+// Adds Gaussian noise of standard deviation noise_m to the valid pixels,
+// deterministic for the seed, and records noise_m as the frames' standard
+// deviation.
+void AddFrameNoise(WaveFrames* frames, double noise_m, std::uint64_t seed);
+
 // What a run gives: the frames (all of them, some possibly without a
 // valid pixel), the boat's track at their times, the model's steps.
 struct SynthesizedVideo {
-  WaveFrames frames;
+  WaveFrames frames;  // with the video's noise (VideoOptions::noise_m, seed)
+  WaveFrames clean;   // the same without noise
   std::vector<BoatTrackPoint> track;
   int steps = 0;
 };

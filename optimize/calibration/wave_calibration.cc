@@ -16,13 +16,27 @@
 
 namespace rowflow::calibration {
 
+bool IsNuisanceParameter(const std::string& name) {
+  return name == "data.time_offset_s" || name == "data.datum_offset_m";
+}
+
+std::string CalibrationParameterUnit(const std::string& name) {
+  if (name == "flow.chezy_m05_s") return "m^0.5/s";
+  if (name == "data.time_offset_s") return "s";
+  if (name == "data.datum_offset_m") return "m";
+  return "1";
+}
+
 double CalibrationParameterValue(const CaseConfig& c, const std::string& name) {
+  if (IsNuisanceParameter(name)) return 0.0;
   if (name == "flow.chezy_m05_s") return c.flow.chezy_m05_s;
   if (!c.scull) throw std::invalid_argument("calibration: the case has no [boat]: not a scull case");
   if (name == "drag.friction_scale") return (1.0 + c.scull->drag.form_factor_k) * c.scull->drag.ittc_a;
   if (name == "drag.ittc_b") return c.scull->drag.ittc_b;
   throw std::invalid_argument(fmt::format(
-      "calibration parameter \"{}\" is not one of flow.chezy_m05_s, drag.friction_scale, drag.ittc_b", name));
+      "calibration parameter \"{}\" is not one of flow.chezy_m05_s, drag.friction_scale, drag.ittc_b, "
+      "data.time_offset_s, data.datum_offset_m",
+      name));
 }
 
 CaseConfig WithCalibrationParameter(CaseConfig c, const std::string& name, double value) {
@@ -47,24 +61,83 @@ bool CalibrationOptions::IsValid(std::string* error) const {
                          identifiability_threshold);
     return false;
   }
+  if (loss != "none" && loss != "huber" && loss != "cauchy") {
+    *error = fmt::format("calibration.loss = \"{}\" is not one of none, huber, cauchy", loss);
+    return false;
+  }
+  if (!(loss_scale > 0 && loss_scale <= 100)) {
+    *error = fmt::format("calibration.loss_scale = {} is out of range (0, 100] standard deviations", loss_scale);
+    return false;
+  }
+  return true;
+}
+
+bool TrackData::IsValid(std::string* error) const {
+  const auto bad = [&](const char* key, double v) {
+    *error = fmt::format("track.{} = {} must be >= 0 and finite (0: the component is not used)", key, v);
+    return false;
+  };
+  if (!(sigma_surge_m >= 0 && std::isfinite(sigma_surge_m))) return bad("sigma_surge_m", sigma_surge_m);
+  if (!(sigma_heave_m >= 0 && std::isfinite(sigma_heave_m))) return bad("sigma_heave_m", sigma_heave_m);
+  if (!(sigma_pitch_rad >= 0 && std::isfinite(sigma_pitch_rad))) return bad("sigma_pitch_rad", sigma_pitch_rad);
+  if (sigma_surge_m == 0 && sigma_heave_m == 0 && sigma_pitch_rad == 0) {
+    *error = "track: every component's standard deviation is 0: nothing of the track would be used";
+    return false;
+  }
+  if (track.size() < 2) {
+    *error = fmt::format("track: {} samples, at least 2 needed", track.size());
+    return false;
+  }
   return true;
 }
 
 namespace {
 
 // Runs the model at theta = scale .* z, once per point for the residuals
-// and, when asked, one tangent sweep per parameter for the Jacobian.
+// and, when asked, one tangent sweep per model parameter for the Jacobian
+// (the nuisance parameters' columns need none). Residual rows: the wave
+// observations (ObservationOperator order), then the used track
+// components.
 class Evaluator {
  public:
   Evaluator(const CaseConfig& base, const WaveFrames& data, const std::vector<CalibrationParameter>& p,
-            Eigen::VectorXd scale, double sigma)
+            Eigen::VectorXd scale, double sigma, const TrackData* track)
       : base_(base), data_(data), params_(p), scale_(std::move(scale)), sigma_(sigma) {
     ScullModel model(base_);
     const FlowCase& fc = *model.flow_case();
     op_ = std::make_unique<ObservationOperator>(fc.mesh(), fc.step().locator(), data_,
                                                 base_.frame == "boat_fixed", base_.motion.x0_m);
+    // The data times the run covers at every time offset within its bounds
+    // (a sample dropping in or out of the run as the offset moves would
+    // make the cost jump by its whole share): [t0 - tau_lower, t1 - tau_upper].
+    double tau_lower = 0.0, tau_upper = 0.0;
+    for (const CalibrationParameter& q : params_)
+      if (q.name == "data.time_offset_s") {
+        tau_lower = q.lower;
+        tau_upper = q.upper;
+      }
+    const double t0 = model.InitialState().time_s;
+    const double t1 = t0 + base_.scull->fixed_strokes * base_.scull->crew.stroke.period_s();
+    const auto inside = [&](double t) { return t + tau_lower >= t0 - 1e-12 && t + tau_upper <= t1 + 1e-12; };
+    for (int k = 0; k < m_waves(); ++k) {
+      used_.push_back(inside(data_.time_s[op_->frame_of(k)]));
+      outside_window += !used_.back();
+    }
+    if (track) {
+      track_ = std::make_unique<TrackObservation>(track->track);
+      const double sig[3] = {track->sigma_surge_m, track->sigma_heave_m, track->sigma_pitch_rad};
+      for (int k = 0; k < track_->num_observations(); ++k)
+        if (sig[k % 3] > 0) {
+          track_rows_.push_back(k);
+          track_sigma_.push_back(sig[k % 3]);
+          used_.push_back(inside(track->track.time_s[k / 3]));
+          outside_window += !used_.back();
+        }
+    }
   }
-  int m() const { return op_->num_observations(); }
+  int m_waves() const { return op_->num_observations(); }
+  int m_track() const { return static_cast<int>(track_rows_.size()); }
+  int m() const { return m_waves() + m_track(); }
   int n() const { return static_cast<int>(params_.size()); }
 
   CaseConfig ConfigAt(const Eigen::VectorXd& z) const {
@@ -72,70 +145,107 @@ class Evaluator {
     for (int i = 0; i < n(); ++i) c = WithCalibrationParameter(c, params_[i].name, scale_[i] * z[i]);
     return c;
   }
+  double Nuisance(const Eigen::VectorXd& z, const char* name) const {
+    for (int i = 0; i < n(); ++i)
+      if (params_[i].name == name) return scale_[i] * z[i];
+    return 0.0;
+  }
 
   // Residuals (and the Jacobian, d r / d z) at z; false when a run fails.
   bool Evaluate(const Eigen::VectorXd& z, bool jacobian) {
     // The trust region comes back to its last accepted point after a
     // rejected candidate: keep the point before the current one too.
-    if (has_point_ && z != z_ && has_kept_ && z == kept_z_ && (!jacobian || kept_has_jacobian_)) {
-      std::swap(z_, kept_z_);
-      std::swap(residual_, kept_residual_);
-      std::swap(jacobian_, kept_jacobian_);
-      std::swap(has_jacobian_, kept_has_jacobian_);
-      std::swap(uncovered, kept_uncovered_);
+    if (has_point_ && z != cur_.z && has_kept_ && z == kept_.z && (!jacobian || kept_.has_jacobian)) {
+      std::swap(cur_, kept_);
       return true;
     }
-    const bool same = has_point_ && z == z_;
-    if (same && (!jacobian || has_jacobian_)) return true;
+    const bool same = has_point_ && z == cur_.z;
+    if (same && (!jacobian || cur_.has_jacobian)) return true;
     const CaseConfig config = ConfigAt(z);
+    const double tau = Nuisance(z, "data.time_offset_s"), delta = Nuisance(z, "data.datum_offset_m");
+    op_->set_time_offset_s(tau);
+    if (track_) track_->set_time_offset_s(tau);
     ScullModel model(config);
     if (!same) {
       if (has_point_) {
-        kept_z_ = z_;
-        kept_residual_ = residual_;
-        kept_jacobian_ = jacobian_;
-        kept_has_jacobian_ = has_jacobian_;
-        kept_uncovered_ = uncovered;
+        kept_ = cur_;
         has_kept_ = true;
       }
       const auto t0 = std::chrono::steady_clock::now();
-      const ScullRunSummary sum = ObserveScullRun(model, op_.get());
+      const ScullRunSummary sum = ObserveScullRun(model, op_.get(), track_.get());
       forward_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       ++forward_runs;
       if (!sum.ok()) {
         message = "forward run failed: " + sum.message;
         return false;
       }
-      residual_.resize(m());
-      uncovered = 0;
-      for (int k = 0; k < m(); ++k) {
-        const double y = op_->values()[k];
-        if (std::isnan(y)) ++uncovered;
-        residual_[k] = std::isnan(y) ? 0.0 : (y - op_->data_values()[k]) / sigma_;
+      Point p;
+      p.z = z;
+      p.residual.resize(m());
+      p.modelled_waves = op_->values().array() + delta;
+      p.wave_rate = op_->rate();
+      for (int k = 0; k < m_waves(); ++k) {
+        const double y = p.modelled_waves[k];
+        if (std::isnan(y) && used_[k]) ++p.uncovered;
+        p.residual[k] = std::isnan(y) || !used_[k] ? 0.0 : (y - op_->data_values()[k]) / sigma_;
       }
-      z_ = z;
+      if (track_) {
+        p.modelled_track = track_->values();
+        p.track_rate = track_->rate();
+        for (int r = 0; r < m_track(); ++r) {
+          const int k = track_rows_[r];
+          const double y = p.modelled_track[k];
+          const bool used = used_[m_waves() + r];
+          if (std::isnan(y) && used) ++p.uncovered;
+          p.residual[m_waves() + r] = std::isnan(y) || !used ? 0.0 : (y - track_->data_values()[k]) / track_sigma_[r];
+        }
+      }
+      cur_ = std::move(p);
       has_point_ = true;
-      has_jacobian_ = false;
     }
     if (!jacobian) return true;
-    jacobian_.resize(m(), n());
+    Eigen::MatrixXd& J = cur_.jacobian;
+    J.setZero(m(), n());
     const ScullState start = model.InitialState();
     const adjoint::Objective objective = adjoint::Objective::Parse("mean_speed_m_s");
     const adjoint::ScullStepLinearization shape(model);
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(start.flow.eta_m.size());
+    const Eigen::Vector3d zero3 = Eigen::Vector3d::Zero();
     for (int i = 0; i < n(); ++i) {
-      adjoint::ScullParameterVector dp;
       const std::string& name = params_[i].name;
+      const auto covered = [&](int row) { return cur_.residual[row] != 0.0; };
+      if (name == "data.datum_offset_m") {
+        for (int k = 0; k < m_waves(); ++k) J(k, i) = covered(k) ? scale_[i] / sigma_ : 0.0;
+        continue;
+      }
+      if (name == "data.time_offset_s") {
+        for (int k = 0; k < m_waves(); ++k)
+          J(k, i) = covered(k) && std::isfinite(cur_.wave_rate[k]) ? scale_[i] * cur_.wave_rate[k] / sigma_ : 0.0;
+        for (int r = 0; r < m_track(); ++r) {
+          const double rate = cur_.track_rate[track_rows_[r]];
+          J(m_waves() + r, i) = covered(m_waves() + r) && std::isfinite(rate) ? scale_[i] * rate / track_sigma_[r] : 0.0;
+        }
+        continue;
+      }
+      adjoint::ScullParameterVector dp;
       if (name == "flow.chezy_m05_s") dp.chezy_m05_s = scale_[i];
       if (name == "drag.friction_scale") dp.ittc_a = scale_[i] / (1.0 + config.scull->drag.form_factor_k);
       if (name == "drag.ittc_b") dp.ittc_b = scale_[i];
       op_->Begin();
       op_->AddLevel(start.time_s, start.flow.eta_m, start.q[0], &zero, 0.0);
+      if (track_) {
+        track_->Begin();
+        track_->AddLevel(start.time_s, Eigen::Vector3d(start.q[0], start.q[1], start.q[2]), &zero3);
+      }
       const auto t0 = std::chrono::steady_clock::now();
       const adjoint::SweepResult t = adjoint::TangentSweep(
           model, start, shape.Zero(), dp, objective,
           [&](int, const ScullState& after, const adjoint::ScullStateVector& d) {
             op_->AddLevel(after.time_s, after.flow.eta_m, after.q[0], &d.eta_m, d.q[0]);
+            if (track_) {
+              const Eigen::Vector3d dq(d.q[0], d.q[1], d.q[2]);
+              track_->AddLevel(after.time_s, Eigen::Vector3d(after.q[0], after.q[1], after.q[2]), &dq);
+            }
           });
       ++tangent_sweeps;
       tangent_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -144,57 +254,80 @@ class Evaluator {
         return false;
       }
       op_->Finish();
-      for (int k = 0; k < m(); ++k) {
+      for (int k = 0; k < m_waves(); ++k) {
         const double d = op_->tangent()[k];
-        jacobian_(k, i) = std::isnan(d) || residual_[k] == 0.0 ? 0.0 : d / sigma_;
+        J(k, i) = std::isnan(d) || !covered(k) ? 0.0 : d / sigma_;
+      }
+      if (track_) {
+        track_->Finish();
+        for (int r = 0; r < m_track(); ++r) {
+          const double d = track_->tangent()[track_rows_[r]];
+          J(m_waves() + r, i) = std::isnan(d) || !covered(m_waves() + r) ? 0.0 : d / track_sigma_[r];
+        }
       }
     }
-    has_jacobian_ = true;
+    cur_.has_jacobian = true;
     return true;
   }
-  const Eigen::VectorXd& residual() const { return residual_; }
-  const Eigen::MatrixXd& jacobian() const { return jacobian_; }
+  const Eigen::VectorXd& residual() const { return cur_.residual; }
+  const Eigen::MatrixXd& jacobian() const { return cur_.jacobian; }
+  int uncovered() const { return cur_.uncovered; }
+  const Eigen::VectorXd& modelled_waves() const { return cur_.modelled_waves; }
+  const Eigen::VectorXd& modelled_track() const { return cur_.modelled_track; }
+  const ObservationOperator& op() const { return *op_; }
 
-  int forward_runs = 0, tangent_sweeps = 0, uncovered = 0;
+  int forward_runs = 0, tangent_sweeps = 0;
+  int outside_window = 0;  // observations outside the run at some offset: not used
   double forward_time_s = 0.0, tangent_time_s = 0.0;
   std::string message;
 
  private:
+  // What one point gives: the residuals, the model at the observations
+  // (the frames with the datum offset), their time rates, the Jacobian.
+  struct Point {
+    Eigen::VectorXd z, residual, modelled_waves, wave_rate, modelled_track, track_rate;
+    Eigen::MatrixXd jacobian;
+    bool has_jacobian = false;
+    int uncovered = 0;
+  };
   const CaseConfig& base_;
   const WaveFrames& data_;
   const std::vector<CalibrationParameter>& params_;
   Eigen::VectorXd scale_;
   double sigma_;
   std::unique_ptr<ObservationOperator> op_;
-  Eigen::VectorXd z_, residual_;
-  Eigen::MatrixXd jacobian_;
-  bool has_point_ = false, has_jacobian_ = false;
-  // The point before, as the trust region may return to it.
-  Eigen::VectorXd kept_z_, kept_residual_;
-  Eigen::MatrixXd kept_jacobian_;
-  bool has_kept_ = false, kept_has_jacobian_ = false;
-  int kept_uncovered_ = 0;
+  std::unique_ptr<TrackObservation> track_;
+  std::vector<int> track_rows_;       // the used track observations
+  std::vector<double> track_sigma_;   // their standard deviations
+  std::vector<char> used_;            // per residual row: inside the run's window
+  Point cur_, kept_;  // the current point and the one before
+  bool has_point_ = false, has_kept_ = false;
 };
 
-class WaveCost : public ceres::CostFunction {
+// Rows [begin, begin + count) of the evaluator's residuals as one residual
+// block: the whole problem without a robust loss, one pixel with one (the
+// loss then acts per pixel), the track as one block.
+class RowsCost : public ceres::CostFunction {
  public:
-  explicit WaveCost(Evaluator* e) : e_(e) {
-    set_num_residuals(e->m());
+  RowsCost(Evaluator* e, int begin, int count) : e_(e), begin_(begin), count_(count) {
+    set_num_residuals(count);
     mutable_parameter_block_sizes()->push_back(e->n());
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const Eigen::VectorXd z = Eigen::Map<const Eigen::VectorXd>(parameters[0], e_->n());
     const bool want = jacobians != nullptr && jacobians[0] != nullptr;
     if (!e_->Evaluate(z, want)) return false;
-    Eigen::Map<Eigen::VectorXd>(residuals, e_->m()) = e_->residual();
+    Eigen::Map<Eigen::VectorXd>(residuals, count_) = e_->residual().segment(begin_, count_);
     if (want)
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], e_->m(),
-                                                                                          e_->n()) = e_->jacobian();
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], count_,
+                                                                                          e_->n()) =
+          e_->jacobian().middleRows(begin_, count_);
     return true;
   }
 
  private:
   Evaluator* e_;
+  int begin_, count_;
 };
 
 class Progress : public ceres::IterationCallback {
@@ -210,11 +343,11 @@ class Progress : public ceres::IterationCallback {
 
 CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
                                  const std::vector<CalibrationParameter>& parameters,
-                                 const CalibrationOptions& options) {
+                                 const CalibrationOptions& options, const TrackData* track) {
   const auto wall0 = std::chrono::steady_clock::now();
   CalibrationResult res;
   std::string error;
-  if (!options.IsValid(&error)) {
+  if (!options.IsValid(&error) || (track && !track->IsValid(&error))) {
     res.message = error;
     return res;
   }
@@ -224,15 +357,26 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
     return res;
   }
   Eigen::VectorXd scale(n), z(n);
+  if (!base.scull || base.scull->fixed_strokes <= 0) {
+    res.message = fmt::format(
+        "calibration: run.fixed_strokes = {}: the calibration's runs must have a fixed length (set run.fixed_strokes "
+        "> 0), or the samples they cover would change with the parameters",
+        base.scull ? base.scull->fixed_strokes : 0);
+    return res;
+  }
   try {
     for (int i = 0; i < n; ++i) {
       const CalibrationParameter& p = parameters[i];
       CalibrationParameterValue(base, p.name);
-      if (!(p.lower < p.upper) || !(p.initial >= p.lower && p.initial <= p.upper) || p.initial == 0.0)
-        throw std::invalid_argument(fmt::format(
-            "calibration parameter {}: initial {} must lie in [lower {}, upper {}] and be non-zero", p.name,
-            p.initial, p.lower, p.upper));
-      scale[i] = std::abs(p.initial);
+      if (!(p.lower < p.upper) || !(p.initial >= p.lower && p.initial <= p.upper))
+        throw std::invalid_argument(fmt::format("calibration parameter {}: initial {} must lie in [lower {}, upper {}]",
+                                                p.name, p.initial, p.lower, p.upper));
+      for (int k = 0; k < i; ++k)
+        if (parameters[k].name == p.name)
+          throw std::invalid_argument(fmt::format("calibration parameter {} is listed twice", p.name));
+      // The unit of z: the start's magnitude, or for a start at 0 (the
+      // offsets) the larger bound's.
+      scale[i] = p.initial != 0.0 ? std::abs(p.initial) : std::max(std::abs(p.lower), std::abs(p.upper));
       z[i] = p.initial / scale[i];
       res.names.push_back(p.name);
     }
@@ -242,13 +386,30 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   }
   const bool estimate_sigma = options.sigma_m == 0.0 && !(data.standard_deviation_m > 0);
   const double sigma = options.sigma_m > 0 ? options.sigma_m : (data.standard_deviation_m > 0 ? data.standard_deviation_m : 1.0);
-  Evaluator eval(base, data, parameters, scale, sigma);
+  Evaluator eval(base, data, parameters, scale, sigma, track);
   res.observations = eval.m();
+  res.wave_observations = eval.m_waves();
+  res.track_observations = eval.m_track();
+  if (eval.m_waves() == 0) {
+    res.message = "calibration: the wave data have no valid pixel";
+    return res;
+  }
 
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  problem.AddResidualBlock(new WaveCost(&eval), nullptr, z.data());
+  if (options.loss == "none") {
+    problem.AddResidualBlock(new RowsCost(&eval, 0, eval.m_waves()), nullptr, z.data());
+  } else {
+    for (int k = 0; k < eval.m_waves(); ++k) {
+      ceres::LossFunction* loss = nullptr;
+      if (options.loss == "huber") loss = new ceres::HuberLoss(options.loss_scale);
+      if (options.loss == "cauchy") loss = new ceres::CauchyLoss(options.loss_scale);
+      problem.AddResidualBlock(new RowsCost(&eval, k, 1), loss, z.data());
+    }
+  }
+  if (eval.m_track() > 0) problem.AddResidualBlock(new RowsCost(&eval, eval.m_waves(), eval.m_track()), nullptr, z.data());
   for (int i = 0; i < n; ++i) {
     problem.SetParameterLowerBound(z.data(), i, parameters[i].lower / scale[i]);
     problem.SetParameterUpperBound(z.data(), i, parameters[i].upper / scale[i]);
@@ -261,6 +422,15 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   so.gradient_tolerance = options.gradient_tolerance;
   so.parameter_tolerance = options.parameter_tolerance;
   so.num_threads = 1;
+  // With bounds, Ceres refines every trust-region step by a projected
+  // Armijo line search, whose trial points cost a forward run each (and,
+  // with its default cubic interpolation, a tangent sweep per parameter).
+  // The step stays feasible without it (Ceres projects x + delta onto the
+  // box), and the trust region itself controls the step: measured on the
+  // shallow twin (experiments/calibration_twin.toml, Chezy at its bound),
+  // 117 forward runs in 15 iterations with the search, 16 without, to the
+  // same estimates.
+  so.max_num_line_search_step_size_iterations = 0;
   Progress progress;
   if (options.progress) so.callbacks.push_back(&progress);
   ceres::Solver::Summary summary;
@@ -282,9 +452,11 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
     res.message = "calibration: " + eval.message;
     return res;
   }
-  res.uncovered_observations = eval.uncovered;
-  const double dof = std::max(1, eval.m() - eval.uncovered - n);
-  res.sigma_m = estimate_sigma ? std::sqrt(2.0 * res.final_cost / dof) : sigma;
+  res.uncovered_observations = eval.uncovered();
+  res.observations_outside_window = eval.outside_window;
+  // Estimated from the waves' residuals alone (the track has its own).
+  const double dof = std::max(1, eval.m_waves() - eval.uncovered() - n);
+  res.sigma_m = estimate_sigma ? std::sqrt(eval.residual().head(eval.m_waves()).squaredNorm() / dof) : sigma;
   const double s2 = estimate_sigma ? res.sigma_m * res.sigma_m : 1.0;
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(eval.jacobian(), Eigen::ComputeThinV);
   res.singular_values = svd.singularValues();
@@ -321,6 +493,26 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   }
   res.forward_runs = eval.forward_runs;
   res.tangent_sweeps = eval.tangent_sweeps;
+  for (const ceres::IterationSummary& it : summary.iterations)
+    res.history.push_back({it.iteration, it.cost, it.gradient_max_norm, it.step_norm, it.cumulative_time_in_seconds});
+  res.modelled_frames = data;
+  std::fill(res.modelled_frames.eta_m.begin(), res.modelled_frames.eta_m.end(),
+            std::numeric_limits<double>::quiet_NaN());
+  const size_t nxy = data.nx() * data.ny();
+  for (int k = 0; k < eval.m_waves(); ++k) {
+    const auto& ij = eval.op().pixel_index()[k];
+    res.modelled_frames.eta_m[eval.op().frame_of(k) * nxy + ij[1] * data.nx() + ij[0]] = eval.modelled_waves()[k];
+  }
+  res.modelled_frames.standard_deviation_m = 0.0;
+  if (track) {
+    res.modelled_track.time_s = track->track.time_s;
+    const Eigen::VectorXd& q = eval.modelled_track();
+    for (size_t k = 0; k < track->track.size(); ++k) {
+      res.modelled_track.surge_m.push_back(q[3 * k]);
+      res.modelled_track.heave_m.push_back(q[3 * k + 1]);
+      res.modelled_track.pitch_rad.push_back(q[3 * k + 2]);
+    }
+  }
   if (eval.forward_runs > 0 && res.iterations > 0) {
     const double unit = eval.forward_time_s / eval.forward_runs;
     res.tangent_sweep_forward_units = eval.tangent_time_s / std::max(1, eval.tangent_sweeps) / unit;

@@ -16,8 +16,23 @@
 //                         so it is the identifiable combination; moved
 //                         through a with k held
 //   drag.ittc_b           the friction line's offset b
+//   data.time_offset_s    nuisance: the data's clock lags the model's by tau
+//                         (a frame at data time t is the model at t + tau)
+//   data.datum_offset_m   nuisance: the data's elevation zero lies delta
+//                         below the model's (a pixel shows eta + delta)
+// With a boat track (TrackData) its samples join the residuals, weighted by
+// their own standard deviations: with measured oarlock forces as the
+// case's input (oars.force_curve), the track constrains the drag that the
+// waves alone barely see.
+// A robust loss (Huber or Cauchy, options.loss) may down-weight outlying
+// pixels (each pixel is then its own residual block); the track is never
+// robustified.
 // Observations whose model point is off the domain (NaN) get a zero
-// residual and Jacobian row, counted in the result.
+// residual and Jacobian row, counted in the result; so do samples the run
+// would not cover at some time offset within its bounds (they would drop
+// in and out of the cost as the offset moves). The case must run a fixed
+// number of strokes (run.fixed_strokes > 0): a run whose length follows
+// the parameters would move the samples it covers.
 //
 // Ownership: value types; Calibrate runs the model itself.
 #pragma once
@@ -26,6 +41,7 @@
 #include <string>
 #include <vector>
 
+#include "optimize/calibration/boat_track.h"
 #include "optimize/calibration/wave_frames.h"
 #include "solver/model/case_config.h"
 
@@ -35,6 +51,13 @@ struct CalibrationParameter {
   std::string name;
   double initial = 0.0, lower = 0.0, upper = 0.0;
 };
+
+// True for data.time_offset_s and data.datum_offset_m: properties of the
+// data, not of the case (their value in a case is 0, setting them leaves
+// the case unchanged).
+bool IsNuisanceParameter(const std::string& name);
+// The unit of a calibration parameter, for reports ("m^0.5/s", "1", "s", "m").
+std::string CalibrationParameterUnit(const std::string& name);
 
 // The parameter's value in `config`, and `config` with it set (throws
 // std::invalid_argument naming an unknown parameter).
@@ -58,8 +81,25 @@ struct CalibrationOptions {
   // A direction whose singular value of the weighted J (relative to the
   // largest) is below this is not identified.
   double identifiability_threshold = 1e-4;
+  // Robust loss on the wave residuals: "none", "huber" or "cauchy", with
+  // its scale in standard deviations (residuals beyond it are down-weighted).
+  std::string loss = "none";
+  double loss_scale = 3.0;
   bool progress = true;  // one line per iteration (cost, gradient norm, step)
   bool IsValid(std::string* error) const;
+};
+
+// The boat's track as observations, with the standard deviations of its
+// components; a component with 0 is not used.
+struct TrackData {
+  BoatTrack track;
+  double sigma_surge_m = 0.01, sigma_heave_m = 0.002, sigma_pitch_rad = 0.002;
+  bool IsValid(std::string* error) const;
+};
+
+struct CalibrationIteration {
+  int iteration = 0;
+  double cost = 0.0, gradient_max_norm = 0.0, step_norm = 0.0, elapsed_s = 0.0;
 };
 
 struct CalibrationResult {
@@ -77,6 +117,17 @@ struct CalibrationResult {
   Eigen::MatrixXd singular_directions;
   double initial_cost = 0.0, final_cost = 0.0, sigma_m = 0.0;
   int iterations = 0, observations = 0, uncovered_observations = 0;
+  int wave_observations = 0, track_observations = 0;
+  // Observations not used: at some time offset within its bounds the
+  // run (run.fixed_strokes strokes from the initial state) would not cover
+  // them.
+  int observations_outside_window = 0;
+  std::vector<CalibrationIteration> history;
+  // The calibrated model in the data's layouts: the frames (the data's
+  // geometry, the model plus the datum offset at the data's valid pixels,
+  // NaN elsewhere) and the track at the track's times (empty without one).
+  WaveFrames modelled_frames;
+  BoatTrack modelled_track;
   int forward_runs = 0, tangent_sweeps = 0;
   // Measured costs: one tangent sweep in forward runs (their mean wall
   // times), and the model's wall time per iteration in forward runs (the
@@ -85,9 +136,10 @@ struct CalibrationResult {
   double wall_time_s = 0.0;
 };
 
-// Fits `parameters` of `base` (a scull case, flow mode) to `data`.
+// Fits `parameters` of `base` (a scull case, flow mode) to `data` and,
+// when given, the track.
 CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
                                  const std::vector<CalibrationParameter>& parameters,
-                                 const CalibrationOptions& options);
+                                 const CalibrationOptions& options, const TrackData* track = nullptr);
 
 }  // namespace rowflow::calibration

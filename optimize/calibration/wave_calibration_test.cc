@@ -13,15 +13,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "optimize/calibration/synthetic_video.h"
+#include "optimize/calibration/twin_data.h"
 #include "solver/model/scull_model.h"
 #include "tests/test_support.h"
 
 namespace rowflow::calibration {
 namespace {
 
-WaveFrames TwinData(const CaseConfig& truth, double noise_m, std::uint64_t seed) {
+WaveFrames VideoOf(const CaseConfig& truth, double noise_m, std::uint64_t seed) {
   VideoOptions o;
   o.x_min_m = -6.0;
   o.x_max_m = 6.0;
@@ -36,7 +38,7 @@ WaveFrames TwinData(const CaseConfig& truth, double noise_m, std::uint64_t seed)
 TEST(WaveCalibration, RecoversTheFrictionScaleWithinTwoStandardDeviations) {
   const CaseConfig truth = testing::CiQuadDerivativeCase(true);
   const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
-  const WaveFrames data = TwinData(truth, 0.001, 3);
+  const WaveFrames data = VideoOf(truth, 0.001, 3);
   CalibrationOptions o;
   o.progress = false;
   const CalibrationResult r = CalibrateWaves(truth, data, {{"drag.friction_scale", 1.3 * f0, 0.5 * f0, 2.0 * f0}}, o);
@@ -68,7 +70,7 @@ TEST(WaveCalibration, SpreadOverTenNoiseDrawsAgreesWithTheCovariance) {
   double sd_reported = 0.0;
   for (std::uint64_t seed = 11; seed <= 20; ++seed) {
     const CalibrationResult r =
-        CalibrateWaves(truth, TwinData(truth, 0.001, seed), {{"drag.friction_scale", 1.1 * f0, 0.5 * f0, 2.0 * f0}}, o);
+        CalibrateWaves(truth, VideoOf(truth, 0.001, seed), {{"drag.friction_scale", 1.1 * f0, 0.5 * f0, 2.0 * f0}}, o);
     ASSERT_TRUE(r.ok) << r.message;
     est.push_back(r.estimate[0]);
     sd_reported += r.standard_deviation[0] / 10;
@@ -88,7 +90,7 @@ TEST(WaveCalibration, SpreadOverTenNoiseDrawsAgreesWithTheCovariance) {
 TEST(WaveCalibration, ReportsTheChezyCoefficientAsNotIdentifiedInDeepWater) {
   const CaseConfig truth = testing::CiQuadDerivativeCase(true);
   const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
-  const WaveFrames data = TwinData(truth, 0.001, 4);
+  const WaveFrames data = VideoOf(truth, 0.001, 4);
   CalibrationOptions o;
   o.progress = false;
   o.max_iterations = 8;
@@ -103,6 +105,120 @@ TEST(WaveCalibration, ReportsTheChezyCoefficientAsNotIdentifiedInDeepWater) {
   EXPECT_FALSE(r.identified[1]);
   EXPECT_TRUE(std::isnan(r.standard_deviation[1]));
   EXPECT_LT(std::abs(r.estimate[0] - f0), 2 * r.standard_deviation[0]);
+}
+
+// The data's clock and datum as nuisance parameters, with the boat's track
+// among the observations: the friction scale, a 30 ms time offset and a
+// 2 mm datum offset recovered from zero starts within two standard
+// deviations; the track sharpens the friction scale against the waves
+// alone.
+TEST(WaveCalibration, RecoversTheOffsetsAndUsesTheTrack) {
+  const CaseConfig truth = testing::CiQuadDerivativeCase(true);
+  const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
+  VideoOptions v;
+  v.x_min_m = -6.0;
+  v.x_max_m = 6.0;
+  v.y_min_m = -2.0;
+  v.y_max_m = 2.0;
+  v.pixel_m = 0.25;
+  const SynthesizedVideo film = SynthesizeScullVideo(truth, v);
+  TwinNoise noise;
+  noise.waves_m = 0.001;
+  noise.surge_m = 0.005;
+  noise.heave_m = 0.001;
+  noise.pitch_rad = 0.001;
+  noise.time_offset_s = 0.03;
+  noise.datum_offset_m = 0.002;
+  noise.seed = 5;
+  const TwinData twin = MakeTwinData(film, noise);
+  EXPECT_NEAR(twin.frames.time_s[0], film.clean.time_s[0] - 0.03, 1e-12);
+  TrackData track;
+  track.track = twin.track;
+  track.sigma_surge_m = noise.surge_m;
+  track.sigma_heave_m = noise.heave_m;
+  track.sigma_pitch_rad = noise.pitch_rad;
+  CalibrationOptions o;
+  o.progress = false;
+  const std::vector<CalibrationParameter> params = {{"drag.friction_scale", 1.3 * f0, 0.5 * f0, 2.0 * f0},
+                                                    {"data.time_offset_s", 0.0, -0.1, 0.1},
+                                                    {"data.datum_offset_m", 0.0, -0.01, 0.01}};
+  const CalibrationResult r = CalibrateWaves(truth, twin.frames, params, o, &track);
+  ASSERT_TRUE(r.ok) << r.message;
+  const double truth_values[3] = {f0, 0.03, 0.002};
+  for (int i = 0; i < 3; ++i) {
+    fmt::print("{:<22} true {:.6e}, estimate {:.6e} +- {:.2e} ({:+.2f} sd)\n", params[i].name, truth_values[i],
+               r.estimate[i], r.standard_deviation[i], (r.estimate[i] - truth_values[i]) / r.standard_deviation[i]);
+    EXPECT_TRUE(r.identified[i]) << params[i].name;
+    EXPECT_LT(std::abs(r.estimate[i] - truth_values[i]), 2 * r.standard_deviation[i]) << params[i].name;
+  }
+  EXPECT_EQ(r.track_observations, 3 * static_cast<int>(twin.track.size()));
+  ASSERT_EQ(r.modelled_track.size(), twin.track.size());
+  fmt::print("{} iterations, {} forward runs, {} tangent sweeps, {:.2f} forward runs per iteration\n", r.iterations,
+             r.forward_runs, r.tangent_sweeps, r.forward_units_per_iteration);
+  // The waves alone, the same draw: a wider friction scale.
+  const CalibrationResult w = CalibrateWaves(truth, twin.frames, params, o);
+  ASSERT_TRUE(w.ok) << w.message;
+  fmt::print("friction scale's std: {:.3e} with the track, {:.3e} from the waves alone\n", r.standard_deviation[0],
+             w.standard_deviation[0]);
+  EXPECT_LT(r.standard_deviation[0], w.standard_deviation[0]);
+}
+
+// Without the track, both drag constants free: the friction line's a (in
+// (1 + k) a) and b move the drag almost only through their combination at
+// the run's Reynolds numbers, and the waves see only the drag; the report
+// must say the data do not determine them, not give confident numbers.
+TEST(WaveCalibration, ReportsBothDragConstantsFreeWithoutATrackAsNotIdentified) {
+  const CaseConfig truth = testing::CiQuadDerivativeCase(true);
+  const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
+  const double b0 = CalibrationParameterValue(truth, "drag.ittc_b");
+  CalibrationOptions o;
+  o.progress = false;
+  o.max_iterations = 10;
+  const CalibrationResult r = CalibrateWaves(
+      truth, VideoOf(truth, 0.001, 6), {{"drag.friction_scale", 1.2 * f0, 0.3 * f0, 3.0 * f0}, {"drag.ittc_b", b0 + 0.3, b0 - 1.5, b0 + 1.5}}, o);
+  ASSERT_TRUE(r.ok) << r.message;
+  fmt::print("singular values {:.3e} {:.3e} (ratio {:.2e}); direction ({:.3f}, {:.3f}); friction {:.4e} +- {}, b {:.4f} "
+             "+- {}; correlation {:.6f}\n",
+             r.singular_values[0], r.singular_values[1], r.singular_values[1] / r.singular_values[0],
+             r.singular_directions(0, 1), r.singular_directions(1, 1), r.estimate[0], r.standard_deviation[0],
+             r.estimate[1], r.standard_deviation[1], r.correlation(0, 1));
+  EXPECT_FALSE(r.identified[0] && r.identified[1]);
+}
+
+// A robust loss keeps outlying pixels (1 % of them 5 cm, 50 standard
+// deviations, off: reflections a stereo reconstruction mistook for water)
+// from biasing the estimates. Without one, the datum offset takes their
+// mean (0.5 mm, 60 standard deviations). Huber's loss bounds each
+// outlier's pull at its scale (3 sd), so the bias is about 1 % x 3 sd =
+// 0.03 sd of a pixel; Cauchy's redescends (pull ~ scale^2 / r), leaving
+// no measurable bias.
+TEST(WaveCalibration, RobustLossesResistOutlyingPixels) {
+  const CaseConfig truth = testing::CiQuadDerivativeCase(true);
+  const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
+  WaveFrames data = VideoOf(truth, 0.001, 7);
+  int outliers = 0, valid = 0;
+  for (size_t k = 0; k < data.eta_m.size(); ++k)
+    if (!std::isnan(data.eta_m[k]) && ++valid % 100 == 0) {
+      data.eta_m[k] += 0.05;
+      ++outliers;
+    }
+  CalibrationOptions o;
+  o.progress = false;
+  const std::vector<CalibrationParameter> p = {{"drag.friction_scale", 1.3 * f0, 0.5 * f0, 2.0 * f0},
+                                               {"data.datum_offset_m", 0.0, -0.01, 0.01}};
+  std::map<std::string, CalibrationResult> r;
+  for (const char* loss : {"none", "huber", "cauchy"}) {
+    o.loss = loss;
+    r[loss] = CalibrateWaves(truth, data, p, o);
+    ASSERT_TRUE(r[loss].ok) << loss << ": " << r[loss].message;
+    fmt::print("{} outliers, loss {:<6}: datum offset {:.3e} +- {:.1e} m, friction {:.5e} +- {:.1e} (true {:.5e})\n",
+               outliers, loss, r[loss].estimate[1], r[loss].standard_deviation[1], r[loss].estimate[0],
+               r[loss].standard_deviation[0], f0);
+  }
+  EXPECT_GT(std::abs(r["none"].estimate[1]), 20 * r["none"].standard_deviation[1]);
+  EXPECT_LT(std::abs(r["huber"].estimate[1]), 0.15 * std::abs(r["none"].estimate[1]));
+  EXPECT_LT(std::abs(r["cauchy"].estimate[1]), 2 * r["cauchy"].standard_deviation[1]);
+  EXPECT_LT(std::abs(r["cauchy"].estimate[0] - f0), 2 * r["cauchy"].standard_deviation[0]);
 }
 
 TEST(WaveCalibration, RefusesBadParametersNamingThem) {
@@ -121,6 +237,15 @@ TEST(WaveCalibration, RefusesBadParametersNamingThem) {
   const CalibrationResult b = CalibrateWaves(truth, data, {{"drag.friction_scale", 3.0, 0.0, 1.0}}, o);
   EXPECT_FALSE(b.ok);
   EXPECT_NE(b.message.find("initial 3 must lie in [lower 0, upper 1]"), std::string::npos) << b.message;
+  const CalibrationResult c =
+      CalibrateWaves(truth, data, {{"data.datum_offset_m", 0.0, -1.0, 1.0}, {"data.datum_offset_m", 0.0, -1.0, 1.0}}, o);
+  EXPECT_FALSE(c.ok);
+  EXPECT_NE(c.message.find("data.datum_offset_m is listed twice"), std::string::npos) << c.message;
+  o.loss = "tukey";
+  const CalibrationResult d = CalibrateWaves(truth, data, {{"data.datum_offset_m", 0.0, -1.0, 1.0}}, o);
+  EXPECT_FALSE(d.ok);
+  EXPECT_NE(d.message.find("calibration.loss = \"tukey\" is not one of none, huber, cauchy"), std::string::npos)
+      << d.message;
 }
 
 }  // namespace

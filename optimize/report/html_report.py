@@ -7,8 +7,9 @@ text given to the page is HTML-escaped. Given the same inputs the page is
 byte-identical, apart from whatever generation time the caller puts in its
 provenance block (`utc_now_iso` honours SOURCE_DATE_EPOCH to pin that too).
 
-Reused by the optimization study report (study_report.py) and meant for the
-sensitivity reports (tornado plots, Morris and Sobol charts) as well.
+Reused by the optimization study report (study_report.py) and the wave
+calibration report (calibration_report.py), and meant for the sensitivity
+reports (tornado plots, Morris and Sobol charts) as well.
 """
 
 import base64
@@ -21,6 +22,8 @@ import os
 import sys
 
 import matplotlib
+
+from report_input import is_number
 
 matplotlib.use("Agg")
 
@@ -71,9 +74,15 @@ def utc_now_iso():
     return moment.replace(microsecond=0).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
-def is_number(value):
-    """Whether `value` is a real number (bool is not)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+def page_origin(data_path, script, modules, generated=None):
+    """The provenance rows saying how a report page itself came about: when it
+    was generated (`generated`, by default now: utc_now_iso), from which report
+    data file `data_path`, and by what: `script` with the versions of the
+    imported `modules` (matplotlib, ...) and of Python."""
+    versions = "".join(f", {module.__name__} {module.__version__}" for module in modules)
+    return [("report generated", generated or utc_now_iso()),
+            ("report data", data_path),
+            ("report tool", f"{script}{versions}, Python {sys.version.split()[0]}")]
 
 
 def is_missing(value):
@@ -93,6 +102,19 @@ def format_value(value, digits=6):
     if is_number(value):
         return f"{float(value):.{digits}g}"
     return str(value)
+
+
+def format_duration(seconds):
+    """A wall time [s] as "312.5 s (5 min 12.5 s)"; MISSING when not available."""
+    if not math.isfinite(seconds):
+        return MISSING
+    text = f"{seconds:.4g} s"
+    if seconds >= 60.0:
+        hours, rest = divmod(seconds, 3600.0)
+        minutes, secs = divmod(rest, 60.0)
+        parts = ([f"{int(hours)} h"] if hours else []) + [f"{int(minutes)} min", f"{secs:.3g} s"]
+        text += f" ({' '.join(parts)})"
+    return text
 
 
 def header_label(name, unit=None):
@@ -132,6 +154,16 @@ def new_figure(nrows=1, ncols=1, width_in=8.0, height_in=4.5, **subplot_kw):
     return figure, axes
 
 
+def finish_panels(axes, xlabel):
+    """Finishes a column of panels sharing an x axis that counts (iterations,
+    evaluations): `xlabel` under the bottom panel, whole-number ticks, and a
+    grid at the major ticks of every panel."""
+    axes[-1].set_xlabel(xlabel)
+    axes[-1].xaxis.get_major_locator().set_params(integer=True)
+    for panel in axes:
+        panel.grid(True, which="major", alpha=0.3)
+
+
 def figure_png(figure, dpi=PNG_DPI):
     """The PNG bytes of `figure`, free of timestamps and software tags."""
     buffer = io.BytesIO()
@@ -155,9 +187,10 @@ def _cell(value, numeric):
 class HtmlReport:
     """One self-contained HTML page, built top to bottom and written whole.
 
-    Add content in reading order (heading, section, paragraph, bullets,
-    key_values, table, figure, provenance), then `render()` to a string or
-    `write(path)` atomically. All text arguments are plain text, never HTML.
+    Add content in reading order (heading, section or section_or_note,
+    paragraph, bullets, key_values, table, figure, provenance), then `render()`
+    to a string or `write(path)` atomically. All text arguments are plain text,
+    never HTML.
     """
 
     def __init__(self, title):
@@ -178,6 +211,15 @@ class HtmlReport:
     def section(self, title):
         """Starts a section: a level-2 heading."""
         self.heading(title, 2)
+
+    def section_or_note(self, title, content, note):
+        """Starts a section `title` about `content` (anything with a truth
+        value: a list, a count); when `content` is empty the section only says
+        `note`. Returns whether there is content to fill the section with."""
+        self.section(title)
+        if not content:
+            self.paragraph(note)
+        return bool(content)
 
     def paragraph(self, text):
         """A paragraph of plain text."""

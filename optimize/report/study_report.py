@@ -16,48 +16,28 @@ required key or a value of the wrong type; the message names the key, and
 nothing is written); 1 anything else (matplotlib missing, OUT not writable).
 """
 
-import argparse
 import json
 import math
-import os
 import sys
 from dataclasses import dataclass, field
 
-DEBIAN_PYTHON = "/usr/bin/python3"
-"""The interpreter Debian's python3-matplotlib belongs to."""
-
-_REEXEC_GUARD = "ROWFLOW_REPORT_REEXEC"
-
-
-def ensure_matplotlib():
-    """Makes sure matplotlib can be imported, re-running this script under
-    DEBIAN_PYTHON when the current interpreter (a pyenv or venv python3 first
-    on PATH, say) lacks it. Exits with 1 and a message when neither has it."""
-    try:
-        import matplotlib  # noqa: F401
-        return
-    except ImportError:
-        pass
-    own = os.path.realpath(sys.executable or "")
-    if (os.environ.get(_REEXEC_GUARD) is None and os.path.exists(DEBIAN_PYTHON)
-            and os.path.realpath(DEBIAN_PYTHON) != own):
-        os.environ[_REEXEC_GUARD] = "1"
-        os.execv(DEBIAN_PYTHON, [DEBIAN_PYTHON] + sys.argv)
-    sys.exit(f"study_report: matplotlib is not importable by {sys.executable}; "
-             "install the Debian package python3-matplotlib")
-
-
 if __name__ == "__main__":
     sys.dont_write_bytecode = True
-    ensure_matplotlib()
+    import report_input
+    report_input.ensure_modules("study_report", ("matplotlib",), ("python3-matplotlib",))
 
 import matplotlib  # noqa: E402
 
 import html_report as hr  # noqa: E402
+import report_input as ri  # noqa: E402
+from report_input import DataError  # noqa: E402
 
 REQUIRED_KEYS = ("title", "objective", "algorithm", "termination", "history",
                  "variables", "objective_values")
 """Top-level keys DATA.json must have."""
+
+PROVENANCE_KEYS = ("study_path", "fingerprint", "code_version", "command", "generated")
+"""Top-level keys of DATA.json saying where its content came from (all optional)."""
 
 SENSES = ("maximize", "minimize")
 KIND_SYMBOLS = {"=": "=", "<=": "\u2264", ">=": "\u2265"}
@@ -67,10 +47,6 @@ STROKE_TIME = "time_s"
 STROKE_SERIES = (("speed_m_s", "speed", "m/s"), ("pitch_deg", "pitch", "deg"),
                  ("heave_m", "heave", "m"))
 """Series of a stroke curve: DATA.json key, what it is, its unit."""
-
-
-class DataError(Exception):
-    """DATA.json is unusable; the message names the offending key."""
 
 
 # --- reading DATA.json ------------------------------------------------------
@@ -157,121 +133,66 @@ class Study:
     provenance: dict = field(default_factory=dict)
 
 
-def _require(mapping, key, path):
-    """mapping[key], or DataError naming path.key."""
-    if key not in mapping:
-        raise DataError(f"missing required key '{_join(path, key)}'")
-    return mapping[key]
-
-
-def _join(path, key):
-    """The dotted name of `key` inside `path`."""
-    return f"{path}.{key}" if path else str(key)
-
-
-def _mapping(value, path):
-    """`value` as a JSON object, or DataError."""
-    if not isinstance(value, dict):
-        raise DataError(f"'{path}' must be an object, not {_json_type(value)}")
-    return value
-
-
-def _list(value, path):
-    """`value` as a JSON array, or DataError."""
-    if not isinstance(value, list):
-        raise DataError(f"'{path}' must be an array, not {_json_type(value)}")
-    return value
-
-
-def _number(value, path):
-    """`value` as a float: null gives NaN; anything but a number is a DataError."""
-    if value is None:
-        return math.nan
-    if not hr.is_number(value):
-        raise DataError(f"'{path}' must be a number or null, not {_json_type(value)}")
-    return float(value)
-
-
-def _text(value, path, default=""):
-    """`value` as a string: null gives `default`; numbers are printed; objects are a DataError."""
-    if value is None:
-        return default
-    if isinstance(value, (dict, list)):
-        raise DataError(f"'{path}' must be a string, not {_json_type(value)}")
-    return hr.format_value(value) if hr.is_number(value) else str(value)
-
-
-def _json_type(value):
-    """The JSON name of `value`'s type, for messages."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "a boolean"
-    if hr.is_number(value):
-        return "a number"
-    return {str: "a string", list: "an array", dict: "an object"}.get(type(value), "?")
-
-
 def _read_objective(data):
     """The "objective" object."""
-    value = _mapping(data["objective"], "objective")
-    sense = _text(_require(value, "sense", "objective"), "objective.sense")
+    value = ri.mapping(data["objective"], "objective")
+    sense = ri.text(ri.require(value, "sense", "objective"), "objective.sense")
     if sense not in SENSES:
         raise DataError(f"'objective.sense' must be one of {', '.join(SENSES)}, not '{sense}'")
-    return Objective(name=_text(_require(value, "name", "objective"), "objective.name"),
-                     unit=_text(value.get("unit"), "objective.unit"), sense=sense)
+    return Objective(name=ri.text(ri.require(value, "name", "objective"), "objective.name"),
+                     unit=ri.text(value.get("unit"), "objective.unit"), sense=sense)
 
 
 def _read_evaluation(entry, position, has_constraints):
     """history[position]."""
     path = f"history[{position}]"
-    entry = _mapping(entry, path)
-    objective = _number(_require(entry, "objective", path), f"{path}.objective")
+    entry = ri.mapping(entry, path)
+    objective = ri.number(ri.require(entry, "objective", path), f"{path}.objective")
     feasible = entry.get("feasible")
     if feasible is not None and not isinstance(feasible, bool):
         raise DataError(f"'{path}.feasible' must be true, false or null")
     if feasible is None and not has_constraints:
         feasible = math.isfinite(objective)
     index = entry.get("eval", position)
-    if index is None or not hr.is_number(index):
+    if index is None or not ri.is_number(index):
         raise DataError(f"'{path}.eval' must be an integer")
     return Evaluation(
         index=int(index), objective=objective,
-        max_violation=_number(entry.get("max_violation"), f"{path}.max_violation"),
-        gradient_norm=_number(entry.get("gradient_norm"), f"{path}.gradient_norm"),
-        feasible=feasible, elapsed_s=_number(entry.get("elapsed_s"), f"{path}.elapsed_s"))
+        max_violation=ri.number(entry.get("max_violation"), f"{path}.max_violation"),
+        gradient_norm=ri.number(entry.get("gradient_norm"), f"{path}.gradient_norm"),
+        feasible=feasible, elapsed_s=ri.number(entry.get("elapsed_s"), f"{path}.elapsed_s"))
 
 
 def _read_variable(entry, position):
     """variables[position]."""
     path = f"variables[{position}]"
-    entry = _mapping(entry, path)
-    numbers = {key: _number(_require(entry, key, path), f"{path}.{key}")
+    entry = ri.mapping(entry, path)
+    numbers = {key: ri.number(ri.require(entry, key, path), f"{path}.{key}")
                for key in ("lower", "upper", "baseline", "optimum")}
-    return Variable(name=_text(_require(entry, "name", path), f"{path}.name"),
-                    unit=_text(entry.get("unit"), f"{path}.unit"), **numbers)
+    return Variable(name=ri.text(ri.require(entry, "name", path), f"{path}.name"),
+                    unit=ri.text(entry.get("unit"), f"{path}.unit"), **numbers)
 
 
 def _read_constraint(entry, position):
     """constraints[position]."""
     path = f"constraints[{position}]"
-    entry = _mapping(entry, path)
-    kind = _text(_require(entry, "kind", path), f"{path}.kind")
+    entry = ri.mapping(entry, path)
+    kind = ri.text(ri.require(entry, "kind", path), f"{path}.kind")
     if kind not in KIND_SYMBOLS:
         raise DataError(f"'{path}.kind' must be one of {', '.join(KIND_SYMBOLS)}, not '{kind}'")
-    numbers = {key: _number(_require(entry, key, path), f"{path}.{key}")
+    numbers = {key: ri.number(ri.require(entry, key, path), f"{path}.{key}")
                for key in ("bound", "baseline", "optimum")}
-    return Constraint(name=_text(_require(entry, "name", path), f"{path}.name"),
-                      unit=_text(entry.get("unit"), f"{path}.unit"), kind=kind, **numbers)
+    return Constraint(name=ri.text(ri.require(entry, "name", path), f"{path}.name"),
+                      unit=ri.text(entry.get("unit"), f"{path}.unit"), kind=kind, **numbers)
 
 
 def _read_curve(value, path):
     """One stroke curve: series key -> list of floats (NaN for null), all as long as time_s."""
-    value = _mapping(value, path)
+    value = ri.mapping(value, path)
     curve = {}
     for key in (STROKE_TIME,) + tuple(series[0] for series in STROKE_SERIES):
-        samples = _list(_require(value, key, path), f"{path}.{key}")
-        curve[key] = [_number(x, f"{path}.{key}[{i}]") for i, x in enumerate(samples)]
+        samples = ri.array(ri.require(value, key, path), f"{path}.{key}")
+        curve[key] = [ri.number(x, f"{path}.{key}[{i}]") for i, x in enumerate(samples)]
         if len(curve[key]) != len(curve[STROKE_TIME]):
             raise DataError(f"'{path}.{key}' has {len(curve[key])} samples, "
                             f"'{path}.{STROKE_TIME}' has {len(curve[STROKE_TIME])}")
@@ -282,7 +203,7 @@ def _read_stroke(value):
     """The optional "stroke" object: {"baseline": curve, "optimum": curve}, either may be absent."""
     if value is None:
         return {}
-    value = _mapping(value, "stroke")
+    value = ri.mapping(value, "stroke")
     curves = {name: _read_curve(value[name], f"stroke.{name}")
               for name in ("baseline", "optimum") if value.get(name) is not None}
     if not curves:
@@ -294,67 +215,45 @@ def _read_confirmation(value):
     """The optional "confirmation" object as (name, value) pairs; nested values as compact JSON."""
     if value is None:
         return []
-    value = _mapping(value, "confirmation")
+    value = ri.mapping(value, "confirmation")
     return [(name, json.dumps(item, sort_keys=True) if isinstance(item, (dict, list)) else item)
             for name, item in value.items()]
 
 
-def _read_notes(value):
-    """The optional "notes" array of strings."""
-    if value is None:
-        return []
-    return [_text(note, f"notes[{i}]") for i, note in enumerate(_list(value, "notes"))]
-
-
-def _read_provenance(data):
-    """The provenance strings DATA.json may carry (missing ones are None)."""
-    keys = ("study_path", "fingerprint", "code_version", "command", "generated")
-    return {key: _text(data.get(key), key, default=None) for key in keys}
-
-
 def parse_study(data):
     """A Study from the parsed DATA.json, or DataError naming what is wrong."""
-    data = _mapping(data, "DATA.json top level")
-    for key in REQUIRED_KEYS:
-        _require(data, key, "")
-    constraints = [_read_constraint(entry, i)
-                   for i, entry in enumerate(_list(data.get("constraints") or [], "constraints"))]
+    data = ri.top_level(data, REQUIRED_KEYS)
+    constraints = [_read_constraint(entry, i) for i, entry
+                   in enumerate(ri.array(data.get("constraints") or [], "constraints"))]
     history = [_read_evaluation(entry, i, bool(constraints))
-               for i, entry in enumerate(_list(data["history"], "history"))]
-    values = _mapping(data["objective_values"], "objective_values")
+               for i, entry in enumerate(ri.array(data["history"], "history"))]
+    values = ri.mapping(data["objective_values"], "objective_values")
     evaluations = data.get("evaluations", len(history))
-    if evaluations is not None and not hr.is_number(evaluations):
+    if evaluations is not None and not ri.is_number(evaluations):
         raise DataError("'evaluations' must be an integer or null")
     return Study(
-        title=_text(data["title"], "title"), objective=_read_objective(data),
-        algorithm=_text(data["algorithm"], "algorithm"),
-        termination=_text(data["termination"], "termination"),
+        title=ri.text(data["title"], "title"), objective=_read_objective(data),
+        algorithm=ri.text(data["algorithm"], "algorithm"),
+        termination=ri.text(data["termination"], "termination"),
         evaluations=evaluations,
-        wall_time_s=_number(data.get("wall_time_s"), "wall_time_s"),
+        wall_time_s=ri.number(data.get("wall_time_s"), "wall_time_s"),
         history=history,
         variables=[_read_variable(entry, i)
-                   for i, entry in enumerate(_list(data["variables"], "variables"))],
+                   for i, entry in enumerate(ri.array(data["variables"], "variables"))],
         constraints=constraints,
-        objective_baseline=_number(_require(values, "baseline", "objective_values"),
-                                   "objective_values.baseline"),
-        objective_optimum=_number(_require(values, "optimum", "objective_values"),
-                                  "objective_values.optimum"),
+        objective_baseline=ri.number(ri.require(values, "baseline", "objective_values"),
+                                     "objective_values.baseline"),
+        objective_optimum=ri.number(ri.require(values, "optimum", "objective_values"),
+                                    "objective_values.optimum"),
         stroke=_read_stroke(data.get("stroke")),
         confirmation=_read_confirmation(data.get("confirmation")),
-        notes=_read_notes(data.get("notes")),
-        provenance=_read_provenance(data))
+        notes=ri.notes(data.get("notes")),
+        provenance=ri.provenance(data, PROVENANCE_KEYS))
 
 
 def read_study(path):
     """The Study in the JSON file at `path`, or DataError."""
-    try:
-        with open(path, encoding="utf-8") as stream:
-            data = json.load(stream)
-    except OSError as error:
-        raise DataError(f"cannot read: {error.strerror}") from error
-    except ValueError as error:
-        raise DataError(f"not valid JSON: {error}") from error
-    return parse_study(data)
+    return parse_study(ri.load_json(path))
 
 
 # --- derived quantities -------------------------------------------------------
@@ -377,19 +276,6 @@ def best_so_far(history, sense):
             best = evaluation.objective if math.isnan(best) else better(best, evaluation.objective)
         trace.append(best)
     return trace
-
-
-def format_duration(seconds):
-    """A wall time [s] as "312.5 s (5 min 12.5 s)"; MISSING when not available."""
-    if not math.isfinite(seconds):
-        return hr.MISSING
-    text = f"{seconds:.4g} s"
-    if seconds >= 60.0:
-        hours, rest = divmod(seconds, 3600.0)
-        minutes, secs = divmod(rest, 60.0)
-        parts = ([f"{int(hours)} h"] if hours else []) + [f"{int(minutes)} min", f"{secs:.3g} s"]
-        text += f" ({' '.join(parts)})"
-    return text
 
 
 def _signed(value, digits=3):
@@ -468,10 +354,7 @@ def convergence_figure(study):
                              "largest constraint violation", "violation [constraint unit]", "C3")
         else:
             _plot_log_series(panel, study.history, gradients, "gradient norm", "norm", "C2")
-    axes[-1].set_xlabel("evaluation")
-    axes[-1].xaxis.get_major_locator().set_params(integer=True)
-    for panel in axes:
-        panel.grid(True, which="major", alpha=0.3)
+    hr.finish_panels(axes, "evaluation")
     return figure
 
 
@@ -524,7 +407,7 @@ def _summary(page, study):
         ("algorithm", study.algorithm),
         ("termination", study.termination),
         ("evaluations", study.evaluations),
-        ("wall time", format_duration(study.wall_time_s)),
+        ("wall time", hr.format_duration(study.wall_time_s)),
     ], caption="Study")
 
 
@@ -548,9 +431,7 @@ def _results(page, study):
 
 def _convergence(page, study):
     """Figure: the convergence history."""
-    page.section("Convergence")
-    if not study.history:
-        page.paragraph("No evaluations were recorded.")
+    if not page.section_or_note("Convergence", study.history, "No evaluations were recorded."):
         return
     page.figure(convergence_figure(study),
                 "Convergence history: objective per evaluation with the best feasible value "
@@ -571,9 +452,8 @@ def _stroke(page, study):
 
 def _variables(page, study):
     """Figure and table: how far each design variable moved within its bounds."""
-    page.section("Design variables")
-    if not study.variables:
-        page.paragraph("The study has no design variables.")
+    if not page.section_or_note("Design variables", study.variables,
+                                "The study has no design variables."):
         return
     page.figure(variables_figure(study),
                 "Change of each design variable from baseline to optimum, as a fraction of "
@@ -607,51 +487,23 @@ def _provenance(page, study, data_path):
         ("study fingerprint", p.get("fingerprint")),
         ("command line", p.get("command")),
         ("data generated", p.get("generated")),
-        ("report generated", hr.utc_now_iso()),
-        ("report data", data_path),
-        ("report tool", f"study_report.py, matplotlib {matplotlib.__version__}, "
-                        f"Python {sys.version.split()[0]}"),
-    ])
+    ] + hr.page_origin(data_path, "study_report.py", (matplotlib,)))
 
 
 def build_page(study, data_path):
     """The HtmlReport of `study`; `data_path` is the DATA.json it came from."""
     page = hr.HtmlReport(study.title)
-    _summary(page, study)
-    _results(page, study)
-    _convergence(page, study)
-    _stroke(page, study)
-    _variables(page, study)
-    _notes(page, study)
+    for section in (_summary, _results, _convergence, _stroke, _variables, _notes):
+        section(page, study)
     _provenance(page, study, data_path)
     return page
 
 
-def parse_args(argv):
-    """The command line: DATA.json and OUT.html."""
-    parser = argparse.ArgumentParser(
-        prog="study_report.py", description="Writes the HTML report of an optimization study.")
-    parser.add_argument("data", metavar="DATA.json", help="the study's report data")
-    parser.add_argument("out", metavar="OUT.html", help="the page to write (atomically)")
-    return parser.parse_args(argv)
-
-
 def main(argv=None):
     """Runs the command line; returns the exit code."""
-    args = parse_args(argv)
-    try:
-        study = read_study(args.data)
-    except DataError as error:
-        print(f"study_report: {args.data}: {error}; nothing written", file=sys.stderr)
-        return 2
-    page = build_page(study, args.data)
-    try:
-        page.write(args.out)
-    except OSError as error:
-        print(f"study_report: cannot write {args.out}: {error.strerror}", file=sys.stderr)
-        return 1
-    print(f"study_report: wrote {args.out} ({page.figure_count} figures)")
-    return 0
+    return ri.command_line(argv, "study_report",
+                           "Writes the HTML report of an optimization study.",
+                           "the study's report data", read_study, build_page)
 
 
 if __name__ == "__main__":

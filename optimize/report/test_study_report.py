@@ -9,49 +9,22 @@ matplotlib (a pyenv or venv interpreter), the test re-runs itself under
 /usr/bin/python3, whose python3-matplotlib Debian provides.
 """
 
-import os
 import sys
 
-DEBIAN_PYTHON = "/usr/bin/python3"
+sys.dont_write_bytecode = True
 
+import report_input  # noqa: E402
 
-def _reexec_with_matplotlib():
-    """Re-runs this file under DEBIAN_PYTHON when this interpreter has no matplotlib."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        if (os.environ.get("ROWFLOW_REPORT_REEXEC") is None and os.path.exists(DEBIAN_PYTHON)
-                and os.path.realpath(DEBIAN_PYTHON) != os.path.realpath(sys.executable)):
-            os.environ["ROWFLOW_REPORT_REEXEC"] = "1"
-            os.execv(DEBIAN_PYTHON, [DEBIAN_PYTHON] + sys.argv)
-        raise
+report_input.ensure_modules("test_study_report", ("matplotlib",), ("python3-matplotlib",))
 
-
-_reexec_with_matplotlib()
-
-import base64  # noqa: E402
 import copy  # noqa: E402
-import html.parser  # noqa: E402
-import io  # noqa: E402
-import json  # noqa: E402
 import math  # noqa: E402
-import re  # noqa: E402
-import subprocess  # noqa: E402
-import tempfile  # noqa: E402
 import unittest  # noqa: E402
 
-import matplotlib  # noqa: E402
+import report_test_support as support  # noqa: E402
 
-matplotlib.use("Agg")
-
-import matplotlib.image  # noqa: E402
-
-SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "study_report.py")
 REQUIRED_KEYS = ("title", "objective", "algorithm", "termination", "history",
                  "variables", "objective_values")
-IMAGE_PREFIX = '<img src="data:image/png;base64,'
-VOID_ELEMENTS = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link",
-                 "meta", "source", "track", "wbr"}
 HOSTILE_TITLE = 'rowflow study: quad_timing <script>alert("x")</script> & co'
 
 
@@ -115,73 +88,18 @@ def sample_data(constrained=True, stroke=True):
     return data
 
 
-class _PageParser(html.parser.HTMLParser):
-    """Collects <img> sources and checks that non-void elements nest and close."""
-
-    def __init__(self):
-        super().__init__(convert_charrefs=True)
-        self.images, self.open, self.errors, self.text = [], [], [], []
-
-    def handle_starttag(self, tag, attrs):
-        if tag == "img":
-            self.images.append(dict(attrs).get("src", ""))
-        if tag not in VOID_ELEMENTS:
-            self.open.append(tag)
-
-    def handle_endtag(self, tag):
-        if not self.open or self.open[-1] != tag:
-            self.errors.append(f"</{tag}> closes <{self.open[-1] if self.open else None}>")
-        else:
-            self.open.pop()
-
-    def handle_data(self, data):
-        self.text.append(data)
-
-
-class StudyReportTest(unittest.TestCase):
+class StudyReportTest(support.ReportTestCase):
     """study_report.py on sample data: the page it writes, and its refusals."""
 
-    def setUp(self):
-        self._directory = tempfile.TemporaryDirectory(prefix="study_report_test_")
-        self.directory = self._directory.name
-
-    def tearDown(self):
-        self._directory.cleanup()
-
-    def run_report(self, data, name="study", environment=None):
-        """Writes `data` as NAME.json, runs the report; returns (process, out path)."""
-        data_path = os.path.join(self.directory, f"{name}.json")
-        out_path = os.path.join(self.directory, f"{name}.html")
-        with open(data_path, "w", encoding="utf-8") as stream:
-            stream.write(data if isinstance(data, str) else json.dumps(data))
-        process = subprocess.run([sys.executable, SCRIPT, data_path, out_path],
-                                 capture_output=True, text=True, timeout=60,
-                                 env=dict(os.environ, **(environment or {})))
-        return process, out_path
+    SCRIPT_NAME = "study_report.py"
+    DATA_NAME = "study"
+    MIN_IMAGE_PIXELS = 10000
 
     def check_page(self, data, expected_images):
-        """Runs the report on `data` and checks the page it writes; returns the page."""
-        process, out_path = self.run_report(data)
-        self.assertEqual(process.returncode, 0, process.stderr)
-        self.assertFalse(os.path.exists(out_path + ".tmp"))
-        with open(out_path, encoding="utf-8") as stream:
-            page = stream.read()
-        parser = _PageParser()
-        parser.feed(page)
-        parser.close()
-        self.assertEqual(parser.errors, [])
-        self.assertEqual(parser.open, [])
-        self.assertEqual(page.count(IMAGE_PREFIX), expected_images)
-        self.assertEqual(len(parser.images), expected_images)
-        for source in parser.images:
-            self.check_png(source)
-        for forbidden in ("http://", "https://", 'src="/', "<script"):
-            self.assertNotIn(forbidden, page)
-        text = "".join(parser.text)
-        for expected in (HOSTILE_TITLE, "XTOL_REACHED", "nlopt LD_SLSQP",
-                         "crew.rower_3.phase_offset", "Provenance"):
-            self.assertIn(expected, text)
-        return page, text
+        """Runs the report on `data` and checks the page it writes; returns (page, text)."""
+        return super().check_page(data, expected_images, (
+            HOSTILE_TITLE, "XTOL_REACHED", "nlopt LD_SLSQP", "crew.rower_3.phase_offset",
+            "Provenance"))
 
     def check_full_content(self, text):
         """The page shows the optional parts of sample_data() too, escaped."""
@@ -189,15 +107,6 @@ class StudyReportTest(unittest.TestCase):
                          "a <b>bold</b> & claim", "baseline_mean_speed_m_s", "+0.847",
                          "312.5 s (5 min 12.5 s)"):
             self.assertIn(expected, text)
-
-    def check_png(self, source):
-        """`source` is a data URI of a PNG whose pixels are not all one colour."""
-        self.assertTrue(source.startswith("data:image/png;base64,"))
-        png = base64.b64decode(source.split(",", 1)[1], validate=True)
-        self.assertTrue(png.startswith(b"\x89PNG\r\n\x1a\n"))
-        pixels = matplotlib.image.imread(io.BytesIO(png), format="png")
-        self.assertGreater(pixels.shape[0] * pixels.shape[1], 10000)
-        self.assertTrue((pixels != pixels[0, 0]).any(), "image is one colour")
 
     def test_constrained_with_stroke(self):
         _, text = self.check_page(sample_data(constrained=True, stroke=True), 3)
@@ -218,15 +127,7 @@ class StudyReportTest(unittest.TestCase):
         self.check_page(data, 2)
 
     def test_same_input_same_page(self):
-        pinned = {"SOURCE_DATE_EPOCH": "1800000000"}
-        first, out_path = self.run_report(sample_data(), environment=pinned)
-        with open(out_path, "rb") as stream:
-            page = stream.read()
-        second, _ = self.run_report(sample_data(), environment=pinned)
-        self.assertEqual((first.returncode, second.returncode), (0, 0), second.stderr)
-        with open(out_path, "rb") as stream:
-            self.assertEqual(stream.read(), page)
-        self.assertIn(b"2027-01-15T08:00:00Z", page)
+        self.check_same_page_twice(sample_data())
 
     def test_missing_required_key(self):
         for key in REQUIRED_KEYS + ("objective.sense", "objective_values.optimum"):
@@ -248,14 +149,6 @@ class StudyReportTest(unittest.TestCase):
                 self.assert_refused(data, key)
         with self.subTest(key="invalid JSON"):
             self.assert_refused('{"title": ', "not valid JSON")
-
-    def assert_refused(self, data, named):
-        """The report exits with 2, names `named` on stderr, and writes nothing."""
-        process, out_path = self.run_report(data, name="refused")
-        self.assertEqual(process.returncode, 2, process.stderr)
-        self.assertRegex(process.stderr, re.escape(named))
-        self.assertFalse(os.path.exists(out_path))
-        self.assertFalse(os.path.exists(out_path + ".tmp"))
 
 
 if __name__ == "__main__":

@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "solver/io/csv_reader.h"
+
 namespace rowflow {
 namespace {
 
@@ -28,22 +30,6 @@ std::string ColumnName(int j) {
                      series % 2 == 0 ? "x" : "z");
 }
 
-std::string_view Trim(std::string_view s) {
-  const auto first = s.find_first_not_of(" \t\r");
-  if (first == std::string_view::npos) return {};
-  return s.substr(first, s.find_last_not_of(" \t\r") - first + 1);
-}
-
-std::vector<std::string_view> SplitFields(std::string_view line) {
-  std::vector<std::string_view> fields;
-  for (size_t start = 0;;) {
-    const size_t comma = line.find(',', start);
-    fields.push_back(Trim(line.substr(start, comma - start)));
-    if (comma == std::string_view::npos) return fields;
-    start = comma + 1;
-  }
-}
-
 }  // namespace
 
 MeasuredKinematics::MeasuredKinematics(const std::string& path) : source_(path) {
@@ -53,9 +39,9 @@ MeasuredKinematics::MeasuredKinematics(const std::string& path) : source_(path) 
   std::vector<double> values_m;         // row-major, samples x kNumSeries
   std::string line;
   for (int line_number = 1; std::getline(in, line); ++line_number) {
-    const std::string_view text = Trim(line);
+    const std::string_view text = io::TrimCsvField(line);
     if (text.empty() || text.front() == '#') continue;
-    const std::vector<std::string_view> fields = SplitFields(text);
+    const std::vector<std::string_view> fields = io::SplitCsvLine(text);
     const auto where = [&](int j) {
       return fmt::format("{}:{}: column {}", path, line_number, ColumnName(j));
     };
