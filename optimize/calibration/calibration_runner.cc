@@ -382,6 +382,39 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
     track0 = track;
     r0 = r;
   }
+  // A twin's model error: the calibration model at the truth against the
+  // noise-free data.
+  if (study.synthesis) {
+    TwinNoise clean = study.synthesis->noise;
+    clean.waves_m = clean.surge_m = clean.heave_m = clean.pitch_rad = 0.0;
+    const TwinData twin = MakeTwinData(*film, clean);
+    Eigen::VectorXd values(study.parameters.size());
+    bool known = true;
+    for (size_t i = 0; i < study.parameters.size(); ++i) {
+      known = known && truth.contains(study.parameters[i].name);
+      if (known) values[i] = truth[study.parameters[i].name].get<double>();
+    }
+    if (known) {
+      const ModelMisfit e = MisfitAt(config, twin.frames, study.parameters, values, has_track ? &twin.track : nullptr);
+      if (e.ok) {
+        result["model_error_at_truth"] = {{"waves_observations", e.waves},
+                                          {"waves_rms_m", e.waves_rms_m},
+                                          {"waves_mean_m", e.waves_mean_m},
+                                          {"waves_rms_in_noise_sigma", e.waves_rms_m / study.synthesis->noise.waves_m},
+                                          {"track_samples", e.track_samples},
+                                          {"surge_rms_m", e.surge_rms_m},
+                                          {"heave_rms_m", e.heave_rms_m},
+                                          {"pitch_rms_rad", e.pitch_rms_rad}};
+        if (ro.progress)
+          fmt::print("  model error at the truth (the calibration model against the noise-free data): waves rms {:.3g} "
+                     "mm (mean {:+.3g} mm; noise {:.3g} mm){}\n",
+                     1e3 * e.waves_rms_m, 1e3 * e.waves_mean_m, 1e3 * study.synthesis->noise.waves_m,
+                     has_track ? fmt::format(", track rms surge {:.3g} mm, heave {:.3g} mm, pitch {:.3g} mrad",
+                                             1e3 * e.surge_rms_m, 1e3 * e.heave_rms_m, 1e3 * e.pitch_rms_rad)
+                               : std::string());
+      }
+    }
+  }
   // Draw 0's outputs, with the draws' statistics.
   try {
     CaseConfig calibrated = config;
@@ -421,6 +454,18 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
       fit.WriteAtomically(out / "track_fit.csv");
     }
     report = ReportJson(study, r0, result, data0, has_track ? &track0 : nullptr, ro);
+    if (result.contains("model_error_at_truth")) {
+      const nlohmann::json& e = result["model_error_at_truth"];
+      report["notes"].push_back(fmt::format(
+          "Model error at the truth (the calibration model run at the true parameters against the noise-free data, "
+          "which come from {}): waves rms {:.3g} mm, mean {:+.3g} mm{}. Estimates absorb it: beyond what the noise "
+          "resolves, they are biased by it.",
+          study.synthesis->truth_case_path, 1e3 * e["waves_rms_m"].get<double>(), 1e3 * e["waves_mean_m"].get<double>(),
+          has_track ? fmt::format("; track rms surge {:.3g} mm, heave {:.3g} mm, pitch {:.3g} mrad",
+                                  1e3 * e["surge_rms_m"].get<double>(), 1e3 * e["heave_rms_m"].get<double>(),
+                                  1e3 * e["pitch_rms_rad"].get<double>())
+                    : std::string()));
+    }
     if (draws > 1) {
       const nlohmann::json dj = DrawsJson(study, stats, truth);
       result["draws"] = dj;

@@ -11,9 +11,13 @@
 //                     singular values and directions of the weighted
 //                     Jacobian, costs, iterations, termination, sigma,
 //                     observations, forward runs and tangent sweeps, the
-//                     cost per iteration in forward runs against its target
-//                     and, with draws > 1, "draws" (per parameter: mean,
-//                     spread, mean reported std, their ratio)
+//                     cost per iteration in forward runs against its target;
+//                     for a twin, "model_error_at_truth" (the calibration
+//                     model at the true parameters against the noise-free
+//                     data, MisfitAt in wave_calibration.h: the error the
+//                     estimates must absorb); with draws > 1, "draws" (per
+//                     parameter: mean, spread, mean reported std, their
+//                     ratio)
 //   best_case.toml    the calibration case with the model parameters'
 //                     estimates written in (re-runs with rowflow simulate)
 //   modelled.nc       the calibrated model in the data's layout

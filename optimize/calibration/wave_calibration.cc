@@ -213,7 +213,7 @@ class Evaluator {
     const Eigen::Vector3d zero3 = Eigen::Vector3d::Zero();
     for (int i = 0; i < n(); ++i) {
       const std::string& name = params_[i].name;
-      const auto covered = [&](int row) { return cur_.residual[row] != 0.0; };
+      const auto covered = [&](int row) { return Compared(row); };
       if (name == "data.datum_offset_m") {
         for (int k = 0; k < m_waves(); ++k) J(k, i) = covered(k) ? scale_[i] / sigma_ : 0.0;
         continue;
@@ -270,6 +270,13 @@ class Evaluator {
     return true;
   }
   const Eigen::VectorXd& residual() const { return cur_.residual; }
+  // Whether residual row `row` compares the model with a datum at the
+  // current point (inside the time window, covered by the run).
+  bool Compared(int row) const {
+    if (!used_[row]) return false;
+    if (row < m_waves()) return std::isfinite(cur_.modelled_waves[row]);
+    return std::isfinite(cur_.modelled_track[track_rows_[row - m_waves()]]);
+  }
   const Eigen::MatrixXd& jacobian() const { return cur_.jacobian; }
   int uncovered() const { return cur_.uncovered; }
   const Eigen::VectorXd& modelled_waves() const { return cur_.modelled_waves; }
@@ -521,6 +528,54 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   res.ok = true;
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return res;
+}
+
+ModelMisfit MisfitAt(const CaseConfig& base, const WaveFrames& data,
+                     const std::vector<CalibrationParameter>& parameters, const Eigen::VectorXd& values,
+                     const BoatTrack* track) {
+  ModelMisfit out;
+  // Each parameter fixed at its value (the time window at that offset),
+  // unit scale and unit deviations: the residuals are the misfits in m, rad.
+  std::vector<CalibrationParameter> at;
+  for (size_t i = 0; i < parameters.size(); ++i) at.push_back({parameters[i].name, values[i], values[i], values[i]});
+  TrackData unit;
+  if (track) {
+    unit.track = *track;
+    unit.sigma_surge_m = unit.sigma_heave_m = unit.sigma_pitch_rad = 1.0;
+  }
+  try {
+    Evaluator e(base, data, at, Eigen::VectorXd::Ones(values.size()), 1.0, track ? &unit : nullptr);
+    if (!e.Evaluate(values, false)) {
+      out.message = e.message;
+      return out;
+    }
+    const Eigen::VectorXd& r = e.residual();
+    double sum = 0, sum2 = 0;
+    for (int k = 0; k < e.m_waves(); ++k)
+      if (e.Compared(k)) {
+        sum += r[k];
+        sum2 += r[k] * r[k];
+        ++out.waves;
+      }
+    out.waves_mean_m = out.waves ? sum / out.waves : 0.0;
+    out.waves_rms_m = out.waves ? std::sqrt(sum2 / out.waves) : 0.0;
+    double c2[3] = {0, 0, 0};
+    int cn[3] = {0, 0, 0};
+    for (int k = e.m_waves(); k < e.m(); ++k)
+      if (e.Compared(k)) {
+        c2[(k - e.m_waves()) % 3] += r[k] * r[k];
+        ++cn[(k - e.m_waves()) % 3];
+      }
+    out.track_samples = cn[0];
+    out.surge_rms_m = cn[0] ? std::sqrt(c2[0] / cn[0]) : 0.0;
+    out.heave_rms_m = cn[1] ? std::sqrt(c2[1] / cn[1]) : 0.0;
+    out.pitch_rms_rad = cn[2] ? std::sqrt(c2[2] / cn[2]) : 0.0;
+  } catch (const std::exception& ex) {
+    out.message = ex.what();
+    return out;
+  }
+  out.ok = true;
+  return out;
 }
 
 }  // namespace rowflow::calibration

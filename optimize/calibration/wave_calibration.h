@@ -142,4 +142,23 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
                                  const std::vector<CalibrationParameter>& parameters,
                                  const CalibrationOptions& options, const TrackData* track = nullptr);
 
+// The model's misfit to `data` (and the track) at the parameters' values
+// `values` (in the order of `parameters`), unweighted. For a twin
+// experiment the calibration model at the truth against the noise-free
+// data measures the model error its estimates must absorb (the truth's
+// finer mesh and smaller step): with noise sigma on m observations,
+// estimates stay within their deviations only while this error is small
+// against what the data resolve.
+struct ModelMisfit {
+  bool ok = false;
+  std::string message;
+  int waves = 0;  // observations compared
+  double waves_rms_m = 0.0, waves_mean_m = 0.0;
+  int track_samples = 0;
+  double surge_rms_m = 0.0, heave_rms_m = 0.0, pitch_rms_rad = 0.0;
+};
+ModelMisfit MisfitAt(const CaseConfig& base, const WaveFrames& data,
+                     const std::vector<CalibrationParameter>& parameters, const Eigen::VectorXd& values,
+                     const BoatTrack* track = nullptr);
+
 }  // namespace rowflow::calibration

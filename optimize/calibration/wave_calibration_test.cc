@@ -221,6 +221,44 @@ TEST(WaveCalibration, RobustLossesResistOutlyingPixels) {
   EXPECT_LT(std::abs(r["cauchy"].estimate[0] - f0), 2 * r["cauchy"].standard_deviation[0]);
 }
 
+// The model error a twin's estimates must absorb: nil (round-off) for data
+// made by the calibration model itself, measurable for data from a
+// smaller time step (45 steps per stroke against 30).
+TEST(WaveCalibration, MisfitAtTheTruthMeasuresTheModelError) {
+  const CaseConfig model = testing::CiQuadDerivativeCase(true);
+  // The same case with 45 steps per stroke (the step follows from the file).
+  CaseConfig finer = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() +
+                                           "[run]\nsteps_per_stroke = 45\nfixed_strokes = 1\naverage_strokes = 1\n");
+  finer.flow.depth_m = model.flow.depth_m;
+  finer.flow.chezy_m05_s = model.flow.chezy_m05_s;
+  const std::vector<CalibrationParameter> p = {{"drag.friction_scale", 0.1, 0.01, 1.0}};
+  const Eigen::VectorXd truth = Eigen::VectorXd::Constant(1, CalibrationParameterValue(model, "drag.friction_scale"));
+  for (const CaseConfig* source : {&model, static_cast<const CaseConfig*>(&finer)}) {
+    const SynthesizedVideo film = SynthesizeScullVideo(*source, [] {
+      VideoOptions v;
+      v.x_min_m = -6.0;
+      v.x_max_m = 6.0;
+      v.pixel_m = 0.25;
+      return v;
+    }());
+    const TwinData clean = MakeTwinData(film, TwinNoise{});
+    const ModelMisfit e = MisfitAt(model, clean.frames, p, truth, &clean.track);
+    ASSERT_TRUE(e.ok) << e.message;
+    fmt::print("data from {} steps per stroke: waves rms {:.3e} m over {} pixels (mean {:+.2e} m), surge rms {:.3e} m over "
+               "{} samples\n",
+               source->scull->steps_per_stroke, e.waves_rms_m, e.waves, e.waves_mean_m, e.surge_rms_m, e.track_samples);
+    EXPECT_GT(e.waves, 5000);
+    EXPECT_GT(e.track_samples, 10);
+    if (source == &model) {
+      EXPECT_LT(e.waves_rms_m, 1e-12);
+      EXPECT_LT(e.surge_rms_m, 1e-12);
+    } else {
+      EXPECT_GT(e.waves_rms_m, 1e-5);
+      EXPECT_GT(e.surge_rms_m, 1e-4);
+    }
+  }
+}
+
 TEST(WaveCalibration, RefusesBadParametersNamingThem) {
   const CaseConfig truth = testing::CiQuadDerivativeCase(false);
   WaveFrames data;
