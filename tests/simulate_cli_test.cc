@@ -481,8 +481,8 @@ upper = {}
 }
 
 // A twin study that makes its own data ([synthesis]): the CI quad filmed
-// with a 20 ms clock offset and a 2 mm datum offset, its track fitted too,
-// two noise draws. calibrated.json lists every parameter with estimate,
+// with a 20 ms clock offset and a 2 mm datum offset, its track and two
+// wave gauges fitted too, two noise draws. calibrated.json lists every parameter with estimate,
 // std and true, and the draws' spread; the report, the modelled frames and
 // the track fit are written; bad synthesis keys exit 2 naming them.
 TEST_F(SimulateCli, CalibrateATwinStudyThatSynthesizesItsData) {
@@ -497,6 +497,10 @@ seed = 4
 draws = 2
 fov_m = [-6.0, 6.0, -2.0, 2.0]
 pixel_m = 0.25
+gauge_names = ["g1", "g2"]
+gauge_x_m = [0.0, -4.0]
+gauge_y_m = [2.5, -2.5]
+gauge_rate_hz = 20.0
 [[parameters]]
 name = "drag.friction_scale"
 initial = 0.1
@@ -528,10 +532,11 @@ upper = 0.01
   EXPECT_EQ(j.at("parameters").at("data.datum_offset_m").at("true").get<double>(), 0.002);
   EXPECT_EQ(j.at("parameters").at("data.time_offset_s").at("unit").get<std::string>(), "s");
   EXPECT_GT(j.at("observations").at("track").get<int>(), 30);
+  EXPECT_GT(j.at("observations").at("gauges").get<int>(), 40);
   ASSERT_EQ(j.at("draws").size(), 3u);
   EXPECT_EQ(j.at("draws")[0].at("draws").get<int>(), 2);
-  for (const char* f : {"data.nc", "data_track.csv", "data.json", "modelled.nc", "track_fit.csv", "best_case.toml",
-                        "report.html", "draws.json"})
+  for (const char* f : {"data.nc", "data_track.csv", "data_gauges.csv", "data.json", "modelled.nc", "track_fit.csv",
+                        "gauges_fit.csv", "best_case.toml", "report.html", "draws.json"})
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   const calibration::WaveFrames modelled = calibration::ReadWaveFrames(out / "modelled.nc");
   const calibration::WaveFrames data = calibration::ReadWaveFrames(out / "data.nc");
@@ -543,6 +548,7 @@ upper = 0.01
   for (const auto& [bad, message] : std::vector<std::pair<std::string, std::string>>{
            {"noise_m = 0.001", "noise_m = -1.0"},
            {"draws = 2", "draws = 0"},
+           {"gauge_y_m = [2.5, -2.5]", "gauge_y_m = [2.5]"},
            {"truth_case = \"quad.toml\"", "truth_case = \"none.toml\""}}) {
     std::string text = study_text;
     text.replace(text.find(bad), bad.size(), message);

@@ -6,7 +6,7 @@ pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)
 
 add_library(rowflow_calibration STATIC wave_frames.cc synthetic_video.cc observation_operator.cc
   wave_calibration.cc calibration_study.cc boat_track.cc twin_data.cc
-  calibration_runner.cc)
+  calibration_runner.cc wave_gauges.cc)
 find_package(Ceres REQUIRED)
 target_link_libraries(rowflow_calibration PUBLIC rowflow_adjoint PRIVATE PkgConfig::NETCDF Ceres::ceres)
 # The report script's location and rowflow_version.h (ROWFLOW_VERSION).
@@ -27,3 +27,6 @@ target_link_libraries(wave_calibration_test PRIVATE rowflow_calibration)
 
 rowflow_add_test(boat_track_test boat_track_test.cc unit)
 target_link_libraries(boat_track_test PRIVATE rowflow_calibration rowflow_adjoint)
+
+rowflow_add_test(wave_gauges_test wave_gauges_test.cc unit)
+target_link_libraries(wave_gauges_test PRIVATE rowflow_calibration)

@@ -61,6 +61,7 @@ nlohmann::json ResultJson(const CalibrationStudy& study, const CalibrationResult
   j["iterations"] = r.iterations;
   j["observations"] = {{"waves", r.wave_observations},
                        {"track", r.track_observations},
+                       {"gauges", r.gauge_observations},
                        {"uncovered", r.uncovered_observations},
                        {"outside_time_window", r.observations_outside_window}};
   j["sigma_m"] = r.sigma_m;
@@ -239,6 +240,9 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
   WaveFrames data;
   TrackData track = study.track;
   bool has_track = false;
+  GaugeData gauges = study.gauges;
+  bool has_gauges = false;
+  WaveGaugeSeries clean_gauges;
   nlohmann::json truth = nlohmann::json::object();
   const int draws = ro.draws > 0 ? ro.draws : (study.synthesis ? study.synthesis->draws : 1);
   try {
@@ -265,6 +269,10 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
       if (!study.track_path.empty()) {
         track.track = ReadBoatTrack(study.track_path);
         has_track = true;
+      }
+      if (!study.gauges_path.empty()) {
+        gauges.series = ReadWaveGauges(study.gauges_path, study.gauges.series.gauges, study.gauges.series.frame);
+        has_gauges = true;
       }
     }
   } catch (const std::exception& e) {
@@ -300,7 +308,27 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
       fmt::print(stderr, "rowflow calibrate: synthesis: {}\n", e.what());
       return 1;
     }
+    if (!study.synthesis->gauges.gauges.empty()) {
+      // Sampled over the calibration runs' span, from gauge_start_s.
+      WaveGaugeSeries layout = study.synthesis->gauges;
+      const double t_end = config.scull->fixed_strokes * config.scull->crew.stroke.period_s();
+      for (double t = study.synthesis->gauge_start_s; t <= t_end + 1e-9; t += 1.0 / study.synthesis->gauge_rate_hz)
+        layout.time_s.push_back(t);
+      layout.eta_m.assign(layout.nt() * layout.ng(), 0.0);
+      try {
+        clean_gauges = SynthesizeGauges(truth_config, layout);
+      } catch (const std::exception& e) {
+        fmt::print(stderr, "rowflow calibrate: synthesis: {}\n", e.what());
+        return 1;
+      }
+      has_gauges = true;
+    }
     provenance = TwinProvenance(truth_config, study.synthesis->video, study.synthesis->noise, film->steps);
+    if (has_gauges)
+      provenance["gauges"] = {{"file", "data_gauges.csv"},
+                              {"count", clean_gauges.ng()},
+                              {"rate_hz", study.synthesis->gauge_rate_hz},
+                              {"noise_m", study.synthesis->gauge_noise_m}};
     provenance["case"] = study.synthesis->truth_case_path;
     provenance["sets"] = study.synthesis->sets;
     truth = provenance["truth"];
@@ -316,6 +344,7 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
   int rc = 0;
   WaveFrames data0;
   TrackData track0;
+  GaugeData gauges0;
   CalibrationResult r0;
   for (int d = 0; d < draws; ++d) {
     if (study.synthesis) {
@@ -329,7 +358,12 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
       }
       data = twin.frames;
       track.track = twin.track;
+      if (has_gauges) {
+        gauges.series = clean_gauges;
+        AddGaugeNoise(&gauges.series, study.synthesis->gauge_noise_m, noise.seed);
+      }
       if (d == 0) {
+        if (has_gauges) WriteWaveGauges(out / "data_gauges.csv", gauges.series);
         nlohmann::json p = provenance;
         p["noise"]["seed"] = noise.seed;
         try {
@@ -343,10 +377,14 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
     if (ro.progress)
       fmt::print("rowflow calibrate: {}{} ({} parameters, {} frames of {} x {} pixels{})\n", study.path,
                  draws > 1 ? fmt::format(", draw {} of {}", d + 1, draws) : "", study.parameters.size(), data.nt(),
-                 data.nx(), data.ny(), has_track ? fmt::format(", a track of {} samples", track.track.size()) : "");
+                 data.nx(), data.ny(),
+                 fmt::format("{}{}", has_track ? fmt::format(", a track of {} samples", track.track.size()) : "",
+                             has_gauges ? fmt::format(", {} gauges of {} samples", gauges.series.ng(), gauges.series.nt())
+                                        : ""));
     CalibrationOptions o = options;
     o.progress = ro.progress && d == 0;
-    CalibrationResult r = CalibrateWaves(config, data, study.parameters, o, has_track ? &track : nullptr);
+    CalibrationResult r =
+        CalibrateWaves(config, data, study.parameters, o, has_track ? &track : nullptr, has_gauges ? &gauges : nullptr);
     nlohmann::json rj = ResultJson(study, r, truth, has_track);
     if (!r.ok) {
       if (d == 0) io::WriteJsonAtomically(out / "calibrated.json", rj);
@@ -380,6 +418,7 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
     result = rj;
     data0 = data;
     track0 = track;
+    gauges0 = gauges;
     r0 = r;
   }
   // A twin's model error: the calibration model at the truth against the
@@ -453,6 +492,25 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
                     m.pitch_rad[k]});
       fit.WriteAtomically(out / "track_fit.csv");
     }
+    if (has_gauges) {
+      std::vector<std::string> columns = {"time_s"};
+      for (const WaveGauge& g : gauges0.series.gauges) {
+        columns.push_back(g.name + "_observed_m");
+        columns.push_back(g.name + "_modelled_m");
+      }
+      io::CsvTimeSeries fit(columns);
+      const size_t ng = gauges0.series.ng();
+      for (size_t t = 0; t < gauges0.series.nt(); ++t) {
+        std::vector<double> row = {gauges0.series.time_s[t]};
+        for (size_t g = 0; g < ng; ++g) {
+          row.push_back(gauges0.series.eta_m[t * ng + g]);
+          row.push_back(r0.modelled_gauges.eta_m[t * ng + g]);
+        }
+        fit.AddRow(row);
+      }
+      fit.WriteAtomically(out / "gauges_fit.csv");
+      result["gauges_sigma_m"] = gauges0.sigma_m;
+    }
     report = ReportJson(study, r0, result, data0, has_track ? &track0 : nullptr, ro);
     if (result.contains("model_error_at_truth")) {
       const nlohmann::json& e = result["model_error_at_truth"];
@@ -495,9 +553,9 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
         fmt::print("  draws: {:<22} mean {:.6g}, spread {}, mean reported std {}, ratio {}\n",
                    p["name"].get<std::string>(), p["mean"].get<double>(), p["spread"].dump(),
                    p["reported_std"].dump(), p["ratio"].dump());
-    fmt::print("{}\nwrote {}/calibrated.json, best_case.toml, modelled.nc{}{} and report.html in {:.1f} s\n",
-               r0.message, out.string(), has_track ? ", track_fit.csv" : "", draws > 1 ? ", draws.json" : "",
-               elapsed());
+    fmt::print("{}\nwrote {}/calibrated.json, best_case.toml, modelled.nc{}{}{} and report.html in {:.1f} s\n",
+               r0.message, out.string(), has_track ? ", track_fit.csv" : "", has_gauges ? ", gauges_fit.csv" : "",
+               draws > 1 ? ", draws.json" : "", elapsed());
   }
   return rc;
 }

@@ -1,8 +1,9 @@
 // One calibration study run end to end (issue 7): what `rowflow calibrate
 // STUDY.toml --out DIR` does. The data come from the study's files or, for
 // a twin experiment ([synthesis], calibration_study.h), are made first: the
-// truth case is run once and filmed, and each draw adds new noise
-// (seed + draw) to the same clean frames and track.
+// truth case is run once and filmed (once more for wave gauges), and each
+// draw adds new noise (seed + draw) to the same clean frames, track and
+// gauges.
 //
 // Writes into DIR (each file atomically):
 //   calibrated.json   per parameter its estimate, std (null: not
@@ -22,7 +23,9 @@
 //                     estimates written in (re-runs with rowflow simulate)
 //   modelled.nc       the calibrated model in the data's layout
 //   track_fit.csv     with a track: observed and modelled, per sample
-//   data.nc, data_track.csv, data.json   a twin experiment's data (draw 0)
+//   gauges_fit.csv    with wave gauges: observed and modelled, per sample
+//   data.nc, data_track.csv, data_gauges.csv, data.json   a twin experiment's
+//                     data (draw 0)
 //   report_data.json, report.html        the report (optimize/report/calibration_report.py):
 //                     observed and modelled frames, residual maps, the track fit
 //   draws.json        with draws > 1: every draw's estimates and deviations

@@ -12,6 +12,25 @@ namespace rowflow::calibration {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// gauge_names, gauge_x_m, gauge_y_m and gauges_frame of `t` (the [data] or
+// [synthesis] table); none when gauge_names is absent.
+WaveGaugeSeries GaugeLayout(io::ConfigTable& t, const std::string& path, const std::string& table) {
+  WaveGaugeSeries s;
+  const std::vector<std::string> names = t.GetStrings("gauge_names", {});
+  const std::vector<double> x = t.GetDoubles("gauge_x_m", {}, -1e5, 1e5), y = t.GetDoubles("gauge_y_m", {}, -1e5, 1e5);
+  s.frame = t.GetString("gauges_frame", s.frame, {"earth_fixed", "boat_fixed"});
+  if (x.size() != names.size() || y.size() != names.size())
+    throw io::ConfigError(fmt::format("{}: {}.gauge_names has {} names, gauge_x_m {} and gauge_y_m {} values: give one "
+                                      "position per gauge",
+                                      path, table, names.size(), x.size(), y.size()));
+  for (size_t g = 0; g < names.size(); ++g) s.gauges.push_back({names[g], x[g], y[g]});
+  return s;
+}
+
+}  // namespace
+
 CalibrationStudy ReadCalibrationStudy(const std::string& path) {
   io::ConfigTable root = io::ConfigTable::FromFile(path);
   CalibrationStudy s;
@@ -62,12 +81,18 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
     v.glare_radius_m = syn.GetDouble("glare_radius_m", v.glare_radius_m, 0.0, 100.0);
     v.noise_m = t.noise.waves_m;
     v.seed = t.noise.seed;
+    t.gauges = GaugeLayout(syn, path, "synthesis");
+    t.gauge_rate_hz = syn.GetDouble("gauge_rate_hz", t.gauge_rate_hz, 0.1, 1000.0);
+    t.gauge_start_s = syn.GetDouble("gauge_start_s", t.gauge_start_s, 0.0, 1e6);
+    t.gauge_noise_m = syn.GetDouble("gauge_noise_m", t.gauge_noise_m, 1e-6, 1.0);
+    s.gauges.series = t.gauges;
+    s.gauges.sigma_m = t.gauge_noise_m;
     std::string error;
     if (!v.IsValid(&error)) throw io::ConfigError(path + ": synthesis: " + error);
     if (!t.noise.IsValid(&error)) throw io::ConfigError(path + ": synthesis: " + error);
-    if (data.Has("waves") || data.Has("track"))
-      throw io::ConfigError(fmt::format("{}: [synthesis] makes the data: data.waves and data.track must be absent",
-                                        path));
+    if (data.Has("waves") || data.Has("track") || data.Has("gauges"))
+      throw io::ConfigError(fmt::format(
+          "{}: [synthesis] makes the data: data.waves, data.track and data.gauges must be absent", path));
     if (t.use_track) {
       s.track.sigma_surge_m = t.noise.surge_m;
       s.track.sigma_heave_m = t.noise.heave_m;
@@ -83,6 +108,15 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
       if (!fs::is_regular_file(s.track_path))
         throw io::ConfigError(fmt::format("{}: data.track = \"{}\": no such file", path, s.track_path));
     }
+    s.gauges.series = GaugeLayout(data, path, "data");
+    if (data.Has("gauges")) {
+      s.gauges_path = resolve(data.RequireString("gauges"));
+      if (!fs::is_regular_file(s.gauges_path))
+        throw io::ConfigError(fmt::format("{}: data.gauges = \"{}\": no such file", path, s.gauges_path));
+      if (s.gauges.series.gauges.empty())
+        throw io::ConfigError(fmt::format("{}: data.gauges is given but data.gauge_names is not", path));
+    }
+    s.gauges.sigma_m = data.GetDouble("gauges_sigma_m", s.gauges.sigma_m, 1e-6, 1.0);
   }
   s.track.sigma_surge_m = data.GetDouble("track_sigma_surge_m", s.track.sigma_surge_m, 0.0, 10.0);
   s.track.sigma_heave_m = data.GetDouble("track_sigma_heave_m", s.track.sigma_heave_m, 0.0, 1.0);

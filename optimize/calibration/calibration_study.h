@@ -8,6 +8,12 @@
 //   track_sigma_surge_m = 0.01      # its standard deviations; 0: the component unused
 //   track_sigma_heave_m = 0.002
 //   track_sigma_pitch_rad = 0.002
+//   gauges = "gauges.csv"           # optional: wave-gauge series (wave_gauges.h)
+//   gauge_names = ["g1", "g2"]      # their columns and positions (m, in gauges_frame)
+//   gauge_x_m = [0.0, 5.0]
+//   gauge_y_m = [3.0, 3.0]
+//   gauges_frame = "earth_fixed"
+//   gauges_sigma_m = 0.001
 //   [data.names]                    # optional: another layout's names (WaveFrameNames)
 //   [[parameters]]                  # one or more
 //   name = "drag.friction_scale"    # flow.chezy_m05_s | drag.friction_scale | drag.ittc_b
@@ -42,6 +48,13 @@
 //   hull_margin_m = 0.1
 //   glare_patches = 2
 //   glare_radius_m = 0.3
+//   gauge_names = ["g1"]            # optional gauges: names, positions, frame as in [data]
+//   gauge_x_m = [0.0]
+//   gauge_y_m = [3.0]
+//   gauges_frame = "earth_fixed"
+//   gauge_rate_hz = 20.0            # their sampling, from gauge_start_s (model time)
+//   gauge_start_s = 0.0
+//   gauge_noise_m = 0.001           # their noise; also their sigma in the fit
 //
 // Every error is io::ConfigError naming the file, the key, the value and
 // the allowed range; unknown keys are refused.
@@ -66,6 +79,9 @@ struct TwinSynthesis {
   TwinNoise noise;
   bool use_track = true;
   int draws = 1;
+  // Gauges (none: gauges.gauges empty): the layout, its sampling and noise.
+  WaveGaugeSeries gauges;
+  double gauge_rate_hz = 20.0, gauge_start_s = 0.0, gauge_noise_m = 0.001;
 };
 
 struct CalibrationStudy {
@@ -75,6 +91,8 @@ struct CalibrationStudy {
   std::string waves_path; // resolved; empty with a synthesis
   std::string track_path; // resolved; empty: no track
   TrackData track;        // the sigmas (the samples are read when the study runs)
+  std::string gauges_path;  // resolved; empty: no gauges
+  GaugeData gauges;         // the layout and sigma (the series is read when the study runs)
   WaveFrameNames names;
   std::optional<TwinSynthesis> synthesis;
   std::vector<CalibrationParameter> parameters;

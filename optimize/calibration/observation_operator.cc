@@ -12,21 +12,62 @@ ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& l
       sampler_(mesh, locator),
       map_{data.frame == "earth_fixed", model_boat_fixed, x0_m},
       frame_time_s_(data.time_s) {
-  std::vector<double> values;
   for (size_t t = 0; t < data.nt(); ++t) {
-    frame_begin_.push_back(pixel_frame_.size());
+    std::vector<Eigen::Vector2d> points;
+    std::vector<std::array<int, 2>> index;
+    std::vector<double> values;
     for (size_t j = 0; j < data.ny(); ++j)
       for (size_t i = 0; i < data.nx(); ++i) {
         const double e = data.eta(t, j, i);
         if (std::isnan(e)) continue;
-        pixel_frame_.push_back(t);
-        pixel_.emplace_back(data.x_m[i], data.y_m[j]);
-        pixel_index_.push_back({static_cast<int>(i), static_cast<int>(j)});
+        points.emplace_back(data.x_m[i], data.y_m[j]);
+        index.push_back({static_cast<int>(i), static_cast<int>(j)});
         values.push_back(e);
       }
+    AddFrame(points, index, values);
   }
+  FinishFrames();
+}
+
+ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& locator,
+                                         const WaveGaugeSeries& gauges, bool model_boat_fixed, double x0_m)
+    : mesh_(mesh),
+      locator_(locator),
+      sampler_(mesh, locator),
+      map_{gauges.frame == "earth_fixed", model_boat_fixed, x0_m},
+      frame_time_s_(gauges.time_s) {
+  for (size_t t = 0; t < gauges.nt(); ++t) {
+    std::vector<Eigen::Vector2d> points;
+    std::vector<std::array<int, 2>> index;
+    std::vector<double> values;
+    for (size_t g = 0; g < gauges.ng(); ++g) {
+      const double e = gauges.eta_m[t * gauges.ng() + g];
+      if (std::isnan(e)) continue;
+      points.emplace_back(gauges.gauges[g].x_m, gauges.gauges[g].y_m);
+      index.push_back({static_cast<int>(g), 0});
+      values.push_back(e);
+    }
+    AddFrame(points, index, values);
+  }
+  FinishFrames();
+}
+
+void ObservationOperator::AddFrame(const std::vector<Eigen::Vector2d>& points,
+                                   const std::vector<std::array<int, 2>>& index, const std::vector<double>& values) {
+  const size_t frame = frame_begin_.size();
   frame_begin_.push_back(pixel_frame_.size());
-  data_ = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+  for (size_t k = 0; k < points.size(); ++k) {
+    pixel_frame_.push_back(frame);
+    pixel_.push_back(points[k]);
+    pixel_index_.push_back(index[k]);
+    collected_.push_back(values[k]);
+  }
+}
+
+void ObservationOperator::FinishFrames() {
+  frame_begin_.push_back(pixel_frame_.size());
+  data_ = Eigen::Map<const Eigen::VectorXd>(collected_.data(), static_cast<Eigen::Index>(collected_.size()));
+  collected_.clear();
   Begin();
 }
 
@@ -106,13 +147,16 @@ void ObservationOperator::Sample(size_t frame, const Level& a, const Level& b, d
   }
 }
 
-ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op, TrackObservation* track) {
+ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op, TrackObservation* track,
+                                ObservationOperator* gauges) {
   op->Begin();
   if (track) track->Begin();
+  if (gauges) gauges->Begin();
   bool first = true;
   const auto add = [&](const ScullState& s) {
     op->AddLevel(s.time_s, s.flow.eta_m, s.q[0]);
     if (track) track->AddLevel(s.time_s, Eigen::Vector3d(s.q[0], s.q[1], s.q[2]));
+    if (gauges) gauges->AddLevel(s.time_s, s.flow.eta_m, s.q[0]);
   };
   const ScullStepHook hook = [&](int, const ScullState& before, const ScullState& after, const ScullStepRecord&,
                                  const ScullStepTrace&, std::string*) {
@@ -125,6 +169,7 @@ ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op, Trac
   if (sum.ok()) {
     op->Finish();
     if (track) track->Finish();
+    if (gauges) gauges->Finish();
   }
   return sum;
 }

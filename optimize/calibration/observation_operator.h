@@ -30,6 +30,7 @@
 
 #include "optimize/calibration/boat_track.h"
 #include "optimize/calibration/wave_frames.h"
+#include "optimize/calibration/wave_gauges.h"
 #include "solver/mesh/cell_field_sampler.h"
 #include "solver/model/scull_run.h"
 
@@ -38,6 +39,10 @@ namespace rowflow::calibration {
 class ObservationOperator {
  public:
   ObservationOperator(const Mesh& mesh, const PointLocator& locator, const WaveFrames& data,
+                      bool model_boat_fixed, double x0_m);
+  // Wave gauges (wave_gauges.h): each sample time a "frame", each gauge
+  // with a value a "pixel" (pixel_index: (gauge, 0)).
+  ObservationOperator(const Mesh& mesh, const PointLocator& locator, const WaveGaugeSeries& gauges,
                       bool model_boat_fixed, double x0_m);
 
   // Number of valid data pixels over all frames: the length of values().
@@ -79,6 +84,11 @@ class ObservationOperator {
   };
   void Sample(size_t frame, const Level& a, const Level& b, double w);
   double FrameTime(size_t frame) const { return frame_time_s_[frame] + time_offset_s_; }
+  // Appends one frame's observations (point, its (i, j), its value).
+  void AddFrame(const std::vector<Eigen::Vector2d>& points, const std::vector<std::array<int, 2>>& index,
+                const std::vector<double>& values);
+  void FinishFrames();
+  std::vector<double> collected_;  // the data's values while the frames are added
 
   const Mesh& mesh_;
   const PointLocator& locator_;
@@ -98,8 +108,9 @@ class ObservationOperator {
 };
 
 // Runs `model` from its initial state (RunScull) and feeds every level to
-// `op` and, when given, `track` (Begin, AddLevel per level, Finish): the
+// `op` and, when given, `track` and `gauges` (Begin, AddLevel per level, Finish): the
 // model at the observations.
-ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op, TrackObservation* track = nullptr);
+ScullRunSummary ObserveScullRun(ScullModel& model, ObservationOperator* op, TrackObservation* track = nullptr,
+                                ObservationOperator* gauges = nullptr);
 
 }  // namespace rowflow::calibration

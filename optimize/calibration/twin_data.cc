@@ -9,7 +9,9 @@
 
 #include "solver/io/atomic_file.h"
 #include "solver/io/csv_writer.h"
+#include "optimize/calibration/observation_operator.h"
 #include "optimize/calibration/wave_calibration.h"
+#include "solver/model/scull_model.h"
 
 namespace rowflow::calibration {
 
@@ -104,6 +106,19 @@ void WriteTwinData(const std::string& path, const TwinData& twin, nlohmann::json
   j["frames_dropped_without_valid_pixels"] = twin.dropped_frames;
   j["masked_fraction"] = twin.masked_fraction;
   io::WriteJsonAtomically(stem.string() + ".json", j);
+}
+
+WaveGaugeSeries SynthesizeGauges(const CaseConfig& truth, const WaveGaugeSeries& layout) {
+  ScullModel model(truth);
+  const FlowCase& fc = *model.flow_case();
+  WaveGaugeSeries out = layout;
+  std::fill(out.eta_m.begin(), out.eta_m.end(), 0.0);
+  ObservationOperator op(fc.mesh(), fc.step().locator(), out, truth.frame == "boat_fixed", truth.motion.x0_m);
+  const ScullRunSummary sum = ObserveScullRun(model, &op);
+  if (!sum.ok()) throw std::runtime_error("synthesize gauges: the run failed: " + sum.message);
+  for (int k = 0; k < op.num_observations(); ++k)
+    out.eta_m[op.frame_of(k) * out.ng() + op.pixel_index()[k][0]] = op.values()[k];
+  return out;
 }
 
 nlohmann::json ReadTwinTruth(const std::string& waves_path) {

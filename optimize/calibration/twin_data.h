@@ -25,6 +25,7 @@
 #include "optimize/calibration/boat_track.h"
 #include "optimize/calibration/synthetic_video.h"
 #include "optimize/calibration/wave_frames.h"
+#include "optimize/calibration/wave_gauges.h"
 #include "solver/model/case_config.h"
 
 namespace rowflow::calibration {
@@ -53,6 +54,12 @@ TwinData MakeTwinData(const SynthesizedVideo& film, const TwinNoise& noise);
 // "truth" (every calibration parameter's value, the offsets included).
 nlohmann::json TwinProvenance(const CaseConfig& truth, const VideoOptions& video, const TwinNoise& noise,
                               int model_steps);
+
+// Wave gauges of the case `truth`: the layout's gauges sampled at its
+// times (its values are ignored) through the observation operator on the
+// truth's mesh, noise-free (NaN where the run does not reach). Runs the
+// case once; throws std::runtime_error naming the failure.
+WaveGaugeSeries SynthesizeGauges(const CaseConfig& truth, const WaveGaugeSeries& layout);
 
 // Writes DATA.nc (path), DATA_track.csv and DATA.json (`provenance` plus
 // the data's counts and "track"), each atomically. Throws on failure.

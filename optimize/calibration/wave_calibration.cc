@@ -72,6 +72,18 @@ bool CalibrationOptions::IsValid(std::string* error) const {
   return true;
 }
 
+bool GaugeData::IsValid(std::string* error) const {
+  if (!(sigma_m > 0 && std::isfinite(sigma_m))) {
+    *error = fmt::format("gauges.sigma_m = {} must be > 0", sigma_m);
+    return false;
+  }
+  if (series.ng() == 0 || series.nt() == 0) {
+    *error = "gauges: no gauge or no sample";
+    return false;
+  }
+  return true;
+}
+
 bool TrackData::IsValid(std::string* error) const {
   const auto bad = [&](const char* key, double v) {
     *error = fmt::format("track.{} = {} must be >= 0 and finite (0: the component is not used)", key, v);
@@ -101,7 +113,7 @@ namespace {
 class Evaluator {
  public:
   Evaluator(const CaseConfig& base, const WaveFrames& data, const std::vector<CalibrationParameter>& p,
-            Eigen::VectorXd scale, double sigma, const TrackData* track)
+            Eigen::VectorXd scale, double sigma, const TrackData* track, const GaugeData* gauges = nullptr)
       : base_(base), data_(data), params_(p), scale_(std::move(scale)), sigma_(sigma) {
     ScullModel model(base_);
     const FlowCase& fc = *model.flow_case();
@@ -134,10 +146,18 @@ class Evaluator {
           outside_window += !used_.back();
         }
     }
+    if (gauges) {  // on the model's clock: no window
+      gauges_ = std::make_unique<ObservationOperator>(fc.mesh(), fc.step().locator(), gauges->series,
+                                                      base_.frame == "boat_fixed", base_.motion.x0_m);
+      gauge_sigma_ = gauges->sigma_m;
+      used_.insert(used_.end(), gauges_->num_observations(), 1);
+    }
   }
   int m_waves() const { return op_->num_observations(); }
   int m_track() const { return static_cast<int>(track_rows_.size()); }
-  int m() const { return m_waves() + m_track(); }
+  int m_gauges() const { return gauges_ ? gauges_->num_observations() : 0; }
+  int gauges_begin() const { return m_waves() + m_track(); }
+  int m() const { return m_waves() + m_track() + m_gauges(); }
   int n() const { return static_cast<int>(params_.size()); }
 
   CaseConfig ConfigAt(const Eigen::VectorXd& z) const {
@@ -172,7 +192,7 @@ class Evaluator {
         has_kept_ = true;
       }
       const auto t0 = std::chrono::steady_clock::now();
-      const ScullRunSummary sum = ObserveScullRun(model, op_.get(), track_.get());
+      const ScullRunSummary sum = ObserveScullRun(model, op_.get(), track_.get(), gauges_.get());
       forward_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       ++forward_runs;
       if (!sum.ok()) {
@@ -198,6 +218,14 @@ class Evaluator {
           const bool used = used_[m_waves() + r];
           if (std::isnan(y) && used) ++p.uncovered;
           p.residual[m_waves() + r] = std::isnan(y) || !used ? 0.0 : (y - track_->data_values()[k]) / track_sigma_[r];
+        }
+      }
+      if (gauges_) {
+        p.modelled_gauges = gauges_->values();
+        for (int g = 0; g < m_gauges(); ++g) {
+          const double y = p.modelled_gauges[g];
+          if (std::isnan(y)) ++p.uncovered;
+          p.residual[gauges_begin() + g] = std::isnan(y) ? 0.0 : (y - gauges_->data_values()[g]) / gauge_sigma_;
         }
       }
       cur_ = std::move(p);
@@ -233,6 +261,10 @@ class Evaluator {
       if (name == "drag.ittc_b") dp.ittc_b = scale_[i];
       op_->Begin();
       op_->AddLevel(start.time_s, start.flow.eta_m, start.q[0], &zero, 0.0);
+      if (gauges_) {
+        gauges_->Begin();
+        gauges_->AddLevel(start.time_s, start.flow.eta_m, start.q[0], &zero, 0.0);
+      }
       if (track_) {
         track_->Begin();
         track_->AddLevel(start.time_s, Eigen::Vector3d(start.q[0], start.q[1], start.q[2]), &zero3);
@@ -242,6 +274,7 @@ class Evaluator {
           model, start, shape.Zero(), dp, objective,
           [&](int, const ScullState& after, const adjoint::ScullStateVector& d) {
             op_->AddLevel(after.time_s, after.flow.eta_m, after.q[0], &d.eta_m, d.q[0]);
+            if (gauges_) gauges_->AddLevel(after.time_s, after.flow.eta_m, after.q[0], &d.eta_m, d.q[0]);
             if (track_) {
               const Eigen::Vector3d dq(d.q[0], d.q[1], d.q[2]);
               track_->AddLevel(after.time_s, Eigen::Vector3d(after.q[0], after.q[1], after.q[2]), &dq);
@@ -265,6 +298,13 @@ class Evaluator {
           J(m_waves() + r, i) = std::isnan(d) || !covered(m_waves() + r) ? 0.0 : d / track_sigma_[r];
         }
       }
+      if (gauges_) {
+        gauges_->Finish();
+        for (int g = 0; g < m_gauges(); ++g) {
+          const double d = gauges_->tangent()[g];
+          J(gauges_begin() + g, i) = std::isnan(d) || !covered(gauges_begin() + g) ? 0.0 : d / gauge_sigma_;
+        }
+      }
     }
     cur_.has_jacobian = true;
     return true;
@@ -275,12 +315,15 @@ class Evaluator {
   bool Compared(int row) const {
     if (!used_[row]) return false;
     if (row < m_waves()) return std::isfinite(cur_.modelled_waves[row]);
+    if (row >= gauges_begin()) return std::isfinite(cur_.modelled_gauges[row - gauges_begin()]);
     return std::isfinite(cur_.modelled_track[track_rows_[row - m_waves()]]);
   }
   const Eigen::MatrixXd& jacobian() const { return cur_.jacobian; }
   int uncovered() const { return cur_.uncovered; }
   const Eigen::VectorXd& modelled_waves() const { return cur_.modelled_waves; }
   const Eigen::VectorXd& modelled_track() const { return cur_.modelled_track; }
+  const Eigen::VectorXd& modelled_gauges() const { return cur_.modelled_gauges; }
+  const ObservationOperator* gauges() const { return gauges_.get(); }
   const ObservationOperator& op() const { return *op_; }
 
   int forward_runs = 0, tangent_sweeps = 0;
@@ -292,7 +335,7 @@ class Evaluator {
   // What one point gives: the residuals, the model at the observations
   // (the frames with the datum offset), their time rates, the Jacobian.
   struct Point {
-    Eigen::VectorXd z, residual, modelled_waves, wave_rate, modelled_track, track_rate;
+    Eigen::VectorXd z, residual, modelled_waves, wave_rate, modelled_track, track_rate, modelled_gauges;
     Eigen::MatrixXd jacobian;
     bool has_jacobian = false;
     int uncovered = 0;
@@ -304,6 +347,8 @@ class Evaluator {
   double sigma_;
   std::unique_ptr<ObservationOperator> op_;
   std::unique_ptr<TrackObservation> track_;
+  std::unique_ptr<ObservationOperator> gauges_;  // the wave gauges, if any
+  double gauge_sigma_ = 1.0;
   std::vector<int> track_rows_;       // the used track observations
   std::vector<double> track_sigma_;   // their standard deviations
   std::vector<char> used_;            // per residual row: inside the run's window
@@ -350,11 +395,12 @@ class Progress : public ceres::IterationCallback {
 
 CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
                                  const std::vector<CalibrationParameter>& parameters,
-                                 const CalibrationOptions& options, const TrackData* track) {
+                                 const CalibrationOptions& options, const TrackData* track,
+                                 const GaugeData* gauges) {
   const auto wall0 = std::chrono::steady_clock::now();
   CalibrationResult res;
   std::string error;
-  if (!options.IsValid(&error) || (track && !track->IsValid(&error))) {
+  if (!options.IsValid(&error) || (track && !track->IsValid(&error)) || (gauges && !gauges->IsValid(&error))) {
     res.message = error;
     return res;
   }
@@ -393,10 +439,11 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   }
   const bool estimate_sigma = options.sigma_m == 0.0 && !(data.standard_deviation_m > 0);
   const double sigma = options.sigma_m > 0 ? options.sigma_m : (data.standard_deviation_m > 0 ? data.standard_deviation_m : 1.0);
-  Evaluator eval(base, data, parameters, scale, sigma, track);
+  Evaluator eval(base, data, parameters, scale, sigma, track, gauges);
   res.observations = eval.m();
   res.wave_observations = eval.m_waves();
   res.track_observations = eval.m_track();
+  res.gauge_observations = eval.m_gauges();
   if (eval.m_waves() == 0) {
     res.message = "calibration: the wave data have no valid pixel";
     return res;
@@ -417,6 +464,8 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
     }
   }
   if (eval.m_track() > 0) problem.AddResidualBlock(new RowsCost(&eval, eval.m_waves(), eval.m_track()), nullptr, z.data());
+  if (eval.m_gauges() > 0)
+    problem.AddResidualBlock(new RowsCost(&eval, eval.gauges_begin(), eval.m_gauges()), nullptr, z.data());
   for (int i = 0; i < n; ++i) {
     problem.SetParameterLowerBound(z.data(), i, parameters[i].lower / scale[i]);
     problem.SetParameterUpperBound(z.data(), i, parameters[i].upper / scale[i]);
@@ -520,6 +569,14 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
       res.modelled_track.pitch_rad.push_back(q[3 * k + 2]);
     }
   }
+  if (gauges) {
+    res.modelled_gauges = gauges->series;
+    std::fill(res.modelled_gauges.eta_m.begin(), res.modelled_gauges.eta_m.end(),
+              std::numeric_limits<double>::quiet_NaN());
+    const ObservationOperator& g = *eval.gauges();
+    for (int k = 0; k < eval.m_gauges(); ++k)
+      res.modelled_gauges.eta_m[g.frame_of(k) * gauges->series.ng() + g.pixel_index()[k][0]] = eval.modelled_gauges()[k];
+  }
   if (eval.forward_runs > 0 && res.iterations > 0) {
     const double unit = eval.forward_time_s / eval.forward_runs;
     res.tangent_sweep_forward_units = eval.tangent_time_s / std::max(1, eval.tangent_sweeps) / unit;
@@ -561,7 +618,7 @@ ModelMisfit MisfitAt(const CaseConfig& base, const WaveFrames& data,
     out.waves_rms_m = out.waves ? std::sqrt(sum2 / out.waves) : 0.0;
     double c2[3] = {0, 0, 0};
     int cn[3] = {0, 0, 0};
-    for (int k = e.m_waves(); k < e.m(); ++k)
+    for (int k = e.m_waves(); k < e.gauges_begin(); ++k)
       if (e.Compared(k)) {
         c2[(k - e.m_waves()) % 3] += r[k] * r[k];
         ++cn[(k - e.m_waves()) % 3];

@@ -24,6 +24,7 @@
 // their own standard deviations: with measured oarlock forces as the
 // case's input (oars.force_curve), the track constrains the drag that the
 // waves alone barely see.
+// Wave gauges (GaugeData) join likewise, with their own deviation.
 // A robust loss (Huber or Cauchy, options.loss) may down-weight outlying
 // pixels (each pixel is then its own residual block); the track is never
 // robustified.
@@ -43,6 +44,7 @@
 
 #include "optimize/calibration/boat_track.h"
 #include "optimize/calibration/wave_frames.h"
+#include "optimize/calibration/wave_gauges.h"
 #include "solver/model/case_config.h"
 
 namespace rowflow::calibration {
@@ -97,6 +99,14 @@ struct TrackData {
   bool IsValid(std::string* error) const;
 };
 
+// Wave-gauge series as observations (wave_gauges.h), with their standard
+// deviation (m). On the model's clock and datum: the offsets do not apply.
+struct GaugeData {
+  WaveGaugeSeries series;
+  double sigma_m = 0.001;
+  bool IsValid(std::string* error) const;
+};
+
 struct CalibrationIteration {
   int iteration = 0;
   double cost = 0.0, gradient_max_norm = 0.0, step_norm = 0.0, elapsed_s = 0.0;
@@ -117,7 +127,7 @@ struct CalibrationResult {
   Eigen::MatrixXd singular_directions;
   double initial_cost = 0.0, final_cost = 0.0, sigma_m = 0.0;
   int iterations = 0, observations = 0, uncovered_observations = 0;
-  int wave_observations = 0, track_observations = 0;
+  int wave_observations = 0, track_observations = 0, gauge_observations = 0;
   // Observations not used: at some time offset within its bounds the
   // run (run.fixed_strokes strokes from the initial state) would not cover
   // them.
@@ -128,6 +138,7 @@ struct CalibrationResult {
   // NaN elsewhere) and the track at the track's times (empty without one).
   WaveFrames modelled_frames;
   BoatTrack modelled_track;
+  WaveGaugeSeries modelled_gauges;  // the gauges' layout, the model's values
   int forward_runs = 0, tangent_sweeps = 0;
   // Measured costs: one tangent sweep in forward runs (their mean wall
   // times), and the model's wall time per iteration in forward runs (the
@@ -137,10 +148,11 @@ struct CalibrationResult {
 };
 
 // Fits `parameters` of `base` (a scull case, flow mode) to `data` and,
-// when given, the track.
+// when given, the track and the wave gauges.
 CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
                                  const std::vector<CalibrationParameter>& parameters,
-                                 const CalibrationOptions& options, const TrackData* track = nullptr);
+                                 const CalibrationOptions& options, const TrackData* track = nullptr,
+                                 const GaugeData* gauges = nullptr);
 
 // The model's misfit to `data` (and the track) at the parameters' values
 // `values` (in the order of `parameters`), unweighted. For a twin
