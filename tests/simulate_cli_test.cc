@@ -482,12 +482,15 @@ upper = {}
 
 // A twin study that makes its own data ([synthesis]): the CI quad filmed
 // with a 20 ms clock offset and a 2 mm datum offset, its track and two
-// wave gauges fitted too, two noise draws. calibrated.json lists every parameter with estimate,
-// std and true, and the draws' spread; the report, the modelled frames and
-// the track fit are written; bad synthesis keys exit 2 naming them.
+// wave gauges fitted too, two noise draws. calibrated.json lists every
+// parameter with estimate, std and true, the discretization bias predicted
+// with the refined case (the model itself here: none), and the draws'
+// spread; the report, the modelled frames and the fits are written; bad
+// synthesis keys exit 2 naming them.
 TEST_F(SimulateCli, CalibrateATwinStudyThatSynthesizesItsData) {
   WriteText(dir_ / "quad.toml", OneStrokeCiQuad());
   const std::string study_text = R"(case = "quad.toml"
+refined_case = "quad.toml"
 [synthesis]
 truth_case = "quad.toml"
 time_offset_s = 0.02
@@ -530,6 +533,11 @@ upper = 0.01
     EXPECT_LT(std::abs(est - t), 2 * sd) << name;
   }
   EXPECT_EQ(j.at("parameters").at("data.datum_offset_m").at("true").get<double>(), 0.002);
+  // The refined case is the model itself here: no discretization bias.
+  for (const char* name : {"drag.friction_scale", "data.time_offset_s", "data.datum_offset_m"}) {
+    const nlohmann::json& p = j.at("parameters").at(name);
+    EXPECT_LT(std::abs(p.at("discretization_bias").get<double>()), 1e-6 * p.at("std").get<double>()) << name;
+  }
   EXPECT_EQ(j.at("parameters").at("data.time_offset_s").at("unit").get<std::string>(), "s");
   EXPECT_GT(j.at("observations").at("track").get<int>(), 30);
   EXPECT_GT(j.at("observations").at("gauges").get<int>(), 40);

@@ -236,7 +236,7 @@ nlohmann::json ReportJson(const CalibrationStudy& study, const CalibrationResult
 int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_dir, const CalibrationRunOptions& ro) {
   const auto wall0 = std::chrono::steady_clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
-  CaseConfig config, truth_config;
+  CaseConfig config, truth_config, refined_config;
   WaveFrames data;
   TrackData track = study.track;
   bool has_track = false;
@@ -255,6 +255,7 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
           "{}: case {}: run.fixed_strokes = {}: a calibration's runs need a fixed length (run.fixed_strokes >= 1)",
           study.path, study.case_path, config.scull->fixed_strokes));
     for (const auto& p : study.parameters) CalibrationParameterValue(config, p.name);
+    if (!study.refined_case_path.empty()) refined_config = ReadCaseConfig(study.refined_case_path);
     if (study.synthesis) {
       truth_config = ApplyParameterAssignments(ReadCaseConfig(study.synthesis->truth_case_path), study.synthesis->sets);
       if (!truth_config.scull || truth_config.scull->mode != "flow")
@@ -434,7 +435,12 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
       if (known) values[i] = truth[study.parameters[i].name].get<double>();
     }
     if (known) {
-      const ModelMisfit e = MisfitAt(config, twin.frames, study.parameters, values, has_track ? &twin.track : nullptr);
+      TrackData clean_track = track;
+      clean_track.track = twin.track;
+      GaugeData noise_free_gauges = gauges;
+      noise_free_gauges.series = clean_gauges;
+      const ModelMisfit e = MisfitAt(config, twin.frames, study.parameters, values, has_track ? &clean_track : nullptr,
+                                     has_gauges ? &noise_free_gauges : nullptr);
       if (e.ok) {
         result["model_error_at_truth"] = {{"waves_observations", e.waves},
                                           {"waves_rms_m", e.waves_rms_m},
@@ -452,6 +458,25 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
                                              1e3 * e.surge_rms_m, 1e3 * e.heave_rms_m, 1e3 * e.pitch_rms_rad)
                                : std::string());
       }
+    }
+  }
+  // The discretization bias predicted from the refined case.
+  if (!study.refined_case_path.empty()) {
+    if (ro.progress)
+      fmt::print("  predicting the discretization bias with {} at the estimate\n", study.refined_case_path);
+    std::string message;
+    const Eigen::VectorXd bias = DiscretizationBias(config, refined_config, data0, study.parameters, r0,
+                                                    has_track ? &track0 : nullptr, has_gauges ? &gauges0 : nullptr,
+                                                    &message);
+    if (!message.empty()) fmt::print(stderr, "rowflow calibrate: {}\n", message);
+    result["refined_case"] = study.refined_case_path;
+    for (size_t i = 0; i < study.parameters.size(); ++i) {
+      nlohmann::json& p = result["parameters"][study.parameters[i].name];
+      p["discretization_bias"] = Number(bias[i]);
+      p["estimate_less_bias"] = Number(r0.estimate[i] - bias[i]);
+      if (ro.progress && std::isfinite(bias[i]))
+        fmt::print("  {:<22} predicted bias {:+.4g} ({:+.2f} sd): {:.6g} less the bias\n", study.parameters[i].name,
+                   bias[i], bias[i] / r0.standard_deviation[i], r0.estimate[i] - bias[i]);
     }
   }
   // Draw 0's outputs, with the draws' statistics.

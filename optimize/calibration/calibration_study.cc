@@ -45,6 +45,11 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
     buf << in.rdbuf();
     s.case_text = buf.str();
   }
+  if (root.Has("refined_case")) {
+    s.refined_case_path = resolve(root.RequireString("refined_case"));
+    if (!fs::is_regular_file(s.refined_case_path))
+      throw io::ConfigError(fmt::format("{}: refined_case = \"{}\": no such file", path, s.refined_case_path));
+  }
   io::ConfigTable data = root.Table("data");
   if (root.Has("synthesis")) {
     io::ConfigTable syn = root.Table("synthesis");

@@ -1,6 +1,8 @@
 // A calibration study file (issue 7), read and checked before any run:
 //
 //   case = "quad.toml"              # the scull case (flow mode), relative to this file
+//   refined_case = "fine.toml"      # optional: the case on a finer mesh and step, to
+//                                   # predict the estimates' discretization bias
 //   [data]
 //   waves = "waves.nc"              # wave frames (wave_frames.h), relative to this file
 //   sigma_m = 0.0                   # 0: the file's standard deviation, else estimated
@@ -88,6 +90,7 @@ struct CalibrationStudy {
   std::string path;       // the study file
   std::string case_path;  // resolved
   std::string case_text;  // the case file's text (for best_case.toml)
+  std::string refined_case_path;  // resolved; empty: no bias prediction
   std::string waves_path; // resolved; empty with a synthesis
   std::string track_path; // resolved; empty: no track
   TrackData track;        // the sigmas (the samples are read when the study runs)

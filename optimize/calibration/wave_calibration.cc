@@ -105,6 +105,10 @@ bool TrackData::IsValid(std::string* error) const {
 
 namespace {
 
+// The relative singular value below which DiscretizationBias treats a
+// direction as undetermined (CalibrationOptions' default threshold).
+constexpr double kIdentifiableRelativeSingularValue = 1e-4;
+
 // Runs the model at theta = scale .* z, once per point for the residuals
 // and, when asked, one tangent sweep per model parameter for the Jacobian
 // (the nuisance parameters' columns need none). Residual rows: the wave
@@ -310,6 +314,14 @@ class Evaluator {
     return true;
   }
   const Eigen::VectorXd& residual() const { return cur_.residual; }
+  // Each residual row's weight 1/sigma.
+  Eigen::VectorXd RowWeights() const {
+    Eigen::VectorXd w(m());
+    w.head(m_waves()).setConstant(1.0 / sigma_);
+    for (int r = 0; r < m_track(); ++r) w[m_waves() + r] = 1.0 / track_sigma_[r];
+    w.tail(m_gauges()).setConstant(1.0 / gauge_sigma_);
+    return w;
+  }
   // Whether residual row `row` compares the model with a datum at the
   // current point (inside the time window, covered by the run).
   bool Compared(int row) const {
@@ -510,6 +522,8 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   }
   res.uncovered_observations = eval.uncovered();
   res.observations_outside_window = eval.outside_window;
+  res.jacobian_per_unit = eval.jacobian() * scale.cwiseInverse().asDiagonal();
+  res.row_weight = eval.RowWeights();
   // Estimated from the waves' residuals alone (the track has its own).
   const double dof = std::max(1, eval.m_waves() - eval.uncovered() - n);
   res.sigma_m = estimate_sigma ? std::sqrt(eval.residual().head(eval.m_waves()).squaredNorm() / dof) : sigma;
@@ -589,24 +603,32 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
 
 ModelMisfit MisfitAt(const CaseConfig& base, const WaveFrames& data,
                      const std::vector<CalibrationParameter>& parameters, const Eigen::VectorXd& values,
-                     const BoatTrack* track) {
+                     const TrackData* track, const GaugeData* gauges) {
   ModelMisfit out;
   // Each parameter fixed at its value (the time window at that offset),
   // unit scale and unit deviations: the residuals are the misfits in m, rad.
   std::vector<CalibrationParameter> at;
   for (size_t i = 0; i < parameters.size(); ++i) at.push_back({parameters[i].name, values[i], values[i], values[i]});
-  TrackData unit;
+  TrackData unit_track;
   if (track) {
-    unit.track = *track;
-    unit.sigma_surge_m = unit.sigma_heave_m = unit.sigma_pitch_rad = 1.0;
+    unit_track.track = track->track;
+    unit_track.sigma_surge_m = track->sigma_surge_m > 0 ? 1.0 : 0.0;
+    unit_track.sigma_heave_m = track->sigma_heave_m > 0 ? 1.0 : 0.0;
+    unit_track.sigma_pitch_rad = track->sigma_pitch_rad > 0 ? 1.0 : 0.0;
   }
+  GaugeData unit_gauges;
+  if (gauges) unit_gauges = {gauges->series, 1.0};
   try {
-    Evaluator e(base, data, at, Eigen::VectorXd::Ones(values.size()), 1.0, track ? &unit : nullptr);
+    Evaluator e(base, data, at, Eigen::VectorXd::Ones(values.size()), 1.0, track ? &unit_track : nullptr,
+                gauges ? &unit_gauges : nullptr);
     if (!e.Evaluate(values, false)) {
       out.message = e.message;
       return out;
     }
     const Eigen::VectorXd& r = e.residual();
+    out.residual = Eigen::VectorXd::Constant(e.m(), std::numeric_limits<double>::quiet_NaN());
+    for (int k = 0; k < e.m(); ++k)
+      if (e.Compared(k)) out.residual[k] = r[k];
     double sum = 0, sum2 = 0;
     for (int k = 0; k < e.m_waves(); ++k)
       if (e.Compared(k)) {
@@ -616,14 +638,21 @@ ModelMisfit MisfitAt(const CaseConfig& base, const WaveFrames& data,
       }
     out.waves_mean_m = out.waves ? sum / out.waves : 0.0;
     out.waves_rms_m = out.waves ? std::sqrt(sum2 / out.waves) : 0.0;
+    // The used track components in their order (surge, heave, pitch).
+    std::vector<int> component;
+    if (track)
+      for (int c = 0; c < 3; ++c)
+        if ((c == 0 ? track->sigma_surge_m : c == 1 ? track->sigma_heave_m : track->sigma_pitch_rad) > 0)
+          component.push_back(c);
     double c2[3] = {0, 0, 0};
     int cn[3] = {0, 0, 0};
     for (int k = e.m_waves(); k < e.gauges_begin(); ++k)
       if (e.Compared(k)) {
-        c2[(k - e.m_waves()) % 3] += r[k] * r[k];
-        ++cn[(k - e.m_waves()) % 3];
+        const int c = component[(k - e.m_waves()) % component.size()];
+        c2[c] += r[k] * r[k];
+        ++cn[c];
       }
-    out.track_samples = cn[0];
+    out.track_samples = std::max({cn[0], cn[1], cn[2]});
     out.surge_rms_m = cn[0] ? std::sqrt(c2[0] / cn[0]) : 0.0;
     out.heave_rms_m = cn[1] ? std::sqrt(c2[1] / cn[1]) : 0.0;
     out.pitch_rms_rad = cn[2] ? std::sqrt(c2[2] / cn[2]) : 0.0;
@@ -633,6 +662,37 @@ ModelMisfit MisfitAt(const CaseConfig& base, const WaveFrames& data,
   }
   out.ok = true;
   return out;
+}
+
+Eigen::VectorXd DiscretizationBias(const CaseConfig& base, const CaseConfig& refined, const WaveFrames& data,
+                                   const std::vector<CalibrationParameter>& parameters,
+                                   const CalibrationResult& result, const TrackData* track, const GaugeData* gauges,
+                                   std::string* message) {
+  const Eigen::Index n = static_cast<Eigen::Index>(parameters.size());
+  Eigen::VectorXd bias = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
+  const ModelMisfit coarse = MisfitAt(base, data, parameters, result.estimate, track, gauges);
+  const ModelMisfit fine = MisfitAt(refined, data, parameters, result.estimate, track, gauges);
+  if (!coarse.ok || !fine.ok) {
+    *message = "discretization bias: " + (coarse.ok ? fine.message : coarse.message);
+    return bias;
+  }
+  const Eigen::MatrixXd& J = result.jacobian_per_unit;
+  if (coarse.residual.size() != J.rows() || fine.residual.size() != J.rows()) {
+    *message = "discretization bias: the refined case gives other observations";
+    return bias;
+  }
+  // e = y_model - y_refined, weighted, on the rows both compare.
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(J.rows());
+  for (Eigen::Index k = 0; k < J.rows(); ++k)
+    if (std::isfinite(coarse.residual[k]) && std::isfinite(fine.residual[k]))
+      e[k] = (coarse.residual[k] - fine.residual[k]) * result.row_weight[k];
+  // The directions the data do not determine carry no prediction.
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  svd.setThreshold(kIdentifiableRelativeSingularValue);
+  bias = -svd.solve(e);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!result.identified[i]) bias[i] = std::numeric_limits<double>::quiet_NaN();
+  return bias;
 }
 
 }  // namespace rowflow::calibration

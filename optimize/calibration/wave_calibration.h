@@ -139,6 +139,11 @@ struct CalibrationResult {
   WaveFrames modelled_frames;
   BoatTrack modelled_track;
   WaveGaugeSeries modelled_gauges;  // the gauges' layout, the model's values
+  // At the estimate: d r / d theta per unit of each parameter (r the
+  // weighted residuals, zero rows where not compared) and each row's
+  // weight 1/sigma.
+  Eigen::MatrixXd jacobian_per_unit;
+  Eigen::VectorXd row_weight;
   int forward_runs = 0, tangent_sweeps = 0;
   // Measured costs: one tangent sweep in forward runs (their mean wall
   // times), and the model's wall time per iteration in forward runs (the
@@ -168,9 +173,24 @@ struct ModelMisfit {
   double waves_rms_m = 0.0, waves_mean_m = 0.0;
   int track_samples = 0;
   double surge_rms_m = 0.0, heave_rms_m = 0.0, pitch_rms_rad = 0.0;
+  // Per residual row of the calibration (waves, used track components,
+  // gauges), model minus data in m or rad; NaN where not compared.
+  Eigen::VectorXd residual;
 };
+// The track's components with a zero sigma are left out, as in the fit.
 ModelMisfit MisfitAt(const CaseConfig& base, const WaveFrames& data,
                      const std::vector<CalibrationParameter>& parameters, const Eigen::VectorXd& values,
-                     const BoatTrack* track = nullptr);
+                     const TrackData* track = nullptr, const GaugeData* gauges = nullptr);
+
+// The estimates' bias from the calibration model's discretization,
+// predicted to first order: with e = y_model - y_refined at the estimate
+// (the same observations through `refined`, a finer mesh and step of the
+// same case), theta_hat - theta* ~= -(J^T W^2 J)^+ J^T W^2 e (J: the
+// result's jacobian_per_unit, W: its row_weight). Parameters' units;
+// NaN where a run fails (message says why).
+Eigen::VectorXd DiscretizationBias(const CaseConfig& base, const CaseConfig& refined, const WaveFrames& data,
+                                   const std::vector<CalibrationParameter>& parameters,
+                                   const CalibrationResult& result, const TrackData* track, const GaugeData* gauges,
+                                   std::string* message);
 
 }  // namespace rowflow::calibration

@@ -35,6 +35,16 @@ WaveFrames VideoOf(const CaseConfig& truth, double noise_m, std::uint64_t seed) 
   return SynthesizeScullVideo(truth, o).frames;
 }
 
+// `model` (the CI quad of CiQuadDerivativeCase) with 45 steps per stroke
+// instead of 30 (the step follows from the file).
+CaseConfig FinerStep(const CaseConfig& model) {
+  CaseConfig finer = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() +
+                                           "[run]\nsteps_per_stroke = 45\nfixed_strokes = 1\naverage_strokes = 1\n");
+  finer.flow.depth_m = model.flow.depth_m;
+  finer.flow.chezy_m05_s = model.flow.chezy_m05_s;
+  return finer;
+}
+
 TEST(WaveCalibration, RecoversTheFrictionScaleWithinTwoStandardDeviations) {
   const CaseConfig truth = testing::CiQuadDerivativeCase(true);
   const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
@@ -226,11 +236,7 @@ TEST(WaveCalibration, RobustLossesResistOutlyingPixels) {
 // smaller time step (45 steps per stroke against 30).
 TEST(WaveCalibration, MisfitAtTheTruthMeasuresTheModelError) {
   const CaseConfig model = testing::CiQuadDerivativeCase(true);
-  // The same case with 45 steps per stroke (the step follows from the file).
-  CaseConfig finer = testing::CaseFromToml(testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() +
-                                           "[run]\nsteps_per_stroke = 45\nfixed_strokes = 1\naverage_strokes = 1\n");
-  finer.flow.depth_m = model.flow.depth_m;
-  finer.flow.chezy_m05_s = model.flow.chezy_m05_s;
+  const CaseConfig finer = FinerStep(model);
   const std::vector<CalibrationParameter> p = {{"drag.friction_scale", 0.1, 0.01, 1.0}};
   const Eigen::VectorXd truth = Eigen::VectorXd::Constant(1, CalibrationParameterValue(model, "drag.friction_scale"));
   for (const CaseConfig* source : {&model, static_cast<const CaseConfig*>(&finer)}) {
@@ -242,7 +248,9 @@ TEST(WaveCalibration, MisfitAtTheTruthMeasuresTheModelError) {
       return v;
     }());
     const TwinData clean = MakeTwinData(film, TwinNoise{});
-    const ModelMisfit e = MisfitAt(model, clean.frames, p, truth, &clean.track);
+    TrackData track;
+    track.track = clean.track;
+    const ModelMisfit e = MisfitAt(model, clean.frames, p, truth, &track);
     ASSERT_TRUE(e.ok) << e.message;
     fmt::print("data from {} steps per stroke: waves rms {:.3e} m over {} pixels (mean {:+.2e} m), surge rms {:.3e} m over "
                "{} samples\n",
@@ -257,6 +265,39 @@ TEST(WaveCalibration, MisfitAtTheTruthMeasuresTheModelError) {
       EXPECT_GT(e.surge_rms_m, 1e-4);
     }
   }
+}
+
+// The discretization bias predicted to first order: data from 45 steps
+// per stroke (1 mm noise), the 30-step model calibrated (friction scale,
+// datum offset) and its bias predicted with the 45-step case as the
+// refined one. The friction scale is off by 9.6 deviations (+16 %); the
+// first-order prediction takes 58 % of that away (the model's response
+// to a 16 % change is not linear), the datum's whole bias.
+TEST(WaveCalibration, PredictsTheDiscretizationBias) {
+  const CaseConfig model = testing::CiQuadDerivativeCase(true);
+  const CaseConfig finer = FinerStep(model);
+  const double f0 = CalibrationParameterValue(model, "drag.friction_scale");
+  const WaveFrames data = VideoOf(finer, 0.001, 9);
+  CalibrationOptions o;
+  o.progress = false;
+  const std::vector<CalibrationParameter> p = {{"drag.friction_scale", 1.2 * f0, 0.5 * f0, 2.0 * f0},
+                                               {"data.datum_offset_m", 0.0, -0.01, 0.01}};
+  const CalibrationResult r = CalibrateWaves(model, data, p, o);
+  ASSERT_TRUE(r.ok) << r.message;
+  std::string message;
+  const Eigen::VectorXd bias = DiscretizationBias(model, finer, data, p, r, nullptr, nullptr, &message);
+  ASSERT_TRUE(message.empty()) << message;
+  const double truth[2] = {f0, 0.0};
+  for (int i = 0; i < 2; ++i) {
+    const double sd = r.standard_deviation[i];
+    fmt::print("{:<20} estimate {:.5e} +- {:.1e} ({:+.1f} sd from the truth), predicted bias {:+.3e}, less it "
+               "{:+.2f} sd\n",
+               p[i].name, r.estimate[i], sd, (r.estimate[i] - truth[i]) / sd, bias[i],
+               (r.estimate[i] - bias[i] - truth[i]) / sd);
+  }
+  EXPECT_GT(std::abs(r.estimate[0] - f0), 3 * r.standard_deviation[0]);  // the bias is real
+  EXPECT_LT(std::abs(r.estimate[0] - bias[0] - f0), 0.5 * std::abs(r.estimate[0] - f0));
+  EXPECT_LT(std::abs(r.estimate[1] - bias[1]), 2 * r.standard_deviation[1]);
 }
 
 TEST(WaveCalibration, RefusesBadParametersNamingThem) {
