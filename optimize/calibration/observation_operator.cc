@@ -12,6 +12,7 @@ ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& l
       sampler_(mesh, locator),
       map_{data.frame == "earth_fixed", model_boat_fixed, x0_m},
       frame_time_s_(data.time_s) {
+  std::vector<double> collected;
   for (size_t t = 0; t < data.nt(); ++t) {
     std::vector<Eigen::Vector2d> points;
     std::vector<std::array<int, 2>> index;
@@ -24,9 +25,9 @@ ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& l
         index.push_back({static_cast<int>(i), static_cast<int>(j)});
         values.push_back(e);
       }
-    AddFrame(points, index, values);
+    AddFrame(points, index, values, &collected);
   }
-  FinishFrames();
+  FinishFrames(collected);
 }
 
 ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& locator,
@@ -36,6 +37,7 @@ ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& l
       sampler_(mesh, locator),
       map_{gauges.frame == "earth_fixed", model_boat_fixed, x0_m},
       frame_time_s_(gauges.time_s) {
+  std::vector<double> collected;
   for (size_t t = 0; t < gauges.nt(); ++t) {
     std::vector<Eigen::Vector2d> points;
     std::vector<std::array<int, 2>> index;
@@ -47,27 +49,27 @@ ObservationOperator::ObservationOperator(const Mesh& mesh, const PointLocator& l
       index.push_back({static_cast<int>(g), 0});
       values.push_back(e);
     }
-    AddFrame(points, index, values);
+    AddFrame(points, index, values, &collected);
   }
-  FinishFrames();
+  FinishFrames(collected);
 }
 
 void ObservationOperator::AddFrame(const std::vector<Eigen::Vector2d>& points,
-                                   const std::vector<std::array<int, 2>>& index, const std::vector<double>& values) {
+                                   const std::vector<std::array<int, 2>>& index, const std::vector<double>& values,
+                                   std::vector<double>* data) {
   const size_t frame = frame_begin_.size();
   frame_begin_.push_back(pixel_frame_.size());
   for (size_t k = 0; k < points.size(); ++k) {
     pixel_frame_.push_back(frame);
     pixel_.push_back(points[k]);
     pixel_index_.push_back(index[k]);
-    collected_.push_back(values[k]);
+    data->push_back(values[k]);
   }
 }
 
-void ObservationOperator::FinishFrames() {
+void ObservationOperator::FinishFrames(const std::vector<double>& data) {
   frame_begin_.push_back(pixel_frame_.size());
-  data_ = Eigen::Map<const Eigen::VectorXd>(collected_.data(), static_cast<Eigen::Index>(collected_.size()));
-  collected_.clear();
+  data_ = Eigen::Map<const Eigen::VectorXd>(data.data(), static_cast<Eigen::Index>(data.size()));
   Begin();
 }
 

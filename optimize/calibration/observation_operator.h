@@ -84,11 +84,11 @@ class ObservationOperator {
   };
   void Sample(size_t frame, const Level& a, const Level& b, double w);
   double FrameTime(size_t frame) const { return frame_time_s_[frame] + time_offset_s_; }
-  // Appends one frame's observations (point, its (i, j), its value).
+  // Appends one frame's observations (point, its (i, j), its value to
+  // `data`); FinishFrames takes the values collected so.
   void AddFrame(const std::vector<Eigen::Vector2d>& points, const std::vector<std::array<int, 2>>& index,
-                const std::vector<double>& values);
-  void FinishFrames();
-  std::vector<double> collected_;  // the data's values while the frames are added
+                const std::vector<double>& values, std::vector<double>* data);
+  void FinishFrames(const std::vector<double>& data);
 
   const Mesh& mesh_;
   const PointLocator& locator_;

@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "adjoint/scull_sweep.h"
+#include "optimize/calibration/calibration_test_support.h"
 #include "optimize/calibration/synthetic_video.h"
 #include "solver/model/scull_run.h"
 #include "tests/test_support.h"
@@ -19,16 +20,7 @@ namespace {
 
 CaseConfig OneStroke() { return testing::CiQuadDerivativeCase(true); }
 
-VideoOptions View() {
-  VideoOptions o;
-  o.x_min_m = -6.0;
-  o.x_max_m = 6.0;
-  o.y_min_m = -2.0;
-  o.y_max_m = 2.0;
-  o.pixel_m = 0.25;
-  o.frame_rate_hz = 15.0;
-  return o;
-}
+VideoOptions View() { return testing::CiQuadView(); }
 
 // The run of `config` from its initial state fed to `op`.
 void Observe(const CaseConfig& config, ObservationOperator* op) {

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <map>
 
+#include "optimize/calibration/calibration_test_support.h"
 #include "optimize/calibration/synthetic_video.h"
 #include "optimize/calibration/twin_data.h"
 #include "solver/model/scull_model.h"
@@ -24,12 +25,7 @@ namespace rowflow::calibration {
 namespace {
 
 WaveFrames VideoOf(const CaseConfig& truth, double noise_m, std::uint64_t seed) {
-  VideoOptions o;
-  o.x_min_m = -6.0;
-  o.x_max_m = 6.0;
-  o.y_min_m = -2.0;
-  o.y_max_m = 2.0;
-  o.pixel_m = 0.25;
+  VideoOptions o = testing::CiQuadView();
   o.noise_m = noise_m;
   o.seed = seed;
   return SynthesizeScullVideo(truth, o).frames;
@@ -125,13 +121,7 @@ TEST(WaveCalibration, ReportsTheChezyCoefficientAsNotIdentifiedInDeepWater) {
 TEST(WaveCalibration, RecoversTheOffsetsAndUsesTheTrack) {
   const CaseConfig truth = testing::CiQuadDerivativeCase(true);
   const double f0 = CalibrationParameterValue(truth, "drag.friction_scale");
-  VideoOptions v;
-  v.x_min_m = -6.0;
-  v.x_max_m = 6.0;
-  v.y_min_m = -2.0;
-  v.y_max_m = 2.0;
-  v.pixel_m = 0.25;
-  const SynthesizedVideo film = SynthesizeScullVideo(truth, v);
+  const SynthesizedVideo film = SynthesizeScullVideo(truth, testing::CiQuadView());
   TwinNoise noise;
   noise.waves_m = 0.001;
   noise.surge_m = 0.005;
@@ -240,13 +230,7 @@ TEST(WaveCalibration, MisfitAtTheTruthMeasuresTheModelError) {
   const std::vector<CalibrationParameter> p = {{"drag.friction_scale", 0.1, 0.01, 1.0}};
   const Eigen::VectorXd truth = Eigen::VectorXd::Constant(1, CalibrationParameterValue(model, "drag.friction_scale"));
   for (const CaseConfig* source : {&model, static_cast<const CaseConfig*>(&finer)}) {
-    const SynthesizedVideo film = SynthesizeScullVideo(*source, [] {
-      VideoOptions v;
-      v.x_min_m = -6.0;
-      v.x_max_m = 6.0;
-      v.pixel_m = 0.25;
-      return v;
-    }());
+    const SynthesizedVideo film = SynthesizeScullVideo(*source, testing::CiQuadView());
     const TwinData clean = MakeTwinData(film, TwinNoise{});
     TrackData track;
     track.track = clean.track;

@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "optimize/calibration/calibration_test_support.h"
 #include "optimize/calibration/twin_data.h"
 #include "optimize/calibration/wave_calibration.h"
 #include "tests/test_support.h"
@@ -70,11 +71,7 @@ TEST(WaveGauges, SynthesizedAndFittedBesideTheFrames) {
   EXPECT_GT(valid, 40);
   EXPECT_GT(largest, 1e-3);  // the gauges see the waves
 
-  VideoOptions v;
-  v.x_min_m = -6.0;
-  v.x_max_m = 6.0;
-  v.pixel_m = 0.25;
-  const SynthesizedVideo film = SynthesizeScullVideo(truth, v);
+  const SynthesizedVideo film = SynthesizeScullVideo(truth, testing::CiQuadView());
   TwinNoise noise;
   noise.waves_m = 0.001;
   noise.seed = 8;
