@@ -537,6 +537,12 @@ upper = 0.01
   for (const char* name : {"drag.friction_scale", "data.time_offset_s", "data.datum_offset_m"}) {
     const nlohmann::json& p = j.at("parameters").at(name);
     EXPECT_LT(std::abs(p.at("discretization_bias").get<double>()), 1e-6 * p.at("std").get<double>()) << name;
+    // The combined deviation is the noise's and the bias's in quadrature.
+    const double sd = p.at("std").get<double>(), b = p.at("discretization_bias").get<double>();
+    EXPECT_DOUBLE_EQ(p.at("std_with_discretization").get<double>(), std::hypot(sd, b)) << name;
+    EXPECT_DOUBLE_EQ(p.at("error_in_std").get<double>(),
+                     (p.at("estimate").get<double>() - p.at("true").get<double>()) / sd)
+        << name;
   }
   EXPECT_EQ(j.at("parameters").at("data.time_offset_s").at("unit").get<std::string>(), "s");
   EXPECT_GT(j.at("observations").at("track").get<int>(), 30);

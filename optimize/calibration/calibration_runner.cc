@@ -474,9 +474,23 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
       nlohmann::json& p = result["parameters"][study.parameters[i].name];
       p["discretization_bias"] = Number(bias[i]);
       p["estimate_less_bias"] = Number(r0.estimate[i] - bias[i]);
+      // The numerical uncertainty taken as the predicted bias's size and
+      // combined with the noise's in quadrature (ASME V&V 20's u_num beside
+      // u_D): the deviation a recovery test of a model with discretization
+      // error should be read against. NaN where the noise's is undefined.
+      const double u_noise = r0.standard_deviation[i];
+      const double u_total = std::hypot(u_noise, bias[i]);
+      p["std_with_discretization"] = Number(u_total);
+      if (p.contains("true") && p["true"].is_number()) {
+        const double error = r0.estimate[i] - p["true"].get<double>();
+        p["error_in_std"] = Number(error / u_noise);
+        p["error_in_std_with_discretization"] = Number(error / u_total);
+      }
       if (ro.progress && std::isfinite(bias[i]))
-        fmt::print("  {:<22} predicted bias {:+.4g} ({:+.2f} sd): {:.6g} less the bias\n", study.parameters[i].name,
-                   bias[i], bias[i] / r0.standard_deviation[i], r0.estimate[i] - bias[i]);
+        fmt::print("  {:<22} predicted bias {:+.4g} ({:+.2f} sd): {:.6g} less the bias; sd with the discretization's "
+                   "{:.4g}\n",
+                   study.parameters[i].name, bias[i], bias[i] / r0.standard_deviation[i], r0.estimate[i] - bias[i],
+                   u_total);
     }
   }
   // Draw 0's outputs, with the draws' statistics.
