@@ -8,11 +8,13 @@
 //   rowflow simulate experiments/quad_scull.toml --set stroke.rate_spm=36 --out out/q36
 //   rowflow optimize experiments/quad_study.toml --out out/quad_study
 //   rowflow synthesize experiments/quad_scull.toml --noise-m 0.002 --out out/waves.nc
+//   mpirun -np 2 rowflow sensitivity experiments/quad_sensitivity.toml --out out/quad_sensitivity
 #include <CLI/CLI.hpp>
 
 #include "app/calibrate_command.h"
 #include "app/gradient_command.h"
 #include "app/optimize_command.h"
+#include "app/sensitivity_command.h"
 #include "app/simulate_command.h"
 #include "app/synthesize_command.h"
 
@@ -101,8 +103,18 @@ int main(int argc, char** argv) {
   calibrate->add_option("--draws", cal.draws, "a twin experiment's noise draws (overrides synthesis.draws)")
       ->check(CLI::Range(1, 1000));
   calibrate->add_flag("--quiet", cal.quiet, "no progress output");
+  rowflow::app::SensitivityArgs sen;
+  CLI::App* sensitivity = app.add_subcommand(
+      "sensitivity", "local (adjoint), Morris, Sobol and DGSM sensitivities of a scull case's outputs");
+  sensitivity->add_option("study", sen.study_path, "sensitivity study file (TOML)")->required()->check(CLI::ExistingFile);
+  sensitivity->add_option("--out", sen.out_dir, "output directory")->required();
+  sensitivity->add_flag("--resume", sen.resume, "continue DIR/evaluations (same study and code only)");
+  sensitivity->add_option("--threads", sen.threads, "evaluations at once per process (0: automatic)")
+      ->check(CLI::Range(0, 256));
+  sensitivity->add_flag("--quiet", sen.quiet, "no progress output");
   for (int i = 0; i < argc; ++i) opt.command_line += (i ? " " : "") + std::string(argv[i]);
   cal.command_line = opt.command_line;
+  sen.command_line = opt.command_line;
 
   try {
     app.parse(argc, argv);
@@ -120,5 +132,6 @@ int main(int argc, char** argv) {
   if (optimize->parsed()) return rowflow::app::RunOptimize(opt);
   if (synthesize->parsed()) return rowflow::app::RunSynthesize(syn);
   if (calibrate->parsed()) return rowflow::app::RunCalibrate(cal);
+  if (sensitivity->parsed()) return rowflow::app::RunSensitivity(sen, &argc, &argv);
   return 2;
 }

@@ -6,7 +6,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(NLopt REQUIRED)
 
-set(OPT_SOURCES problem.cc optimizer_options.cc evaluation_record.cc analytic_problems.cc
+set(OPT_SOURCES problem.cc optimizer_options.cc evaluation_record.cc analytic_problems.cc study_section.cc
   first_order_conditions.cc nlopt_driver.cc study_config.cc scull_study_problem.cc
   study_runner.cc ipopt_driver.cc)
 set(OPT_TESTS evaluation_record_test nlopt_driver_test ipopt_driver_test
@@ -23,6 +23,8 @@ foreach(name ${OPT_TESTS})
 endforeach()
 
 add_subdirectory(calibration)
+add_subdirectory(batch)
+add_subdirectory(sensitivity)
 
 # The report's own test (python3 + matplotlib, optimize/report/).
 add_test(NAME study_report_test COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/report/test_study_report.py)

@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace rowflow::optimize {
@@ -63,7 +64,64 @@ class Rosenbrock final : public Problem {
   std::vector<ConstraintSpec> constraints_;
 };
 
+// The Ishigami function (Ishigami & Homma 1990), the sensitivity analysis's
+// reference: f = sin x1 + a sin^2 x2 + b x3^4 sin x1 on [-pi, pi]^3, a = 7,
+// b = 0.1. Its Sobol indices are known in closed form (IshigamiSobolIndices).
+class Ishigami final : public Problem {
+ public:
+  // `fail_above`: evaluations with x1 above it fail (ok = false, a message),
+  // as a model that leaves its range would; +inf: none fails.
+  explicit Ishigami(double fail_above = std::numeric_limits<double>::infinity()) : fail_above_(fail_above) {
+    for (int i = 0; i < 3; ++i) variables_.push_back({fmt::format("x{}", i + 1), "1", -M_PI, M_PI, 0.0});
+  }
+  std::string name() const override { return std::isinf(fail_above_) ? "ishigami" : "ishigami_with_failures"; }
+  const std::vector<DesignVariable>& variables() const override { return variables_; }
+  const std::vector<ConstraintSpec>& constraints() const override { return constraints_; }
+  std::string objective_name() const override { return "ishigami"; }
+  std::string objective_unit() const override { return "1"; }
+  bool maximize() const override { return false; }
+  PointValues Evaluate(const Eigen::VectorXd& x, bool gradient) const override {
+    constexpr double a = 7.0, b = 0.1;
+    PointValues v;
+    v.forward_runs = 1;
+    if (x[0] > fail_above_) {
+      v.message = fmt::format("x1 = {} above {}: the function's model fails there (a verification of failures)",
+                              x[0], fail_above_);
+      return v;
+    }
+    v.ok = true;
+    const double s1 = std::sin(x[0]), s2 = std::sin(x[1]), x3 = x[2];
+    v.objective = s1 + a * s2 * s2 + b * std::pow(x3, 4) * s1;
+    if (gradient) {
+      v.has_gradient = true;
+      v.adjoint_sweeps = 1;
+      v.objective_gradient.resize(3);
+      v.objective_gradient << std::cos(x[0]) * (1.0 + b * std::pow(x3, 4)), 2.0 * a * s2 * std::cos(x[1]),
+          4.0 * b * std::pow(x3, 3) * s1;
+      v.constraint_jacobian.resize(0, 3);
+    }
+    return v;
+  }
+
+ private:
+  double fail_above_;
+  std::vector<DesignVariable> variables_;
+  std::vector<ConstraintSpec> constraints_;
+};
+
 }  // namespace
+
+IshigamiIndices IshigamiSobolIndices() {
+  constexpr double a = 7.0, b = 0.1, pi4 = M_PI * M_PI * M_PI * M_PI;
+  const double v1 = 0.5 * (1.0 + b * pi4 / 5.0) * (1.0 + b * pi4 / 5.0), v2 = a * a / 8.0,
+               v13 = b * b * pi4 * pi4 * (1.0 / 18.0 - 1.0 / 50.0);
+  const double v = v1 + v2 + v13;
+  IshigamiIndices r;
+  r.variance = v;
+  r.first = {v1 / v, v2 / v, 0.0};
+  r.total = {(v1 + v13) / v, v2 / v, v13 / v};
+  return r;
+}
 
 Eigen::Vector2d RosenbrockMinimumOnCircle(double r2) {
   const double r = std::sqrt(r2), ratio = (std::sqrt(5.0) - 1) / 2;
@@ -98,7 +156,7 @@ Eigen::VectorXd KnownOptimum(const std::string& name) {
 
 std::vector<std::string> AnalyticProblemNames() {
   return {"rosenbrock_bound", "rosenbrock_disk", "rosenbrock_circle", "rosenbrock_4d",
-          "neg_rosenbrock_disk"};
+          "neg_rosenbrock_disk", "ishigami", "ishigami_with_failures"};
 }
 
 std::unique_ptr<Problem> MakeAnalyticProblem(const std::string& name) {
@@ -116,6 +174,8 @@ std::unique_ptr<Problem> MakeAnalyticProblem(const std::string& name) {
   if (name == "rosenbrock_4d")
     return std::make_unique<Rosenbrock>(name, std::vector<double>(4, -2.0),
                                         std::vector<double>(4, 2.0), false, false, K::kAtMost, 0.0);
+  if (name == "ishigami") return std::make_unique<Ishigami>();
+  if (name == "ishigami_with_failures") return std::make_unique<Ishigami>(3.0);
   throw std::invalid_argument(fmt::format("[problem] analytic = \"{}\": allowed {}", name,
                                           fmt::join(AnalyticProblemNames(), ", ")));
 }

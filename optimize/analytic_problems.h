@@ -16,6 +16,11 @@
 //   rosenbrock_4d      sum_i (1-x_i)^2 + 100 (x_{i+1}-x_i^2)^2, 4 variables on
 //                      [-2, 2]^4, bounds only: x* = (1, 1, 1, 1), J* = 0
 //   neg_rosenbrock_disk  rosenbrock_disk maximized as -J (the sense test)
+//   ishigami           sin x1 + 7 sin^2 x2 + 0.1 x3^4 sin x1 on [-pi, pi]^3
+//                      (the sensitivity analysis's reference, issue 8; no
+//                      optimum is claimed: KnownOptimum refuses it)
+//   ishigami_with_failures  the same, failing (ok = false) where x1 > 3: the
+//                      batch's and the estimators' handling of failures
 // Each evaluation counts as one forward run (and a gradient as one adjoint
 // sweep), so the cost figures read as for the scull.
 #pragma once
@@ -38,6 +43,15 @@ namespace rowflow::optimize {
 Eigen::Vector2d RosenbrockMinimumOnCircle(double r2);
 // x* of a problem above (rosenbrock_disk, rosenbrock_circle by the search).
 Eigen::VectorXd KnownOptimum(const std::string& name);
+
+// The Ishigami function's variance and Sobol indices, in closed form
+// (Sobol' & Levitan 1999): first S1 = 0.3139, S2 = 0.4424, S3 = 0; total
+// 0.5576, 0.4424, 0.2437.
+struct IshigamiIndices {
+  double variance = 0.0;
+  std::vector<double> first, total;
+};
+IshigamiIndices IshigamiSobolIndices();
 
 // The names above.
 std::vector<std::string> AnalyticProblemNames();

@@ -92,7 +92,18 @@ std::vector<std::string> EvaluationRecord::ColumnNames(const Problem& problem) {
 
 EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Problem& problem,
                                    const std::string& fingerprint, bool resume)
-    : path_(path), n_(problem.num_variables()), m_(problem.num_constraints()) {
+    : EvaluationRecord(path, problem, fingerprint, resume, Access::kWrite) {}
+
+std::unique_ptr<EvaluationRecord> EvaluationRecord::ReadOnly(const std::filesystem::path& path,
+                                                             const Problem& problem,
+                                                             const std::string& fingerprint) {
+  if (path.empty()) throw std::invalid_argument("a read-only evaluation record needs a path");
+  return std::unique_ptr<EvaluationRecord>(new EvaluationRecord(path, problem, fingerprint, true, Access::kReadOnly));
+}
+
+EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Problem& problem,
+                                   const std::string& fingerprint, bool resume, Access access)
+    : path_(path), n_(problem.num_variables()), m_(problem.num_constraints()), read_only_(access == Access::kReadOnly) {
   if (path.empty()) return;
   std::string header;
   {
@@ -160,6 +171,7 @@ EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Prob
     throw std::invalid_argument(
         fmt::format("evaluation record '{}' has no header", path.string()));
   resumed_ = static_cast<int>(entries_.size());
+  if (read_only_) return;
   fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) Fail(path, "open for append", errno);
   if (dropped_torn_line_) {
@@ -244,6 +256,8 @@ const EvaluationEntry* EvaluationRecord::Find(const Eigen::VectorXd& x, bool gra
 }
 
 const EvaluationEntry& EvaluationRecord::Append(const Eigen::VectorXd& x, const PointValues& values) {
+  if (read_only_)
+    throw std::logic_error(fmt::format("evaluation record '{}' was opened read-only", path_.string()));
   std::lock_guard<std::mutex> lock(mutex_);
   auto e = std::make_unique<EvaluationEntry>();
   e->index = static_cast<int>(entries_.size());

@@ -57,6 +57,12 @@ class EvaluationRecord {
   // An empty path: an in-memory record (no file, nothing durable).
   EvaluationRecord(const std::filesystem::path& path, const Problem& problem,
                    const std::string& fingerprint, bool resume);
+  // Another process's record, read for its entries only: checked as for a
+  // resume, a torn last line dropped but the file left as it is; Append
+  // throws std::logic_error. The batch evaluator's view of the other ranks'
+  // records (optimize/batch/record_set.h).
+  static std::unique_ptr<EvaluationRecord> ReadOnly(const std::filesystem::path& path, const Problem& problem,
+                                                    const std::string& fingerprint);
   ~EvaluationRecord();
   EvaluationRecord(const EvaluationRecord&) = delete;
   EvaluationRecord& operator=(const EvaluationRecord&) = delete;
@@ -80,15 +86,23 @@ class EvaluationRecord {
   // The header line's column names (without the comment line).
   static std::vector<std::string> ColumnNames(const Problem& problem);
 
- private:
+  // One entry as a record line (with its newline) and back, bit for bit:
+  // also how the batch evaluator sends results between processes. ParseLine
+  // throws std::invalid_argument naming the record and `line_number`.
   std::string FormatLine(const EvaluationEntry& e) const;
   EvaluationEntry ParseLine(const std::string& line, int line_number) const;
+
+ private:
+  enum class Access { kWrite, kReadOnly };
+  EvaluationRecord(const std::filesystem::path& path, const Problem& problem, const std::string& fingerprint,
+                   bool resume, Access access);
 
   std::filesystem::path path_;
   int n_ = 0, m_ = 0;
   int fd_ = -1;
   int resumed_ = 0;
   bool dropped_torn_line_ = false;
+  bool read_only_ = false;  // ReadOnly: entries read, nothing written
   mutable std::mutex mutex_;
   std::vector<std::unique_ptr<EvaluationEntry>> entries_;
   std::multimap<std::string, const EvaluationEntry*> by_point_;  // key: x's bytes

@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "optimize/evaluation_record.h"
+#include "optimize/study_section.h"
 #include "solver/io/config_reader.h"
 
 #include "rowflow_version.h"
@@ -19,123 +20,23 @@ namespace rowflow::optimize {
 namespace {
 
 using io::ConfigError;
-
-// A table's reader that knows its file and dotted prefix, and checks that
-// every key present was asked for.
-class Section {
- public:
-  Section(std::string file, std::string prefix, const toml::table* t)
-      : file_(std::move(file)), prefix_(std::move(prefix)), t_(t) {}
-
-  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
-    throw ConfigError(fmt::format("{}: {}{}: {}", file_, prefix_, key, what));
-  }
-  const toml::node* Get(const std::string& key) {
-    known_.insert(key);
-    return t_ ? t_->get(key) : nullptr;
-  }
-  bool Has(const std::string& key) {
-    known_.insert(key);
-    return t_ && t_->contains(key);
-  }
-  std::string String(const std::string& key, const std::string& fallback,
-                     const std::vector<std::string>& allowed = {}) {
-    const toml::node* n = Get(key);
-    if (!n) return fallback;
-    const auto v = n->value<std::string>();
-    if (!v) Fail(key, "expected a string");
-    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), *v) == allowed.end())
-      Fail(key, fmt::format("\"{}\": allowed {}", *v, fmt::join(allowed, ", ")));
-    return *v;
-  }
-  double Double(const std::string& key, double fallback, double lo, double hi) {
-    const toml::node* n = Get(key);
-    if (!n) return fallback;
-    const auto v = n->value<double>();
-    if (!v) Fail(key, "expected a number");
-    if (!(*v >= lo && *v <= hi)) Fail(key, fmt::format("{}: allowed [{}, {}]", *v, lo, hi));
-    return *v;
-  }
-  int Int(const std::string& key, int fallback, int lo, int hi) {
-    const toml::node* n = Get(key);
-    if (!n) return fallback;
-    const auto v = n->value<int64_t>();
-    if (!v) Fail(key, "expected an integer");
-    if (*v < lo || *v > hi) Fail(key, fmt::format("{}: allowed {} to {}", *v, lo, hi));
-    return static_cast<int>(*v);
-  }
-  bool Bool(const std::string& key, bool fallback) {
-    const toml::node* n = Get(key);
-    if (!n) return fallback;
-    const auto v = n->value<bool>();
-    if (!v) Fail(key, "expected true or false");
-    return *v;
-  }
-  Section Table(const std::string& key) {
-    const toml::node* n = Get(key);
-    if (n && !n->is_table()) Fail(key, "expected a table");
-    return Section(file_, prefix_ + key + ".", n ? n->as_table() : nullptr);
-  }
-  void CheckNoUnknownKeys() const {
-    if (!t_) return;
-    for (const auto& [k, v] : *t_)
-      if (!known_.count(std::string(k.str())))
-        throw ConfigError(fmt::format("{}: unknown key {}{} (known here: {})", file_, prefix_,
-                                      k.str(), fmt::join(known_, ", ")));
-  }
-  const toml::table* table() const { return t_; }
-  const std::string& file() const { return file_; }
-  const std::string& prefix() const { return prefix_; }
-
- private:
-  std::string file_, prefix_;
-  const toml::table* t_;
-  std::set<std::string> known_;
-};
-
-std::string ReadText(const std::filesystem::path& p, const std::string& what) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw ConfigError(fmt::format("{} '{}' cannot be read", what, p.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// `over` merged into `base`: tables recursively, anything else replaced.
-void Merge(toml::table& base, const toml::table& over) {
-  for (const auto& [k, v] : over) {
-    if (v.is_table() && base.contains(k) && base[k].is_table())
-      Merge(*base[k].as_table(), *v.as_table());
-    else
-      base.insert_or_assign(k, v);
-  }
-}
+using Section = StudySection;
 
 }  // namespace
 
-StudyConfig ReadStudyConfig(const std::string& path) {
-  StudyConfig s;
-  s.path = path;
-  s.text = ReadText(path, "study file");
-  toml::table root;
-  try {
-    root = toml::parse(s.text, path);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.source().begin.line,
-                                  e.source().begin.column, e.description()));
-  }
-  Section top(path, "", &root);
-  s.name = top.String("name", std::filesystem::path(path).stem().string());
-
+void ReadStudyProblem(StudySection& top, StudyConfig& s, StudyUse use) {
+  using Section = StudySection;
   Section problem = top.Table("problem");
   s.analytic = problem.String("analytic", "");
   const std::string case_name = problem.String("case", "");
   if (s.analytic.empty() == case_name.empty())
     problem.Fail(s.analytic.empty() ? "case" : "analytic",
                  "give exactly one of problem.case (a scull case file) and problem.analytic");
-  s.objective = problem.String("objective", s.analytic.empty() ? "" : "analytic");
-  if (s.objective.empty()) problem.Fail("objective", "required: an output or a weighted sum of outputs");
-  s.maximize = problem.String("sense", "minimize", {"minimize", "maximize"}) == "maximize";
+  if (use == StudyUse::kOptimization) {
+    s.objective = problem.String("objective", s.analytic.empty() ? "" : "analytic");
+    if (s.objective.empty()) problem.Fail("objective", "required: an output or a weighted sum of outputs");
+    s.maximize = problem.String("sense", "minimize", {"minimize", "maximize"}) == "maximize";
+  }
   if (const toml::node* n = problem.Get("set")) {
     const toml::array* a = n->as_array();
     if (!a) problem.Fail("set", "expected an array of \"name=value\" strings");
@@ -145,7 +46,7 @@ StudyConfig ReadStudyConfig(const std::string& path) {
       s.sets.push_back(*v);
     }
   }
-  Section hold = problem.Table("hold");
+  Section hold = use == StudyUse::kOptimization ? problem.Table("hold") : Section(s.path, "problem.hold.", nullptr);
   if (hold.table()) {
     StudyHold& h = s.hold;
     h.output = hold.String("output", "");
@@ -170,10 +71,10 @@ StudyConfig ReadStudyConfig(const std::string& path) {
   }
   Section overrides = problem.Table("case_overrides");
   if (!case_name.empty()) {
-    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    const std::filesystem::path dir = std::filesystem::path(s.path).parent_path();
     const std::filesystem::path cp = std::filesystem::path(case_name).is_absolute() ? std::filesystem::path(case_name) : dir / case_name;
     s.case_path = cp.lexically_normal().string();
-    s.case_text = ReadText(cp, "problem.case: case file");
+    s.case_text = ReadStudyText(cp, "problem.case: case file");
     s.merged_case_text = s.case_text;
     if (overrides.table() && !overrides.table()->empty()) {
       toml::table c;
@@ -183,9 +84,9 @@ StudyConfig ReadStudyConfig(const std::string& path) {
         throw ConfigError(fmt::format("{}:{}:{}: {}", s.case_path, e.source().begin.line,
                                       e.source().begin.column, e.description()));
       }
-      Merge(c, *overrides.table());
+      MergeToml(c, *overrides.table());
       std::ostringstream out;
-      out << "# " << s.case_path << " with the case_overrides of study " << path << "\n" << c << "\n";
+      out << "# " << s.case_path << " with the case_overrides of study " << s.path << "\n" << c << "\n";
       s.merged_case_text = out.str();
       s.has_overrides = true;
     }
@@ -204,12 +105,29 @@ StudyConfig ReadStudyConfig(const std::string& path) {
   if (s.start != "periodic" && s.start != "initial") {
     // A checkpoint, relative to the study file.
     const std::filesystem::path p(s.start);
-    if (!p.is_absolute()) s.start = (std::filesystem::path(path).parent_path() / p).lexically_normal().string();
+    if (!p.is_absolute()) s.start = (std::filesystem::path(s.path).parent_path() / p).lexically_normal().string();
     if (!std::filesystem::exists(s.start))
       run.Fail("start", fmt::format("\"{}\": allowed \"periodic\", \"initial\" or an existing checkpoint",
                                     s.start));
   }
   run.CheckNoUnknownKeys();
+}
+
+StudyConfig ReadStudyConfig(const std::string& path) {
+  StudyConfig s;
+  s.path = path;
+  s.text = ReadStudyText(path, "study file");
+  toml::table root;
+  try {
+    root = toml::parse(s.text, path);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.source().begin.line,
+                                  e.source().begin.column, e.description()));
+  }
+  Section top(path, "", &root);
+  s.name = top.String("name", std::filesystem::path(path).stem().string());
+
+  ReadStudyProblem(top, s, StudyUse::kOptimization);
 
   if (const toml::node* n = top.Get("variables")) {
     const toml::array* a = n->as_array();

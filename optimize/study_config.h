@@ -108,6 +108,15 @@ struct StudyConfig {
 // value and allowed range.
 StudyConfig ReadStudyConfig(const std::string& path);
 
+// What a study file is read for: an optimization ([problem] objective,
+// sense and hold), or another study over the same [problem] and [run]
+// (a sensitivity study: no objective, sense or hold; they are unknown keys).
+enum class StudyUse { kOptimization, kSensitivity };
+class StudySection;
+// Reads `top`'s [problem] and [run] tables into s (s.path: the study file,
+// against which the case and a start checkpoint resolve).
+void ReadStudyProblem(StudySection& top, StudyConfig& s, StudyUse use);
+
 // The fingerprint of a study (evaluation_record.h): the study file, the
 // case it runs, its `set` assignments (a crew order's included) and the
 // code version (the commit built), so that a record is resumed only by the

@@ -178,6 +178,44 @@ int RunCrewOrders(const StudyConfig& study, const StudyRunOptions& options) {
 
 }  // namespace
 
+bool StudyStart(const CaseConfig& study_case, const fs::path& start_path, bool reuse, bool quiet, ScullState* start,
+                std::string* error) {
+  auto say = [&](const std::string& line) {
+    if (quiet) return;
+    fmt::print("{}\n", line);
+    std::fflush(stdout);
+  };
+  if (reuse && fs::exists(start_path)) {
+    *start = ReadScullCheckpoint(start_path, ScullModel(study_case));
+    say(fmt::format("  start: {} (step {}, t = {:.4g} s)", start_path.string(), start->step, start->time_s));
+    return true;
+  }
+  CaseConfig c = study_case;
+  c.scull->fixed_strokes = 0;
+  DeriveRowingTime(&c);
+  const ForwardModel periodic(c);
+  say(fmt::format("  start: the baseline's periodic state ({} to {} strokes)", c.scull->min_strokes,
+                  c.scull->max_strokes));
+  ForwardRunOptions ro;
+  ro.final_state = start;
+  double next = 10.0;
+  ro.observer = [&](const ScullProgress& p, const ScullState&) {
+    if (p.wall_time_s < next) return;
+    next = p.wall_time_s + 10.0;
+    say(fmt::format("    step {}/{}  strokes {}  speed {:.3f} m/s  wall {:.0f} s", p.step, p.max_steps, p.strokes,
+                    p.speed_m_s, p.wall_time_s));
+  };
+  const ForwardEvaluation e = periodic.Evaluate(periodic.defaults(), ro);
+  if (!e.ok) {
+    *error = "the baseline's periodic run failed: " + e.message;
+    return false;
+  }
+  WriteScullCheckpoint(start_path, ScullModel(study_case), *start);
+  say(fmt::format("  start: periodic after {} strokes, {:.4f} m/s; wrote {}", static_cast<int>(e.outputs.at("strokes")),
+                  e.outputs.at("mean_speed_m_s"), start_path.string()));
+  return true;
+}
+
 int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   if (study.enumerate_crew_order) return RunCrewOrders(study, options);
   const auto t_start = std::chrono::steady_clock::now();
@@ -264,34 +302,10 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   // The start: the baseline's periodic state, computed once.
   const fs::path start_path = dir / "start.ckpt";
   if (scull && study.start == "periodic") {
-    if (options.resume && fs::exists(start_path)) {
-      start = ReadScullCheckpoint(start_path, ScullModel(study_case));
-      say(fmt::format("  start: {} (step {}, t = {:.4g} s)", start_path.string(), start.step, start.time_s));
-    } else {
-      CaseConfig c = study_case;
-      c.scull->fixed_strokes = 0;
-      DeriveRowingTime(&c);
-      const ForwardModel periodic(c);
-      say(fmt::format("  start: the baseline's periodic state ({} to {} strokes)", c.scull->min_strokes,
-                      c.scull->max_strokes));
-      ForwardRunOptions ro;
-      ro.final_state = &start;
-      double next = 10.0;
-      ro.observer = [&](const ScullProgress& p, const ScullState&) {
-        if (p.wall_time_s < next) return;
-        next = p.wall_time_s + 10.0;
-        say(fmt::format("    step {}/{}  strokes {}  speed {:.3f} m/s  wall {:.0f} s", p.step,
-                        p.max_steps, p.strokes, p.speed_m_s, p.wall_time_s));
-      };
-      const ForwardEvaluation e = periodic.Evaluate(periodic.defaults(), ro);
-      if (!e.ok) {
-        fmt::print(stderr, "rowflow optimize: the baseline's periodic run failed: {}\n", e.message);
-        return 1;
-      }
-      WriteScullCheckpoint(start_path, ScullModel(study_case), start);
-      say(fmt::format("  start: periodic after {} strokes, {:.4f} m/s; wrote {}",
-                      static_cast<int>(e.outputs.at("strokes")), e.outputs.at("mean_speed_m_s"),
-                      start_path.string()));
+    std::string error;
+    if (!StudyStart(study_case, start_path, options.resume, options.quiet, &start, &error)) {
+      fmt::print(stderr, "rowflow optimize: {}\n", error);
+      return 1;
     }
   }
 

@@ -16,9 +16,11 @@
 // case_overrides (the default mesh), two runs on two threads.
 #pragma once
 
+#include <filesystem>
 #include <string>
 
 #include "optimize/study_config.h"
+#include "solver/model/scull_model.h"
 
 namespace rowflow::optimize {
 
@@ -31,6 +33,13 @@ struct StudyRunOptions {
   std::string report_script;
   bool IsValid(std::string* error) const;
 };
+
+// The start of a study's evaluations (run.start = "periodic"): the
+// baseline's periodic state of `study_case` (its fixed_strokes ignored),
+// run once and written to `start_path`, or read from there when `reuse` and
+// it exists. False (and *error) when the run fails.
+bool StudyStart(const CaseConfig& study_case, const std::filesystem::path& start_path, bool reuse, bool quiet,
+                ScullState* start, std::string* error);
 
 // Exit codes: 0 done (result.json written); 1 the optimizer or an
 // evaluation failed (result.json says which, when it got that far); 2 bad

@@ -28,3 +28,8 @@ rowflow_system_test(convergence_test)
 rowflow_system_test(viscosity_test)
 rowflow_system_test(scull_free_body_test)
 rowflow_system_test(scull_energy_balance_test)
+rowflow_system_test(sensitivity_cli_test)
+target_compile_definitions(sensitivity_cli_test PRIVATE ROWFLOW_BINARY="$<TARGET_FILE:rowflow>"
+  ROWFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(sensitivity_cli_test rowflow)
+target_link_libraries(sensitivity_cli_test PRIVATE rowflow_optimize)

@@ -44,18 +44,6 @@ int Lines(const fs::path& p) {
 
 using RunResult = testing::CliRun;
 
-// The CI quad (2.4k triangles, 30 steps per stroke), its periodic start
-// after at most 3 strokes.
-std::string CiQuadCase() {
-  return "name = \"ci_quad\"\n" + testing::QuadCrewTables("flow", 5.8) + testing::QuadCiMeshTables() + R"(
-[run]
-steps_per_stroke = 30
-min_strokes = 2
-max_strokes = 3
-average_strokes = 1
-)";
-}
-
 // Two timing variables of the CI quad, for mean speed.
 constexpr const char* kQuadStudy = R"(name = "ci_quad_timing"
 [problem]
@@ -102,7 +90,7 @@ class OptimizeCli : public ::testing::Test {
 };
 
 TEST_F(OptimizeCli, BadInputExitsTwoAndWritesNothing) {
-  WriteText(dir_ / "case.toml", CiQuadCase());
+  WriteText(dir_ / "case.toml", testing::CiQuadStudyCase());
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"unknown key", std::string(kQuadStudy) + "colour = \"red\"\n"},
       {"unknown algorithm", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("LD_SLSQP"), 8, "LD_NOPE")},
@@ -167,7 +155,7 @@ TEST_F(OptimizeCli, AnalyticStudyReachesTheKnownOptimumWithNloptAndIpopt) {
 // The CI quad on the coupled flow model: the study's outputs, the optimum
 // re-run from best_case.toml, and the report.
 TEST_F(OptimizeCli, ScullStudyWritesResultsThatReRun) {
-  WriteText(dir_ / "case.toml", CiQuadCase());
+  WriteText(dir_ / "case.toml", testing::CiQuadStudyCase());
   WriteText(dir_ / "study.toml", kQuadStudy);
   const fs::path out = dir_ / "out";
   const RunResult r = Run({"optimize", (dir_ / "study.toml").string(), "--out", out.string()});
@@ -208,7 +196,7 @@ TEST_F(OptimizeCli, ScullStudyWritesResultsThatReRun) {
 // SLSQP and Ipopt reach the same optimum, and both report first-order
 // conditions met there.
 TEST_F(OptimizeCli, SlsqpAndIpoptReachTheSameOptimumOfAScullStudy) {
-  WriteText(dir_ / "case.toml", CiQuadCase());
+  WriteText(dir_ / "case.toml", testing::CiQuadStudyCase());
   std::vector<nlohmann::json> results;
   for (const char* alg : {"library = \"nlopt\"\nname = \"LD_SLSQP\"", "library = \"ipopt\""}) {
     WriteText(dir_ / "study.toml", fmt::format(R"(name = "ci_quad_two_libraries"
@@ -261,7 +249,7 @@ enabled = false
 // has 6 distinct orders; each gets a short study of its own, and the best
 // one's is resumed in DIR with every evaluation answered from its record.
 TEST_F(OptimizeCli, CrewOrderIsEnumeratedAroundTheOptimization) {
-  WriteText(dir_ / "case.toml", CiQuadCase());
+  WriteText(dir_ / "case.toml", testing::CiQuadStudyCase());
   std::string study = kQuadStudy;
   study.replace(study.find("max_evaluations = 6"), 19, "max_evaluations = 2");
   study.replace(study.find("[confirm]"), 9, "[crew_order]\nenumerate = true\n[confirm]");
@@ -292,7 +280,7 @@ TEST_F(OptimizeCli, CrewOrderIsEnumeratedAroundTheOptimization) {
 // Killed with SIGKILL after a few evaluations, resumed: the uninterrupted
 // run's optimum, bit for bit, and no finished evaluation repeated.
 TEST_F(OptimizeCli, KilledStudyResumesToTheSameOptimum) {
-  WriteText(dir_ / "case.toml", CiQuadCase());
+  WriteText(dir_ / "case.toml", testing::CiQuadStudyCase());
   WriteText(dir_ / "study.toml", kQuadStudy);
   const fs::path whole = dir_ / "whole", killed = dir_ / "killed";
   ASSERT_EQ(Run({"optimize", (dir_ / "study.toml").string(), "--out", whole.string(), "--quiet"}).exit_code, 0);

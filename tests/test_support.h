@@ -221,6 +221,19 @@ sponge_width_m = 1.5
 )";
 }
 
+// The CI quad (2.4k triangles, 30 steps per stroke, flow mode, 5.8 m/s),
+// its periodic start after at most 3 strokes: the case of the CLI tests'
+// studies.
+inline std::string CiQuadStudyCase() {
+  return "name = \"ci_quad\"\n" + QuadCrewTables("flow", 5.8) + QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 30
+min_strokes = 2
+max_strokes = 3
+average_strokes = 1
+)";
+}
+
 // One stroke (30 steps) of the CI quad in flow mode for derivative tests:
 // the coupled Newton converged to 1e-11 and the constraint's CG to 1e-15 (so
 // that differences resolve the derivatives), and, with `friction`, 2 m of

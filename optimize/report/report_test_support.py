@@ -174,3 +174,14 @@ class ReportTestCase(unittest.TestCase):
         self.assertIn(named, process.stderr)
         self.assertFalse(os.path.exists(out_path))
         self.assertFalse(os.path.exists(out_path + ".tmp"))
+
+    def check_wrong_usage(self, data):
+        """Usage errors (no arguments, one, three) exit with 2, say "usage"
+        and write nothing beside the data file."""
+        data_path = os.path.join(self.directory, "refused.json")
+        for arguments in ([], [data_path], [data_path, data_path + ".html", "extra"]):
+            with self.subTest(arguments=len(arguments)):
+                process, _ = self.run_report(data, name="refused", arguments=arguments)
+                self.assertEqual(process.returncode, 2, process.stderr)
+                self.assertIn("usage", process.stderr)
+                self.assertEqual(os.listdir(self.directory), ["refused.json"])

@@ -264,13 +264,7 @@ class CalibrationReportTest(support.ReportTestCase):
         self.assert_refused("", "not valid JSON")
 
     def test_wrong_usage(self):
-        data_path = os.path.join(self.directory, "refused.json")
-        for arguments in ([], [data_path], [data_path, data_path + ".html", "extra"]):
-            with self.subTest(arguments=len(arguments)):
-                process, _ = self.run_report(sample_data(), name="refused", arguments=arguments)
-                self.assertEqual(process.returncode, 2, process.stderr)
-                self.assertIn("usage", process.stderr)
-                self.assertEqual(os.listdir(self.directory), ["refused.json"])
+        self.check_wrong_usage(sample_data())
 
     def test_unwritable_output(self):
         missing_directory = os.path.join(self.directory, "no", "such", "page.html")

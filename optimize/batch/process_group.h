@@ -1,0 +1,54 @@
+// The processes that share a batch of evaluations (issue 8): one process,
+// or the ranks of an MPI job across processes and machines
+// (`mpirun -np N rowflow sensitivity ...`). The batch evaluator
+// (batch_evaluator.h) needs only what is here: who am I, how many are we,
+// and every rank's bytes on every rank.
+//
+// Every member but rank() and size() is collective: all ranks call it, in
+// the same order.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace rowflow::batch {
+
+class ProcessGroup {
+ public:
+  virtual ~ProcessGroup() = default;
+  virtual int rank() const = 0;  // 0 .. size() - 1
+  virtual int size() const = 0;
+  // Every rank's `mine`, in rank order, on every rank.
+  virtual std::vector<std::string> AllGather(const std::string& mine) const = 0;
+  virtual void Barrier() const = 0;
+  // "1 process" or "MPI: 4 ranks on 2 hosts (a, b)": for progress and
+  // provenance.
+  virtual std::string Describe() const = 0;
+  // Processes of this group on this rank's machine (for the default number
+  // of threads per process).
+  virtual int local_size() const = 0;
+};
+
+// One process, no MPI.
+class SingleProcess final : public ProcessGroup {
+ public:
+  int rank() const override { return 0; }
+  int size() const override { return 1; }
+  std::vector<std::string> AllGather(const std::string& mine) const override { return {mine}; }
+  void Barrier() const override {}
+  std::string Describe() const override { return "1 process"; }
+  int local_size() const override { return 1; }
+};
+
+// True when this process was started by an MPI launcher (mpirun, srun):
+// OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK is set.
+bool LaunchedByMpi();
+
+// The group this process belongs to: MPI_COMM_WORLD when LaunchedByMpi()
+// (MPI initialized here, finalized when the group is destroyed: keep it
+// alive for the process's lifetime, one per process), else SingleProcess.
+// Throws std::runtime_error when MPI fails to initialize.
+std::unique_ptr<ProcessGroup> JoinProcessGroup(int* argc, char*** argv);
+
+}  // namespace rowflow::batch
