@@ -7,6 +7,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <deque>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -50,75 +51,117 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
   const int ranks = group_.size(), me = group_.rank();
   const int n = static_cast<int>(points.size());
 
-  // This rank's share, and which of it the records answer.
-  std::vector<int> share;
-  for (int i = me; i < n; i += ranks) share.push_back(i);
-  std::vector<EvaluationEntry> entries(share.size());
-  std::vector<size_t> pending;
-  int from_record = 0;
-  for (size_t k = 0; k < share.size(); ++k) {
-    if (const EvaluationEntry* e = records_.Find(points[share[k]], gradient)) {
-      entries[k] = *e;
-      ++from_record;
-    } else {
-      pending.push_back(k);
-    }
-  }
-
-  std::atomic<size_t> next{0};
-  std::atomic<int> done{0}, running{0}, failed{0};
+  // Indices come from the group's dispenser as this rank's workers free up
+  // (the main thread asks and, on rank 0, answers the other ranks); each
+  // worker takes one, looks it up in the records, else evaluates it.
+  const std::unique_ptr<WorkDispenser> dispenser = group_.Dispense(n);
   std::mutex mutex;
-  std::condition_variable finished;
+  std::condition_variable to_workers, to_main;
+  std::deque<long> queue;
+  bool no_more = false;
+  int idle = 0, active = options_.threads, running = 0;
+  int evaluated = 0, from_record = 0, failed = 0;
+  std::vector<std::pair<long, EvaluationEntry>> mine;
   auto work = [&] {
     for (;;) {
-      const size_t j = next++;
-      if (j >= pending.size()) break;
-      const size_t k = pending[j];
-      const Eigen::VectorXd& x = points[share[k]];
-      ++running;
-      const auto start = std::chrono::steady_clock::now();
-      PointValues v;
-      try {
-        v = problem_.Evaluate(x, gradient);
-      } catch (const std::exception& e) {
-        v = PointValues();
-        v.message = std::string("evaluation threw: ") + e.what();
+      long i = 0;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        ++idle;
+        to_main.notify_one();
+        to_workers.wait(lock, [&] { return !queue.empty() || no_more; });
+        --idle;
+        if (queue.empty()) {
+          --active;
+          to_main.notify_one();
+          return;
+        }
+        i = queue.front();
+        queue.pop_front();
+        ++running;
       }
-      if (v.wall_time_s == 0.0)
-        v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (!v.ok) ++failed;
-      entries[k] = records_.Append(x, v);
-      --running;
-      ++done;
+      const Eigen::VectorXd& x = points[i];
+      EvaluationEntry entry;
+      bool recorded = false;
+      if (const EvaluationEntry* e = records_.Find(x, gradient)) {
+        entry = *e;
+        recorded = true;
+      } else {
+        const auto start = std::chrono::steady_clock::now();
+        PointValues v;
+        try {
+          v = problem_.Evaluate(x, gradient);
+        } catch (const std::exception& e) {
+          v = PointValues();
+          v.message = std::string("evaluation threw: ") + e.what();
+        }
+        if (v.wall_time_s == 0.0)
+          v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        entry = records_.Append(x, v);
+      }
       std::lock_guard<std::mutex> lock(mutex);
-      finished.notify_all();
+      mine.emplace_back(i, std::move(entry));
+      --running;
+      ++(recorded ? from_record : evaluated);
+      if (!mine.back().second.values.ok) ++failed;
+      to_main.notify_one();
     }
   };
-  const int threads = std::min<int>(options_.threads, std::max<size_t>(1, pending.size()));
   std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(work);
+  for (int t = 0; t < options_.threads; ++t) pool.emplace_back(work);
   {
     double next_line = options_.progress_interval_s;
     std::unique_lock<std::mutex> lock(mutex);
-    while (done.load() < static_cast<int>(pending.size())) {
-      finished.wait_for(lock, std::chrono::milliseconds(200));
+    // awaiting: asked rank 0 for an index, no answer yet (polled, not spun).
+    bool awaiting = false;
+    for (;;) {
+      awaiting = false;
+      while (!no_more && idle > static_cast<int>(queue.size())) {
+        long i = 0;
+        lock.unlock();
+        const WorkDispenser::Status status = dispenser->Next(&i);
+        lock.lock();
+        if (status == WorkDispenser::Status::kWait) {
+          awaiting = true;
+          break;
+        }
+        if (status == WorkDispenser::Status::kExhausted) {
+          no_more = true;
+          to_workers.notify_all();
+        } else {
+          queue.push_back(i);
+          to_workers.notify_one();
+        }
+      }
+      lock.unlock();
+      dispenser->Serve();
+      const bool finished = dispenser->Finished();
+      lock.lock();
+      if (no_more && active == 0 && finished) break;
+      // Woken by a worker that wants an index or is done (the predicate:
+      // no wake-up is lost between the checks), else every millisecond to
+      // serve the other ranks and poll for answers.
+      to_main.wait_for(lock, std::chrono::milliseconds(1), [&] {
+        return (!no_more && !awaiting && idle > static_cast<int>(queue.size())) || (no_more && active == 0);
+      });
       if (me != 0 || options_.progress_interval_s <= 0.0 || elapsed() < next_line) continue;
       next_line = elapsed() + options_.progress_interval_s;
-      const int d = done.load();
-      const double left = d > 0 ? elapsed() / d * (static_cast<double>(pending.size()) - d) : 0.0;
-      say(fmt::format("    {}: {} of {} points{} done{}, {} running, {} failed, {} left", phase,
-                      d + from_record, share.size(),
-                      ranks > 1 ? fmt::format(" (rank 0's share of {} on {} ranks)", n, ranks) : std::string(),
-                      from_record > 0 ? fmt::format(" ({} from the record)", from_record) : std::string(),
-                      running.load(), failed.load(), d > 0 ? fmt::format("~{:.0f} s", left) : std::string("?")));
+      const int d = evaluated + from_record;
+      // Rank 0 sees its own work; the others' is taken to match it.
+      const double share = static_cast<double>(n) / ranks;
+      const double left = evaluated > 0 ? elapsed() / d * std::max(0.0, share - d) : 0.0;
+      say(fmt::format("    {}: {} of {} points done{}{}, {} running, {} failed, {} left", phase, d * ranks, n,
+                      ranks > 1 ? fmt::format(" (rank 0's {} x {} ranks)", d, ranks) : std::string(),
+                      from_record > 0 ? fmt::format(", {} from the record", from_record) : std::string(), running,
+                      failed, evaluated > 0 ? fmt::format("~{:.0f} s", left) : std::string("?")));
     }
   }
   for (std::thread& t : pool) t.join();
 
   // Every rank's results to every rank, as record lines: "<point> <line>".
-  std::string mine = fmt::format("{} {}\n", static_cast<int>(pending.size()), from_record);
-  for (size_t k = 0; k < share.size(); ++k) mine += fmt::format("{} ", share[k]) + records_.own().FormatLine(entries[k]);
-  const std::vector<std::string> all = group_.AllGather(mine);
+  std::string lines = fmt::format("{} {}\n", evaluated, from_record);
+  for (const auto& [i, entry] : mine) lines += fmt::format("{} ", i) + records_.own().FormatLine(entry);
+  const std::vector<std::string> all = group_.AllGather(lines);
   std::vector<PointValues> values(n);
   std::vector<char> seen(n, 0);
   BatchSummary s;
@@ -127,10 +170,10 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
     std::istringstream in(all[r]);
     std::string line;
     std::getline(in, line);
-    int evaluated = 0, recorded = 0;
-    std::istringstream(line) >> evaluated >> recorded;
-    s.evaluated += evaluated;
-    s.from_record += recorded;
+    int rank_evaluated = 0, rank_recorded = 0;
+    std::istringstream(line) >> rank_evaluated >> rank_recorded;
+    s.evaluated += rank_evaluated;
+    s.from_record += rank_recorded;
     int line_number = 1;
     while (std::getline(in, line)) {
       ++line_number;

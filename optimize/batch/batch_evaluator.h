@@ -3,14 +3,17 @@
 // processes and machines. What the sensitivity batches, the optimizer's
 // multistart points and repeated twin experiments share.
 //
-// Work split: point i of a batch is evaluated by rank i mod size (a static,
-// cyclic split: the forward runs of one batch cost about the same, and no
-// rank waits on a coordinator), by the first free thread of that rank.
-// Communication: once per batch, every rank's results (record lines, C99
-// hexadecimal floats: bit-exact) all-gathered, so every rank returns the
-// whole batch in the points' order. The values are therefore the same
-// whatever the number of ranks and threads: each evaluation is a pure
-// function of its point.
+// Work split: dynamic. Each point goes to the first free thread of any rank
+// (ProcessGroup::Dispense: rank 0 keeps the count and answers one small
+// message per point; a static split lost 2 % to the spread of run times on
+// 2 processes, and would lose more on machines of unequal speed).
+// Communication: one message pair per point, then once per batch every
+// rank's results (record lines, C99 hexadecimal floats: bit-exact)
+// all-gathered, so every rank returns the whole batch in the points' order.
+// The values are therefore the same whatever the number of ranks and
+// threads and whichever rank evaluated a point: each evaluation is a pure
+// function of its point. What they return is what the record holds
+// (objective, constraints, gradients, counts, message; not `outputs`).
 //
 // Failures: an evaluation that fails (ok = false, or an exception) is
 // recorded with its cause and returned; the batch goes on.

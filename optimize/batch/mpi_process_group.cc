@@ -21,6 +21,76 @@ namespace rowflow::batch {
 
 namespace {
 
+// Rank 0 keeps the count; another rank asks with a kRequest message and
+// waits for the kReply (the index, or -1: exhausted) without blocking.
+// Every request is answered before rank 0 leaves the batch, so no message
+// of one batch is left for the next.
+class MpiDispenser final : public WorkDispenser {
+ public:
+  static constexpr int kRequest = 7101, kReply = 7102;
+  MpiDispenser(long n, int rank, int size) : n_(n), rank_(rank), size_(size) {}
+  ~MpiDispenser() override {
+    if (waiting_) {
+      MPI_Cancel(&reply_request_);
+      MPI_Request_free(&reply_request_);
+    }
+  }
+  Status Next(long* index) override {
+    if (rank_ == 0) {
+      Serve();
+      if (next_ >= n_) {
+        exhausted_ = true;
+        return Status::kExhausted;
+      }
+      *index = next_++;
+      return Status::kIndex;
+    }
+    if (exhausted_) return Status::kExhausted;
+    if (!waiting_) {
+      const long ask = 1;
+      MPI_Send(&ask, 1, MPI_LONG, 0, kRequest, MPI_COMM_WORLD);
+      MPI_Irecv(&reply_, 1, MPI_LONG, 0, kReply, MPI_COMM_WORLD, &reply_request_);
+      waiting_ = true;
+    }
+    int done = 0;
+    MPI_Test(&reply_request_, &done, MPI_STATUS_IGNORE);
+    if (!done) return Status::kWait;
+    waiting_ = false;
+    if (reply_ < 0) {
+      exhausted_ = true;
+      return Status::kExhausted;
+    }
+    *index = reply_;
+    return Status::kIndex;
+  }
+  void Serve() override {
+    if (rank_ != 0) return;
+    for (;;) {
+      int flag = 0;
+      MPI_Status status;
+      MPI_Iprobe(MPI_ANY_SOURCE, kRequest, MPI_COMM_WORLD, &flag, &status);
+      if (!flag) return;
+      long ask = 0;
+      MPI_Recv(&ask, 1, MPI_LONG, status.MPI_SOURCE, kRequest, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      long answer = -1;
+      if (next_ < n_) {
+        answer = next_++;
+      } else {
+        ++told_exhausted_;
+      }
+      MPI_Send(&answer, 1, MPI_LONG, status.MPI_SOURCE, kReply, MPI_COMM_WORLD);
+    }
+  }
+  bool Finished() const override { return exhausted_ && (rank_ != 0 || told_exhausted_ == size_ - 1); }
+
+ private:
+  long n_, next_ = 0, reply_ = 0;
+  int rank_, size_;
+  int told_exhausted_ = 0;  // rank 0: ranks answered -1
+  bool exhausted_ = false, waiting_ = false;
+  MPI_Request reply_request_ = MPI_REQUEST_NULL;
+};
+
 class MpiProcessGroup final : public ProcessGroup {
  public:
   MpiProcessGroup(int* argc, char*** argv) {
@@ -55,6 +125,9 @@ class MpiProcessGroup final : public ProcessGroup {
   int local_size() const override { return local_size_; }
   std::string Describe() const override { return describe_; }
   void Barrier() const override { MPI_Barrier(MPI_COMM_WORLD); }
+  std::unique_ptr<WorkDispenser> Dispense(long n) const override {
+    return std::make_unique<MpiDispenser>(n, rank_, size_);
+  }
   std::vector<std::string> AllGather(const std::string& mine) const override {
     // Counts first, then the bytes; a result larger than 2 GiB is refused.
     const long long n = static_cast<long long>(mine.size());

@@ -14,6 +14,25 @@
 
 namespace rowflow::batch {
 
+// Hands out the indices 0 .. n-1 of one batch, each exactly once, to
+// whichever rank asks first: the dynamic split that keeps every process
+// busy when evaluations differ in cost, or machines in speed. Made by
+// ProcessGroup::Dispense, used from the thread that made it only.
+class WorkDispenser {
+ public:
+  virtual ~WorkDispenser() = default;
+  enum class Status { kIndex, kWait, kExhausted };
+  // Never blocks. kIndex: *index is this rank's; kWait: asked, no answer
+  // yet (ask again later); kExhausted: nothing is left for this rank.
+  virtual Status Next(long* index) = 0;
+  // Never blocks; rank 0 answers the other ranks' requests here (and in
+  // Next). Call it every few milliseconds while the batch runs.
+  virtual void Serve() = 0;
+  // This rank may leave the batch: it has been told kExhausted and, on
+  // rank 0, so has every other rank.
+  virtual bool Finished() const = 0;
+};
+
 class ProcessGroup {
  public:
   virtual ~ProcessGroup() = default;
@@ -28,6 +47,29 @@ class ProcessGroup {
   // Processes of this group on this rank's machine (for the default number
   // of threads per process).
   virtual int local_size() const = 0;
+  // Collective: a dispenser of the indices 0 .. n-1 (rank 0 keeps the
+  // count; the others ask it with one small message per index).
+  virtual std::unique_ptr<WorkDispenser> Dispense(long n) const = 0;
+};
+
+// The dispenser of one process: a counter.
+class CountingDispenser final : public WorkDispenser {
+ public:
+  explicit CountingDispenser(long n) : n_(n) {}
+  Status Next(long* index) override {
+    if (next_ >= n_) {
+      exhausted_ = true;
+      return Status::kExhausted;
+    }
+    *index = next_++;
+    return Status::kIndex;
+  }
+  void Serve() override {}
+  bool Finished() const override { return exhausted_; }
+
+ private:
+  long n_, next_ = 0;
+  bool exhausted_ = false;
 };
 
 // One process, no MPI.
@@ -39,6 +81,7 @@ class SingleProcess final : public ProcessGroup {
   void Barrier() const override {}
   std::string Describe() const override { return "1 process"; }
   int local_size() const override { return 1; }
+  std::unique_ptr<WorkDispenser> Dispense(long n) const override { return std::make_unique<CountingDispenser>(n); }
 };
 
 // True when this process was started by an MPI launcher (mpirun, srun):

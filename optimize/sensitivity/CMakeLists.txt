@@ -8,7 +8,7 @@ target_link_libraries(rowflow_sensitivity PUBLIC rowflow_batch rowflow_optimize)
 target_compile_definitions(rowflow_sensitivity PRIVATE ROWFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(rowflow_sensitivity PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
-foreach(name saltelli_test morris_test dgsm_test parameter_space_test)
+foreach(name saltelli_test morris_test dgsm_test parameter_space_test sensitivity_study_test)
   rowflow_add_test(${name} ${name}.cc unit)
   target_link_libraries(${name} PRIVATE rowflow_sensitivity)
 endforeach()
