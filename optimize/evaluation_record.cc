@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -304,10 +303,7 @@ const PointValues& CachedEvaluator::At(const Eigen::VectorXd& x, bool gradient) 
     if (on_entry) on_entry(*e, true);
     return e->values;
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  PointValues v = problem_.Evaluate(x, gradient);
-  if (v.wall_time_s == 0.0)
-    v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const PointValues v = EvaluateTimed(problem_, x, gradient);
   const EvaluationEntry& e = record_.Append(x, v);
   used_.push_back(&e);
   used_set_.insert(&e);

@@ -1,6 +1,7 @@
 #include "optimize/problem.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 namespace rowflow::optimize {
@@ -45,6 +46,13 @@ Eigen::VectorXd Problem::upper_bounds() const {
   Eigen::VectorXd x(num_variables());
   for (int i = 0; i < num_variables(); ++i) x[i] = variables()[i].upper;
   return x;
+}
+
+PointValues EvaluateTimed(const Problem& problem, const Eigen::VectorXd& x, bool gradient) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PointValues v = problem.Evaluate(x, gradient);
+  if (v.wall_time_s == 0.0) v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return v;
 }
 
 }  // namespace rowflow::optimize

@@ -79,4 +79,9 @@ class Problem {
   double MaxViolation(const Eigen::VectorXd& c) const;
 };
 
+// problem.Evaluate(x, gradient) with wall_time_s filled in (the wall time
+// of the call) when the problem left it 0: what the cache
+// (evaluation_record.h) and the batch (batch/batch_evaluator.h) record.
+PointValues EvaluateTimed(const Problem& problem, const Eigen::VectorXd& x, bool gradient);
+
 }  // namespace rowflow::optimize

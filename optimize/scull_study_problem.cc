@@ -30,6 +30,16 @@ std::string StudyCaseText(const StudyConfig& study) {
   return out.str();
 }
 
+GradientObstacle SweepGradientObstacle(const ParameterRegistry& registry, const CaseConfig& study_case,
+                                       const std::string& name, bool stored_start) {
+  adjoint::ScullParameterVector direction;
+  if (!adjoint::SweepDirection(registry[registry.IndexOf(name)], study_case, &direction))
+    return GradientObstacle::kNotDifferentiated;
+  if (direction.crew.size() > 0 && !stored_start && study_case.scull->mode == "flow")
+    return GradientObstacle::kNeedsStoredStart;
+  return GradientObstacle::kNone;
+}
+
 CaseConfig StudyCase(const StudyConfig& study) {
   CaseConfig c = ParseCaseConfig(StudyCaseText(study), study.case_path + " (study " + study.name + ")");
   return ApplyParameterAssignments(c, study.sets);

@@ -127,4 +127,14 @@ std::string StudyCaseText(const StudyConfig& study);
 // StudyCaseText parsed, with the study's `set` assignments applied.
 CaseConfig StudyCase(const StudyConfig& study);
 
+// What keeps the adjoint sweeps (adjoint/sweep_gradient.h) from
+// differentiating the outputs with respect to registry parameter `name` of
+// `study_case` (`registry`: its registry): nothing; the sweeps do not
+// differentiate it; or it is a crew parameter, which in the flow mode needs
+// a stored start (`stored_start`: run.start is not "initial"). The callers
+// say what the user can do about it.
+enum class GradientObstacle { kNone, kNotDifferentiated, kNeedsStoredStart };
+GradientObstacle SweepGradientObstacle(const ParameterRegistry& registry, const CaseConfig& study_case,
+                                       const std::string& name, bool stored_start);
+
 }  // namespace rowflow::optimize

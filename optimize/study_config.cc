@@ -19,13 +19,11 @@ namespace rowflow::optimize {
 
 namespace {
 
-using io::ConfigError;
 using Section = StudySection;
 
 }  // namespace
 
 void ReadStudyProblem(StudySection& top, StudyConfig& s, StudyUse use) {
-  using Section = StudySection;
   Section problem = top.Table("problem");
   s.analytic = problem.String("analytic", "");
   const std::string case_name = problem.String("case", "");
@@ -77,13 +75,7 @@ void ReadStudyProblem(StudySection& top, StudyConfig& s, StudyUse use) {
     s.case_text = ReadStudyText(cp, "problem.case: case file");
     s.merged_case_text = s.case_text;
     if (overrides.table() && !overrides.table()->empty()) {
-      toml::table c;
-      try {
-        c = toml::parse(s.case_text, s.case_path);
-      } catch (const toml::parse_error& e) {
-        throw ConfigError(fmt::format("{}:{}:{}: {}", s.case_path, e.source().begin.line,
-                                      e.source().begin.column, e.description()));
-      }
+      toml::table c = ParseStudyToml(s.case_text, s.case_path);
       MergeToml(c, *overrides.table());
       std::ostringstream out;
       out << "# " << s.case_path << " with the case_overrides of study " << s.path << "\n" << c << "\n";
@@ -117,13 +109,7 @@ StudyConfig ReadStudyConfig(const std::string& path) {
   StudyConfig s;
   s.path = path;
   s.text = ReadStudyText(path, "study file");
-  toml::table root;
-  try {
-    root = toml::parse(s.text, path);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(fmt::format("{}:{}:{}: {}", path, e.source().begin.line,
-                                  e.source().begin.column, e.description()));
-  }
+  toml::table root = ParseStudyToml(s.text, path);
   Section top(path, "", &root);
   s.name = top.String("name", std::filesystem::path(path).stem().string());
 

@@ -15,7 +15,7 @@
 #include <mutex>
 #include <thread>
 
-#include "adjoint/sweep_gradient.h"
+#include "adjoint/objective.h"
 #include "optimize/analytic_problems.h"
 #include "optimize/evaluation_record.h"
 #include "optimize/ipopt_driver.h"
@@ -245,27 +245,26 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
       if (!study_case.scull) throw std::invalid_argument("problem.case: not a scull case (no [boat])");
       const bool stored = study.start != "initial";
       if (study.algorithm.uses_gradients()) {
-        adjoint::ScullParameterVector dir_unused;
         const ForwardModel probe(study_case);
         for (const StudyVariable& v : study.variables) {
-          const ParameterInfo& info = probe.parameters()[probe.parameters().IndexOf(v.name)];
-          if (!adjoint::SweepDirection(info, study_case, &dir_unused))
+          const GradientObstacle obstacle = SweepGradientObstacle(probe.parameters(), study_case, v.name, stored);
+          if (obstacle == GradientObstacle::kNotDifferentiated)
             throw std::invalid_argument(fmt::format(
                 "variables: {} is not differentiated by the adjoint sweeps "
                 "(adjoint/sweep_gradient.h); use a derivative-free algorithm (LN_BOBYQA, "
                 "LN_COBYLA) or drop it",
                 v.name));
-          if (dir_unused.crew.size() > 0 && !stored && study_case.scull->mode == "flow")
+          if (obstacle == GradientObstacle::kNeedsStoredStart)
             throw std::invalid_argument(fmt::format(
                 "variables: {} needs a stored start in the flow mode: run.start = \"periodic\"",
                 v.name));
         }
       }
       if (!study.hold.output.empty()) {
-        adjoint::ScullParameterVector d;
         const ForwardModel probe(study_case);
-        const ParameterInfo& info = probe.parameters()[probe.parameters().IndexOf(study.hold.by)];
-        if (!adjoint::SweepDirection(info, study_case, &d))
+        // The hold's own start is the study's: only differentiability matters.
+        if (SweepGradientObstacle(probe.parameters(), study_case, study.hold.by, true) ==
+            GradientObstacle::kNotDifferentiated)
           throw std::invalid_argument(fmt::format(
               "problem.hold.by = \"{}\": not differentiated by the sweeps, which the hold's Newton "
               "solve needs (oars.target_power_W, say)",

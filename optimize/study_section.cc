@@ -13,6 +13,15 @@ std::string ReadStudyText(const std::filesystem::path& p, const std::string& wha
   return ss.str();
 }
 
+toml::table ParseStudyToml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw io::ConfigError(
+        fmt::format("{}:{}:{}: {}", source, e.source().begin.line, e.source().begin.column, e.description()));
+  }
+}
+
 void MergeToml(toml::table& base, const toml::table& over) {
   for (const auto& [k, v] : over) {
     if (v.is_table() && base.contains(k) && base[k].is_table())

@@ -94,6 +94,8 @@ class StudySection {
 
 // The file's text; io::ConfigError naming `what` and the path otherwise.
 std::string ReadStudyText(const std::filesystem::path& p, const std::string& what);
+// `text` parsed; a syntax error is io::ConfigError "SOURCE:LINE:COLUMN: what".
+toml::table ParseStudyToml(const std::string& text, const std::string& source);
 // `over` merged into `base`: tables recursively, anything else replaced.
 void MergeToml(toml::table& base, const toml::table& over);
 

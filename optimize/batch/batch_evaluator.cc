@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -38,10 +37,6 @@ BatchEvaluator::BatchEvaluator(const optimize::Problem& problem, const ProcessGr
     : problem_(problem), group_(group), records_(records), options_(options) {
   std::string error;
   if (!options_.IsValid(&error)) throw std::invalid_argument("batch options: " + error);
-  say = [](const std::string& line) {
-    std::fputs((line + "\n").c_str(), stdout);
-    std::fflush(stdout);
-  };
 }
 
 std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::VectorXd>& points, bool gradient,
@@ -87,16 +82,13 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
         entry = *e;
         recorded = true;
       } else {
-        const auto start = std::chrono::steady_clock::now();
         PointValues v;
         try {
-          v = problem_.Evaluate(x, gradient);
+          v = optimize::EvaluateTimed(problem_, x, gradient);
         } catch (const std::exception& e) {
           v = PointValues();
           v.message = std::string("evaluation threw: ") + e.what();
         }
-        if (v.wall_time_s == 0.0)
-          v.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         entry = records_.Append(x, v);
       }
       std::lock_guard<std::mutex> lock(mutex);
@@ -112,10 +104,9 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
   {
     double next_line = options_.progress_interval_s;
     std::unique_lock<std::mutex> lock(mutex);
-    // awaiting: asked rank 0 for an index, no answer yet (polled, not spun).
-    bool awaiting = false;
     for (;;) {
-      awaiting = false;
+      // Asked rank 0 for an index, no answer yet (polled, not spun).
+      bool awaiting = false;
       while (!no_more && idle > static_cast<int>(queue.size())) {
         long i = 0;
         lock.unlock();
@@ -150,10 +141,11 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
       // Rank 0 sees its own work; the others' is taken to match it.
       const double share = static_cast<double>(n) / ranks;
       const double left = evaluated > 0 ? elapsed() / d * std::max(0.0, share - d) : 0.0;
-      say(fmt::format("    {}: {} of {} points done{}{}, {} running, {} failed, {} left", phase, d * ranks, n,
-                      ranks > 1 ? fmt::format(" (rank 0's {} x {} ranks)", d, ranks) : std::string(),
-                      from_record > 0 ? fmt::format(", {} from the record", from_record) : std::string(), running,
-                      failed, evaluated > 0 ? fmt::format("~{:.0f} s", left) : std::string("?")));
+      fmt::print("    {}: {} of {} points done{}{}, {} running, {} failed, {} left\n", phase, d * ranks, n,
+                 ranks > 1 ? fmt::format(" (rank 0's {} x {} ranks)", d, ranks) : std::string(),
+                 from_record > 0 ? fmt::format(", {} from the record", from_record) : std::string(), running, failed,
+                 evaluated > 0 ? fmt::format("~{:.0f} s", left) : std::string("?"));
+      std::fflush(stdout);
     }
   }
   for (std::thread& t : pool) t.join();

@@ -27,7 +27,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -66,13 +65,9 @@ class BatchEvaluator {
 
   // Collective: every rank calls it with the same points. Returns the
   // values of every point, in order, on every rank; `phase` names the batch
-  // in progress lines ("morris", "sobol").
+  // in the progress lines rank 0 prints ("morris", "sobol").
   std::vector<optimize::PointValues> Evaluate(const std::vector<Eigen::VectorXd>& points, bool gradient,
                                               const std::string& phase, BatchSummary* summary = nullptr);
-
-  // Progress lines go here (rank 0 only); default: stdout.
-  std::function<void(const std::string&)> say;
-  const BatchOptions& options() const { return options_; }
 
  private:
   const optimize::Problem& problem_;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <thread>
 
 #include "optimize/analytic_problems.h"
 
@@ -166,7 +167,8 @@ TEST(BatchOptions, RefusesBadValuesByName) {
   o.progress_interval_s = -1;
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_NE(error.find("progress_interval_s"), std::string::npos) << error;
-  EXPECT_GE(DefaultThreads(SingleProcess()), 1);
+  // One process has the machine's hardware threads to itself.
+  EXPECT_EQ(DefaultThreads(SingleProcess()), static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
 }
 
 }  // namespace

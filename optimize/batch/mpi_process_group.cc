@@ -1,11 +1,12 @@
 // ProcessGroup over MPI_COMM_WORLD (OpenMPI from Debian, libopenmpi-dev).
 //
-// MPI_Comm_rank, MPI_Init, MPI_Finalize and MPI_Wtime are called through
-// their profiling names (PMPI_*, which every MPI provides): Debian's
-// sequential MUMPS (libdmumps_seq, linked for Ipopt) exports dummy versions
-// of exactly these four, and the dynamic linker binds the process's calls
-// to whichever library it loads first: in rowflow, the dummy, whose
-// MPI_Comm_rank says 0 on every rank.
+// Debian's sequential MUMPS (libdmumps_seq, linked for Ipopt) exports dummy
+// MPI_Comm_rank, MPI_Init, MPI_Finalize and MPI_Wtime, and the dynamic
+// linker binds the process's calls to whichever library it loads first: in
+// rowflow, the dummy, whose MPI_Comm_rank says 0 on every rank. So this
+// file calls PMPI_Comm_rank and PMPI_Finalize (the profiling names, which
+// every MPI provides), initializes with MPI_Init_thread and never calls
+// MPI_Init or MPI_Wtime.
 #include <mpi.h>
 
 #include <fmt/format.h>

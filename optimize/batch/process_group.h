@@ -2,9 +2,9 @@
 // or the ranks of an MPI job across processes and machines
 // (`mpirun -np N rowflow sensitivity ...`). The batch evaluator
 // (batch_evaluator.h) needs only what is here: who am I, how many are we,
-// and every rank's bytes on every rank.
+// the next point of a batch for me, and every rank's bytes on every rank.
 //
-// Every member but rank() and size() is collective: all ranks call it, in
+// AllGather, Barrier and Dispense are collective: all ranks call them, in
 // the same order.
 #pragma once
 

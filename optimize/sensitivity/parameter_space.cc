@@ -48,27 +48,31 @@ namespace {
 double Pdf(double z) { return std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI); }
 }  // namespace
 
+std::pair<double, double> SensitivityParameter::TruncationQuantiles() const {
+  return {NormalCdf((lower - mean) / std), NormalCdf((upper - mean) / std)};
+}
+
 double SensitivityParameter::EffectWidth() const {
   return distribution == Distribution::kUniform ? upper - lower : 2.0 * std;
 }
 
 double SensitivityParameter::FromUnit(double u) const {
   if (distribution == Distribution::kUniform) return lower + u * (upper - lower);
-  const double pa = NormalCdf((lower - mean) / std), pb = NormalCdf((upper - mean) / std);
+  const auto [pa, pb] = TruncationQuantiles();
   const double x = mean + std * NormalQuantile(pa + u * (pb - pa));
   return std::min(upper, std::max(lower, x));
 }
 
 double SensitivityParameter::DerivativeFromUnit(double u) const {
   if (distribution == Distribution::kUniform) return upper - lower;
-  const double pa = NormalCdf((lower - mean) / std), pb = NormalCdf((upper - mean) / std);
+  const auto [pa, pb] = TruncationQuantiles();
   const double z = NormalQuantile(pa + u * (pb - pa));
   return std * (pb - pa) / Pdf(z);
 }
 
 double SensitivityParameter::ToUnit(double x) const {
   if (distribution == Distribution::kUniform) return (x - lower) / (upper - lower);
-  const double pa = NormalCdf((lower - mean) / std), pb = NormalCdf((upper - mean) / std);
+  const auto [pa, pb] = TruncationQuantiles();
   return (NormalCdf((x - mean) / std) - pa) / (pb - pa);
 }
 

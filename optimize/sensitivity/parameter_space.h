@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rowflow::sensitivity {
@@ -41,6 +42,11 @@ struct SensitivityParameter {
   // The quantile of x (FromUnit's inverse).
   double ToUnit(double x) const;
   bool IsValid(std::string* error) const;  // the message names the parameter
+
+ private:
+  // Normal only: Phi at lower and upper, the untruncated normal's
+  // probabilities below the support's ends.
+  std::pair<double, double> TruncationQuantiles() const;
 };
 
 // Rows of `u` (points x parameters, in [0, 1]) mapped to physical values.

@@ -12,7 +12,6 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "adjoint/sweep_gradient.h"
 #include "optimize/analytic_problems.h"
 #include "optimize/batch/batch_evaluator.h"
 #include "optimize/batch/record_set.h"
@@ -40,6 +39,12 @@ nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlo
 double OutputValue(const PointValues& v, int o) {
   if (!v.ok) return kNaN;
   return o == 0 ? v.objective : v.constraints[o - 1];
+}
+// Output o of every evaluation of a batch, in its order.
+Eigen::VectorXd OutputColumn(const std::vector<PointValues>& values, int o) {
+  Eigen::VectorXd f(values.size());
+  for (size_t i = 0; i < values.size(); ++i) f[i] = OutputValue(values[i], o);
+  return f;
 }
 Eigen::VectorXd OutputGradient(const PointValues& v, int o, int k) {
   if (!v.ok || !v.has_gradient) return Eigen::VectorXd::Constant(k, kNaN);
@@ -78,6 +83,7 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
   CaseConfig study_case;
   ScullState start;
   std::vector<SensitivityParameter> params;
+  std::unique_ptr<batch::RecordSet> records;
   int threads = 1;
   try {
     if (options.out_dir.empty()) throw std::invalid_argument("--out: required, the output directory");
@@ -106,15 +112,15 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
       const bool gradients = study.local.enabled || study.dgsm_enabled;
       const bool stored = study.problem.start != "initial";
       for (const SensitivityParameter& p : params) {
-        adjoint::ScullParameterVector d;
-        const ParameterInfo& info = probe.parameters()[probe.parameters().IndexOf(p.name)];
-        const bool differentiated = adjoint::SweepDirection(info, study_case, &d);
-        if (gradients && !differentiated)
+        if (!gradients) break;
+        const optimize::GradientObstacle obstacle =
+            optimize::SweepGradientObstacle(probe.parameters(), study_case, p.name, stored);
+        if (obstacle == optimize::GradientObstacle::kNotDifferentiated)
           throw std::invalid_argument(fmt::format(
               "parameters: {} is not differentiated by the adjoint sweeps, which [local] and [dgsm] need; "
               "disable them ([local] enabled = false, [dgsm] enabled = false) or drop it",
               p.name));
-        if (gradients && d.crew.size() > 0 && !stored && study_case.scull->mode == "flow")
+        if (obstacle == optimize::GradientObstacle::kNeedsStoredStart)
           throw std::invalid_argument(
               fmt::format("parameters: {} needs a stored start in the flow mode: run.start = \"periodic\"", p.name));
       }
@@ -133,22 +139,15 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
       scull = p.get();
       problem = std::move(p);
     }
-    if (study.morris_enabled && static_cast<int>(params.size()) < 2 && study.sobol_enabled)
-      say("  (one parameter: Morris screening has nothing to screen)");
+    // Collective; refuses an existing record unless resumed, before writing.
+    records = std::make_unique<batch::RecordSet>(dir / "evaluations", *problem,
+                                                 optimize::StudyFingerprint(study.problem), options.resume, group);
   } catch (const std::exception& e) {
     complain(fmt::format("{}\nrowflow sensitivity: nothing was written", e.what()));
     return 2;
   }
   const int k = static_cast<int>(params.size());
-
-  std::unique_ptr<batch::RecordSet> records;
-  try {
-    records = std::make_unique<batch::RecordSet>(dir / "evaluations", *problem,
-                                                 optimize::StudyFingerprint(study.problem), options.resume, group);
-  } catch (const std::invalid_argument& e) {
-    complain(fmt::format("{}\nrowflow sensitivity: nothing was written", e.what()));
-    return 2;
-  }
+  if (study.morris_enabled && k < 2) say("  (one parameter: Morris screening has nothing to screen)");
   if (lead && !options.resume) io::WriteFileAtomically(dir / "study.toml", study.problem.text);
   say(fmt::format("rowflow sensitivity: study '{}' ({}): {} outputs over {} parameters, {} x {} thread{}",
                   study.name, study.problem.path, m, k, group.Describe(), threads, threads == 1 ? "" : "s"));
@@ -174,8 +173,8 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
   bo.progress_interval_s = options.quiet ? 0.0 : options.progress_interval_s;
   batch::BatchEvaluator evaluator(*problem, group, *records, bo);
   nlohmann::json failures = nlohmann::json::array();
-  nlohmann::json phases = nlohmann::json::object();  // per batch: points, wall time on rank 0
-  int total_points = 0, total_new = 0, total_recorded = 0, total_failed = 0, forward_runs = 0, adjoint_sweeps = 0;
+  std::vector<batch::BatchSummary> batches;  // every batch run, in order; phases[i] names batches[i]
+  std::vector<std::string> phases;
   auto run_batch = [&](const Eigen::MatrixXd& x, bool gradient, const std::string& phase) {
     std::vector<Eigen::VectorXd> points(x.rows());
     for (Eigen::Index i = 0; i < x.rows(); ++i) points[i] = x.row(i).transpose();
@@ -183,19 +182,14 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
                     gradient ? " with adjoint gradients" : ""));
     batch::BatchSummary s;
     std::vector<PointValues> v = evaluator.Evaluate(points, gradient, phase, &s);
-    total_points += s.points;
-    total_new += s.evaluated;
-    total_recorded += s.from_record;
-    total_failed += s.failed;
-    forward_runs += s.forward_runs;
-    adjoint_sweeps += s.adjoint_sweeps;
+    batches.push_back(s);
+    phases.push_back(phase);
     for (size_t i = 0; i < v.size(); ++i) {
       if (v[i].ok) continue;
       nlohmann::json xi = nlohmann::json::object();
       for (int j = 0; j < k; ++j) xi[params[j].name] = Num(points[i][j]);
       failures.push_back({{"index", i}, {"phase", phase}, {"x", xi}, {"message", v[i].message}});
     }
-    phases[phase] = {{"points", s.points}, {"new", s.evaluated}, {"failed", s.failed}, {"wall_time_s", s.wall_time_s}};
     say(fmt::format("  {}: done, {} new, {} from the record, {} failed, {:.1f} s", phase, s.evaluated, s.from_record,
                     s.failed, s.wall_time_s));
     return v;
@@ -318,9 +312,7 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
     std::vector<std::vector<MorrisEffect>> per_output(m);
     nlohmann::json mo = nlohmann::json::object();
     for (int o = 0; o < m; ++o) {
-      Eigen::VectorXd f(v.size());
-      for (size_t i = 0; i < v.size(); ++i) f[i] = OutputValue(v[i], o);
-      per_output[o] = EstimateMorris(design, f);
+      per_output[o] = EstimateMorris(design, OutputColumn(v, o));
       nlohmann::json e = nlohmann::json::object();
       for (int j = 0; j < k; ++j) {
         const MorrisEffect& me = per_output[o][j];
@@ -356,9 +348,7 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
     const std::vector<PointValues> v = run_batch(x, false, "sobol");
     nlohmann::json so = nlohmann::json::object();
     for (int o = 0; o < m; ++o) {
-      Eigen::VectorXd f(v.size());
-      for (size_t i = 0; i < v.size(); ++i) f[i] = OutputValue(v[i], o);
-      const SobolResult r = EstimateSobol(design, f, study.sobol);
+      const SobolResult r = EstimateSobol(design, OutputColumn(v, o), study.sobol);
       nlohmann::json idx = nlohmann::json::object();
       for (int c = 0; c < ks; ++c) {
         const SobolIndex& s = r.indices[c];
@@ -390,13 +380,11 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
     nlohmann::json dj = nlohmann::json::object();
     for (int o = 0; o < m; ++o) {
       Eigen::MatrixXd gu(u.rows(), k);
-      Eigen::VectorXd f(u.rows());
       for (Eigen::Index i = 0; i < u.rows(); ++i) {
-        f[i] = OutputValue(v[i], o);
         const Eigen::VectorXd g = OutputGradient(v[i], o, k);
         for (int j = 0; j < k; ++j) gu(i, j) = g[j] * params[j].DerivativeFromUnit(u(i, j));
       }
-      const DgsmResult r = EstimateDgsm(gu, f);
+      const DgsmResult r = EstimateDgsm(gu, OutputColumn(v, o));
       nlohmann::json idx = nlohmann::json::object();
       for (int j = 0; j < k; ++j)
         idx[params[j].name] = {{"nu", Num(r.nu[j])}, {"total_upper_bound", Num(r.total_upper_bound[j])}};
@@ -409,14 +397,27 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
                       {"outputs", dj}};
   }
 
-  report["evaluations"] = {{"total", total_points},
-                           {"new", total_new},
-                           {"from_record", total_recorded},
-                           {"failed", total_failed},
-                           {"forward_runs", forward_runs},
-                           {"adjoint_sweeps", adjoint_sweeps},
+  batch::BatchSummary total;
+  nlohmann::json phase_json = nlohmann::json::object();  // per batch: points, wall time on rank 0
+  for (size_t b = 0; b < batches.size(); ++b) {
+    const batch::BatchSummary& s = batches[b];
+    phase_json[phases[b]] = {
+        {"points", s.points}, {"new", s.evaluated}, {"failed", s.failed}, {"wall_time_s", s.wall_time_s}};
+    total.points += s.points;
+    total.evaluated += s.evaluated;
+    total.from_record += s.from_record;
+    total.failed += s.failed;
+    total.forward_runs += s.forward_runs;
+    total.adjoint_sweeps += s.adjoint_sweeps;
+  }
+  report["evaluations"] = {{"total", total.points},
+                           {"new", total.evaluated},
+                           {"from_record", total.from_record},
+                           {"failed", total.failed},
+                           {"forward_runs", total.forward_runs},
+                           {"adjoint_sweeps", total.adjoint_sweeps},
                            {"wall_time_s", elapsed()},
-                           {"phases", phases},
+                           {"phases", phase_json},
                            {"failures", failures}};
   report["provenance"] = {{"code_version", ROWFLOW_VERSION},
                           {"seeds", {{"morris", study.morris.seed}, {"sobol", study.sobol.seed}, {"dgsm", study.dgsm_seed}}},
@@ -443,7 +444,8 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
   }
   say(fmt::format("wrote {}/report.json and report.html: {} evaluations ({} new, {} from the record, {} failed), "
                   "{} forward runs, {} adjoint sweeps, {:.1f} s",
-                  dir.string(), total_points, total_new, total_recorded, total_failed, forward_runs, adjoint_sweeps,
+                  dir.string(), total.points, total.evaluated, total.from_record, total.failed, total.forward_runs,
+                  total.adjoint_sweeps,
                   elapsed()));
   return rc;
 }

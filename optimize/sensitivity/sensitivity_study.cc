@@ -20,13 +20,7 @@ SensitivityStudy ReadSensitivityStudy(const std::string& path) {
   optimize::StudyConfig& p = s.problem;
   p.path = path;
   p.text = optimize::ReadStudyText(path, "study file");
-  toml::table root;
-  try {
-    root = toml::parse(p.text, path);
-  } catch (const toml::parse_error& e) {
-    throw io::ConfigError(
-        fmt::format("{}:{}:{}: {}", path, e.source().begin.line, e.source().begin.column, e.description()));
-  }
+  toml::table root = optimize::ParseStudyToml(p.text, path);
   StudySection top(path, "", &root);
   s.name = top.String("name", fs::path(path).stem().string());
   p.name = s.name;
