@@ -18,6 +18,8 @@ find_package(fmt REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 find_package(GTest REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 # ceres::Jet (forward-mode derivatives, header-only) from libceres-dev.
 find_path(CERES_JET_INCLUDE_DIR ceres/jet.h REQUIRED)
 

@@ -89,16 +89,16 @@ GradientResult FiniteDifferenceGradient(const ForwardModel& model, const Objecti
       run.fixed_strokes = result.fixed_strokes;
       run.start = options.start;
       run.start_com_velocity_m_s = options.start_com_velocity_m_s;
-      const ForwardEvaluation ev = model.Evaluate(job.p, run);
-      job.ok = ev.ok;
-      job.message = ev.message;
-      if (ev.ok) {
-        try {
-          job.value = objective.Evaluate(ev.outputs);
-        } catch (const std::exception& e) {
-          job.ok = false;
-          job.message = e.what();
-        }
+      // Whatever a run throws (memory, a library's error) fails this job
+      // with its cause instead of ending the process from a worker thread.
+      try {
+        const ForwardEvaluation ev = model.Evaluate(job.p, run);
+        job.ok = ev.ok;
+        job.message = ev.message;
+        if (ev.ok) job.value = objective.Evaluate(ev.outputs);
+      } catch (const std::exception& e) {
+        job.ok = false;
+        job.message = e.what();
       }
       std::lock_guard<std::mutex> lock(mutex);
       ++done;

@@ -19,6 +19,7 @@ int RunCalibrate(const CalibrateArgs& args) {
   options.progress = !args.quiet;
   options.command_line = args.command_line;
   options.draws = args.draws;
+  options.resume = args.resume;
   return calibration::RunCalibrationStudy(study, args.out_dir, options);
 }
 

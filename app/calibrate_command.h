@@ -1,4 +1,4 @@
-// `rowflow calibrate STUDY.toml --out DIR [--draws N] [--quiet]`: fits a
+// `rowflow calibrate STUDY.toml --out DIR [--draws N] [--resume] [--quiet]`: fits a
 // scull case's Chezy coefficient, drag constants and the data's offsets to
 // wave frames and the boat's track (the study file:
 // optimize/calibration/calibration_study.h; the method:
@@ -19,6 +19,7 @@ struct CalibrateArgs {
   std::string study_path, out_dir, command_line;
   int draws = 0;  // 0: the study's
   bool quiet = false;
+  bool resume = false;  // --resume: replay DIR/points
 };
 
 int RunCalibrate(const CalibrateArgs& args);

@@ -11,6 +11,11 @@
 //   mpirun -np 2 rowflow sensitivity experiments/quad_sensitivity.toml --out out/quad_sensitivity
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
+#include <exception>
+#include <new>
+#include <string>
+
 #include "app/calibrate_command.h"
 #include "app/gradient_command.h"
 #include "app/optimize_command.h"
@@ -103,6 +108,7 @@ int main(int argc, char** argv) {
   calibrate->add_option("--draws", cal.draws, "a twin experiment's noise draws (overrides synthesis.draws)")
       ->check(CLI::Range(1, 1000));
   calibrate->add_flag("--quiet", cal.quiet, "no progress output");
+  calibrate->add_flag("--resume", cal.resume, "continue a killed run in DIR: its finished points (DIR/points) are not run again");
   rowflow::app::SensitivityArgs sen;
   CLI::App* sensitivity = app.add_subcommand(
       "sensitivity", "local (adjoint), Morris, Sobol and DGSM sensitivities of a scull case's outputs");
@@ -126,12 +132,30 @@ int main(int argc, char** argv) {
     app.exit(e);
     return 2;  // bad input: nothing was written
   }
-  if (simulate->parsed()) return rowflow::app::RunSimulate(sim);
-  if (parameters->parsed()) return rowflow::app::RunParameters(par);
-  if (gradient->parsed()) return rowflow::app::RunGradient(grad);
-  if (optimize->parsed()) return rowflow::app::RunOptimize(opt);
-  if (synthesize->parsed()) return rowflow::app::RunSynthesize(syn);
-  if (calibrate->parsed()) return rowflow::app::RunCalibrate(cal);
-  if (sensitivity->parsed()) return rowflow::app::RunSensitivity(sen, &argc, &argv);
+  // No exception leaves a command: what one throws (a full disk, a file
+  // that cannot be written, memory) ends the process with exit code 1 and
+  // its cause on stderr, never by std::terminate.
+  const std::string command = app.get_subcommands().empty() ? "" : app.get_subcommands()[0]->get_name();
+  try {
+    if (simulate->parsed()) return rowflow::app::RunSimulate(sim);
+    if (parameters->parsed()) return rowflow::app::RunParameters(par);
+    if (gradient->parsed()) return rowflow::app::RunGradient(grad);
+    if (optimize->parsed()) return rowflow::app::RunOptimize(opt);
+    if (synthesize->parsed()) return rowflow::app::RunSynthesize(syn);
+    if (calibrate->parsed()) return rowflow::app::RunCalibrate(cal);
+    if (sensitivity->parsed()) return rowflow::app::RunSensitivity(sen, &argc, &argv);
+  } catch (const std::bad_alloc&) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "rowflow %s: error: out of memory\n", command.c_str());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "rowflow %s: error: %s\n", command.c_str(), e.what());
+    return 1;
+  } catch (...) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "rowflow %s: error: an exception of unknown type\n", command.c_str());
+    return 1;
+  }
   return 2;
 }

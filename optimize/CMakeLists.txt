@@ -8,8 +8,8 @@ find_package(NLopt REQUIRED)
 
 set(OPT_SOURCES problem.cc optimizer_options.cc evaluation_record.cc analytic_problems.cc study_section.cc
   first_order_conditions.cc nlopt_driver.cc study_config.cc scull_study_problem.cc
-  study_runner.cc ipopt_driver.cc)
-set(OPT_TESTS evaluation_record_test nlopt_driver_test ipopt_driver_test
+  study_runner.cc study_outputs.cc ipopt_driver.cc)
+set(OPT_TESTS evaluation_record_test nlopt_driver_test ipopt_driver_test study_outputs_test
   scull_study_problem_test)
 add_library(rowflow_optimize STATIC ${OPT_SOURCES})
 target_compile_definitions(rowflow_optimize PRIVATE ROWFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -17,8 +17,9 @@ class Rosenbrock final : public Problem {
   // -1.2, 1, ...); `constrained`: x1^2 + x2^2 (kind) radius2.
   Rosenbrock(std::string name, std::vector<double> lower, std::vector<double> upper,
              bool maximize, bool constrained, ConstraintKind kind, double radius2,
-             Eigen::Vector2d start = {-1.2, 1.0})
-      : name_(std::move(name)), maximize_(maximize), constrained_(constrained) {
+             Eigen::Vector2d start = {-1.2, 1.0},
+             double nan_above = std::numeric_limits<double>::infinity())
+      : name_(std::move(name)), maximize_(maximize), constrained_(constrained), nan_above_(nan_above) {
     for (size_t i = 0; i < lower.size(); ++i)
       variables_.push_back({fmt::format("x{}", i + 1), "1", lower[i], upper[i], start[i % 2]});
     if (constrained_) constraints_.push_back({"x1^2 + x2^2", "1", kind, radius2});
@@ -44,7 +45,7 @@ class Rosenbrock final : public Problem {
       g[i + 1] += 200.0 * b;
     }
     const double s = maximize_ ? -1.0 : 1.0;
-    v.objective = s * f;
+    v.objective = x[0] > nan_above_ ? std::numeric_limits<double>::quiet_NaN() : s * f;
     v.constraints.resize(constrained_ ? 1 : 0);
     if (constrained_) v.constraints[0] = x[0] * x[0] + x[1] * x[1];
     if (gradient) {
@@ -60,6 +61,9 @@ class Rosenbrock final : public Problem {
  private:
   std::string name_;
   bool maximize_, constrained_;
+  // x1 above it: the objective is NaN in a result marked ok, as a model
+  // that diverges without noticing would give; +inf: never.
+  double nan_above_;
   std::vector<DesignVariable> variables_;
   std::vector<ConstraintSpec> constraints_;
 };
@@ -156,7 +160,7 @@ Eigen::VectorXd KnownOptimum(const std::string& name) {
 
 std::vector<std::string> AnalyticProblemNames() {
   return {"rosenbrock_bound", "rosenbrock_disk", "rosenbrock_circle", "rosenbrock_4d",
-          "neg_rosenbrock_disk", "ishigami", "ishigami_with_failures"};
+          "neg_rosenbrock_disk", "rosenbrock_nan", "ishigami", "ishigami_with_failures"};
 }
 
 std::unique_ptr<Problem> MakeAnalyticProblem(const std::string& name) {
@@ -165,6 +169,12 @@ std::unique_ptr<Problem> MakeAnalyticProblem(const std::string& name) {
   if (name == "rosenbrock_bound")
     return std::make_unique<Rosenbrock>(name, lo2, std::vector<double>{0.5, 2.5}, false, false,
                                         K::kAtMost, 0.0);
+  if (name == "rosenbrock_nan")
+    return std::make_unique<Rosenbrock>(name, lo2, std::vector<double>{0.5, 2.5}, false, false, K::kAtMost, 0.0,
+                                        Eigen::Vector2d(-1.2, 1.0), 0.3);
+  if (name == "rosenbrock_nan")
+    return std::make_unique<Rosenbrock>(name, lo2, std::vector<double>{0.5, 2.5}, false, false, K::kAtMost, 0.0,
+                                        Eigen::Vector2d(-1.2, 1.0), 0.3);
   if (name == "rosenbrock_disk" || name == "neg_rosenbrock_disk")
     return std::make_unique<Rosenbrock>(name, lo2, std::vector<double>{1.5, 2.5},
                                         name[0] == 'n', true, K::kAtMost, 1.5);

@@ -16,6 +16,9 @@
 //   rosenbrock_4d      sum_i (1-x_i)^2 + 100 (x_{i+1}-x_i^2)^2, 4 variables on
 //                      [-2, 2]^4, bounds only: x* = (1, 1, 1, 1), J* = 0
 //   neg_rosenbrock_disk  rosenbrock_disk maximized as -J (the sense test)
+//   rosenbrock_nan     rosenbrock_bound whose objective is NaN, in a result
+//                      marked ok, where x1 > 0.3 (on the path to the
+//                      optimum): a failed evaluation inside a study
 //   ishigami           sin x1 + 7 sin^2 x2 + 0.1 x3^4 sin x1 on [-pi, pi]^3
 //                      (the sensitivity analysis's reference, issue 8; no
 //                      optimum is claimed: KnownOptimum refuses it)

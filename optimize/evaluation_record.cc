@@ -11,6 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "solver/io/checksum.h"
+
 namespace rowflow::optimize {
 
 namespace {
@@ -18,6 +20,20 @@ namespace {
 [[noreturn]] void Fail(const std::filesystem::path& path, const std::string& what, int err) {
   throw std::runtime_error(
       fmt::format("evaluation record '{}': {}: {}", path.string(), what, std::strerror(err)));
+}
+
+// Writes all of `text` at the end of `fd` (O_APPEND), going on after a
+// short write so that the error reported is the one that stopped it (a full
+// disk's ENOSPC), not a stale errno. A killed or failed append leaves at
+// most one torn last line, which resuming drops.
+void WriteAll(int fd, const std::string& text, const std::filesystem::path& path, const char* what) {
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) Fail(path, what, n < 0 ? errno : EIO);
+    done += static_cast<size_t>(n);
+  }
 }
 
 std::string Hex(double v) { return fmt::format("{:a}", v); }
@@ -60,9 +76,17 @@ std::vector<std::string> SplitCsv(const std::string& line) {
   return fields;
 }
 
+// The record's format version: v2 ends every line with its checksum.
+constexpr int kRecordVersion = 2;
+constexpr char kFirstLinePrefix[] = "# rowflow evaluation record v";
+
 std::string FirstLine(const std::string& fingerprint) {
-  return "# rowflow evaluation record v1 fingerprint=" + fingerprint;
+  return fmt::format("{}{} fingerprint={}", kFirstLinePrefix, kRecordVersion, fingerprint);
 }
+
+// A record line's fields and their checksum: "<fields>,<16 hex digits>",
+// the digits XXH3-64 of <fields> (io/checksum.h).
+constexpr size_t kChecksumDigits = 16;
 
 }  // namespace
 
@@ -86,6 +110,7 @@ std::vector<std::string> EvaluationRecord::ColumnNames(const Problem& problem) {
   for (int i = 0; i < problem.num_constraints(); ++i)
     for (const auto& v : problem.variables()) c.push_back(fmt::format("dc{}/d:{}", i, v.name));
   c.push_back("message");
+  c.push_back("checksum");
   return c;
 }
 
@@ -117,6 +142,7 @@ EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Prob
     }
   }
   const std::string first = FirstLine(fingerprint);
+  const std::string head_text = first + "\n" + header + "\n";
   if (!resume) {
     if (std::filesystem::exists(path))
       throw std::invalid_argument(fmt::format(
@@ -125,10 +151,17 @@ EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Prob
           path.string()));
     fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
     if (fd_ < 0) Fail(path, "create", errno);
-    const std::string text = first + "\n" + header + "\n";
-    if (::write(fd_, text.data(), text.size()) != static_cast<ssize_t>(text.size()))
-      Fail(path, "write header", errno);
-    if (::fsync(fd_) != 0) Fail(path, "fsync", errno);
+    // A record whose header could not be written holds nothing: it is
+    // removed, so that the same command can simply be run again.
+    try {
+      WriteAll(fd_, head_text, path, "write header");
+      if (::fsync(fd_) != 0) Fail(path, "fsync", errno);
+    } catch (...) {
+      ::close(fd_);
+      fd_ = -1;
+      ::unlink(path.c_str());
+      throw;
+    }
     return;
   }
   std::ifstream in(path, std::ios::binary);
@@ -138,6 +171,17 @@ EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Prob
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
+  // Killed while writing its header: no entry can follow, so the record
+  // starts again from its header (nothing is lost).
+  if (text.size() < head_text.size() && head_text.compare(0, text.size(), text) == 0) {
+    dropped_torn_line_ = !text.empty();
+    if (read_only_) return;
+    fd_ = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_APPEND | O_CLOEXEC);
+    if (fd_ < 0) Fail(path, "open to rewrite its torn header", errno);
+    WriteAll(fd_, head_text, path, "write header");
+    if (::fsync(fd_) != 0) Fail(path, "fsync", errno);
+    return;
+  }
   size_t pos = 0, good_end = 0;
   int line_number = 0;
   while (pos < text.size()) {
@@ -149,11 +193,21 @@ EvaluationRecord::EvaluationRecord(const std::filesystem::path& path, const Prob
     const std::string line = text.substr(pos, nl - pos);
     ++line_number;
     if (line_number == 1) {
+      const std::string ours = fmt::format("{}{} ", kFirstLinePrefix, kRecordVersion);
+      if (line.rfind(kFirstLinePrefix, 0) != 0)
+        throw std::invalid_argument(fmt::format(
+            "evaluation record '{}' is not a rowflow evaluation record: first line '{}'", path.string(),
+            line.substr(0, 80)));
+      if (line.rfind(ours, 0) != 0)
+        throw std::invalid_argument(fmt::format(
+            "evaluation record '{}' is of another format version (first line '{}'; this rowflow reads and "
+            "writes v{}): resume it with the rowflow that wrote it, or start in another output directory",
+            path.string(), line.substr(0, 80), kRecordVersion));
       if (line != first)
         throw std::invalid_argument(fmt::format(
             "evaluation record '{}' belongs to another study or code version: first line '{}', "
             "expected '{}'",
-            path.string(), line, first));
+            path.string(), line.substr(0, 120), first));
     } else if (line_number == 2) {
       if (line != header)
         throw std::invalid_argument(fmt::format(
@@ -195,16 +249,23 @@ std::string EvaluationRecord::FormatLine(const EvaluationEntry& e) const {
   for (int i = 0; i < m_; ++i)
     for (int j = 0; j < n_; ++j) s += "," + (g ? Hex(v.constraint_jacobian(i, j)) : std::string());
   s += "," + Quote(v.message);
-  return s + "\n";
+  return s + "," + io::ChecksumHex(s) + "\n";
 }
 
-EvaluationEntry EvaluationRecord::ParseLine(const std::string& line, int line_number) const {
-  const std::vector<std::string> f = SplitCsv(line);
-  const size_t expected = 7 + 2 * n_ + 1 + m_ + m_ * n_ + 1;
+EvaluationEntry EvaluationRecord::ParseLine(const std::string& checked_line, int line_number) const {
   auto bad = [&](const std::string& what) {
     return std::invalid_argument(
         fmt::format("evaluation record '{}' line {}: {}", path_.string(), line_number, what));
   };
+  const size_t comma = checked_line.rfind(',');
+  if (comma == std::string::npos || checked_line.size() - comma - 1 != kChecksumDigits)
+    throw bad("no checksum at the end of the line (a record of another format, or a corrupt line)");
+  const std::string line = checked_line.substr(0, comma);
+  const std::string stored = checked_line.substr(comma + 1), actual = io::ChecksumHex(line);
+  if (stored != actual)
+    throw bad(fmt::format("corrupt: checksum {}, the line's contents give {}", stored, actual));
+  const std::vector<std::string> f = SplitCsv(line);
+  const size_t expected = 7 + 2 * n_ + 1 + m_ + m_ * n_ + 1;
   if (f.size() != expected)
     throw bad(fmt::format("{} fields, expected {}", f.size(), expected));
   auto num = [&](size_t k) {
@@ -264,8 +325,7 @@ const EvaluationEntry& EvaluationRecord::Append(const Eigen::VectorXd& x, const 
   e->values = values;
   if (fd_ >= 0) {
     const std::string line = FormatLine(*e);
-    if (::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
-      Fail(path_, "append", errno);
+    WriteAll(fd_, line, path_, "append");
     if (::fsync(fd_) != 0) Fail(path_, "fsync", errno);
   }
   by_point_.emplace(Key(x), e.get());

@@ -1,7 +1,8 @@
 // The durable record of a study's evaluations and the cache in front of the
-// model (issue 5; reused by the calibration and the sensitivity batches).
+// model (the optimization studies'; reused by the calibration and the
+// sensitivity batches).
 //
-// history.csv: a first line "# rowflow evaluation record v1 fingerprint=F"
+// history.csv: a first line "# rowflow evaluation record v2 fingerprint=F"
 // (F: the study's fingerprint, what decides whether a record belongs to a
 // study), a header, and one line per finished evaluation, appended with a
 // single write(2) and fsync(2) as the evaluation completes. Numbers are C99
@@ -10,7 +11,9 @@
 //   eval, ok, gradient, forward_runs, adjoint_sweeps, tangent_sweeps,
 //   wall_time_s, x:<variable>..., objective, c:<constraint i>...,
 //   dJ/d:<variable>..., dc<i>/d:<variable>... (empty when gradient = 0),
-//   message (quoted).
+//   message (quoted), checksum (XXH3-64 of the line before its last comma,
+//   16 hex digits: a line whose checksum does not match is refused naming
+//   the record and the line, as is a record of another format version).
 // A run killed at any point (kill -9 included) leaves whole lines and at
 // most one torn last line (no final newline); resuming drops the torn line,
 // truncates the file there and appends after it.

@@ -129,6 +129,53 @@ TEST_F(EvaluationRecordTest, TornLastLineIsDroppedAndForeignRecordsRefused) {
   EXPECT_THROW(EvaluationRecord(path, *other, "f1", true), std::invalid_argument);
 }
 
+// Every whole line carries its checksum: a flipped bit anywhere in an entry
+// (a digit of a value, the ok flag, the message) is refused naming the
+// record and the line, never read as another evaluation; a record of the
+// previous format (v1, no checksums) is refused naming its version.
+TEST_F(EvaluationRecordTest, CorruptLinesAndOtherVersionsAreRefused) {
+  const auto problem = MakeAnalyticProblem("rosenbrock_disk");
+  const fs::path path = dir_ / "history.csv";
+  {
+    EvaluationRecord record(path, *problem, "f1", false);
+    for (int k = 0; k < 3; ++k) {
+      Eigen::VectorXd x = problem->initial_point();
+      x[0] += 0.125 * k;
+      record.Append(x, problem->Evaluate(x, k != 1));
+    }
+  }
+  const std::string whole = ReadAll(path);
+  const size_t entries_begin = whole.find('\n', whole.find('\n') + 1) + 1;
+  int flips = 0, accepted = 0, unnamed = 0;
+  for (size_t byte = entries_begin; byte < whole.size(); ++byte) {
+    if (whole[byte] == '\n') continue;  // a split line is another test's matter
+    for (int bit = 0; bit < 7; ++bit, ++flips) {
+      std::string text = whole;
+      text[byte] = static_cast<char>(text[byte] ^ (1 << bit));
+      if (text[byte] == '\n') continue;
+      { std::ofstream(path, std::ios::binary | std::ios::trunc) << text; }
+      try {
+        EvaluationRecord record(path, *problem, "f1", true);
+        ++accepted;
+      } catch (const std::invalid_argument& e) {
+        unnamed += std::string(e.what()).find(path.string() + "' line ") == std::string::npos;
+      }
+    }
+  }
+  EXPECT_GT(flips, 1000);
+  EXPECT_EQ(accepted, 0);
+  EXPECT_EQ(unnamed, 0);
+  std::string v1 = whole;
+  v1.replace(v1.find(" v2 "), 4, " v1 ");
+  { std::ofstream(path, std::ios::binary | std::ios::trunc) << v1; }
+  try {
+    EvaluationRecord record(path, *problem, "f1", true);
+    FAIL() << "a v1 record was read";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("another format version"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(EvaluationRecordTest, CacheAnswersRepeatedPoints) {
   const auto problem = MakeAnalyticProblem("rosenbrock_disk");
   EvaluationRecord record({}, *problem, "f", false);

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <random>
 #include <set>
@@ -43,11 +44,27 @@ struct Context {
   int iteration = 0;
   std::string failure;  // the first failed evaluation
   bool out_of_evaluations = false;
+  // The evaluator's own exception (the record could not be written: a full
+  // disk, an I/O error). NLopt's C++ wrapper would replace it by "nlopt
+  // failure"; it is kept here, NLopt stopped, and rethrown after it returns.
+  std::exception_ptr error;
 
   const PointValues* At(const double* z, bool gradient) {
     const int n = problem.num_variables();
     const Eigen::VectorXd x = box.ToX(Eigen::Map<const Eigen::VectorXd>(z, n));
-    const PointValues& v = evaluator.At(x, gradient);
+    if (error) {
+      opt->force_stop();
+      return nullptr;
+    }
+    const PointValues* found = nullptr;
+    try {
+      found = &evaluator.At(x, gradient);
+    } catch (...) {
+      error = std::current_exception();
+      opt->force_stop();
+      return nullptr;
+    }
+    const PointValues& v = *found;
     if (!v.ok) {
       if (failure.empty())
         failure = fmt::format("evaluation {} failed: {}", evaluator.evaluations() - 1, v.message);
@@ -146,7 +163,7 @@ OptimizationSummary RunNlopt(CachedEvaluator& evaluator, const OptimizerOptions&
   const auto t0 = std::chrono::steady_clock::now();
   const bool gradient = options.uses_gradients();
   Context context{evaluator, problem, UnitBox(problem), problem.maximize() ? -1.0 : 1.0, 1.0,
-                  options, progress, t0, nullptr, 0, std::string(), false};
+                  options, progress, t0, nullptr, 0, std::string(), false, nullptr};
 
   const Eigen::VectorXd x0 = problem.initial_point();
   // The objective's scale from the initial point (its value only).
@@ -214,6 +231,7 @@ OptimizationSummary RunNlopt(CachedEvaluator& evaluator, const OptimizerOptions&
       r = nlopt::FAILURE;
     }
     summary.iterations = context.iteration;
+    if (context.error) std::rethrow_exception(context.error);
     if (!context.failure.empty()) break;
     // NLopt returns its best point; judge it by its own values.
     const Eigen::VectorXd zz = Eigen::Map<Eigen::VectorXd>(z.data(), n);

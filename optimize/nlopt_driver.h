@@ -21,7 +21,9 @@ void CheckNloptFormulation(const Problem& problem, const OptimizerOptions& optio
 
 // Never throws for a failed evaluation (summary.message says which; the run
 // stops there). Throws std::invalid_argument for options the problem
-// cannot take (checked before any evaluation).
+// cannot take (checked before any evaluation). What the evaluator itself
+// throws (its record cannot be written) stops NLopt and is rethrown as it
+// was.
 OptimizationSummary RunNlopt(CachedEvaluator& evaluator, const OptimizerOptions& options,
                              const std::function<void(const IterationReport&)>& progress = {});
 

@@ -82,6 +82,9 @@ class Problem {
 // problem.Evaluate(x, gradient) with wall_time_s filled in (the wall time
 // of the call) when the problem left it 0: what the cache
 // (evaluation_record.h) and the batch (batch/batch_evaluator.h) record.
+// Never throws: an exception from the problem, or an objective, constraint
+// or derivative that is NaN or infinite in a result marked ok, makes a
+// failed evaluation (ok = false) whose message names the cause.
 PointValues EvaluateTimed(const Problem& problem, const Eigen::VectorXd& x, bool gradient);
 
 }  // namespace rowflow::optimize

@@ -21,8 +21,10 @@
 #include "optimize/ipopt_driver.h"
 #include "optimize/nlopt_driver.h"
 #include "optimize/scull_study_problem.h"
+#include "optimize/study_outputs.h"
 #include "optimize/unit_box.h"
 #include "solver/io/atomic_file.h"
+#include "solver/io/directory_lock.h"
 #include "solver/model/scull_checkpoint.h"
 #include "solver/model/start_momentum.h"
 
@@ -289,6 +291,13 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   }
 
   fs::create_directories(dir);
+  std::string lock_error;
+  const std::unique_ptr<io::DirectoryLock> lock =
+      io::DirectoryLock::Acquire(dir, "rowflow optimize " + study.path, &lock_error);
+  if (!lock) {
+    fmt::print(stderr, "rowflow optimize: {}\nrowflow optimize: nothing was written\n", lock_error);
+    return 2;
+  }
   if (!options.resume) {
     io::WriteFileAtomically(dir / "study.toml", study.text);
     if (scull) io::WriteFileAtomically(dir / "case.toml", StudyCaseText(study));
@@ -488,14 +497,24 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
     }
     // One run of the report or the confirmation at the registry's values p
     // (the study model's registry).
+    // Runs on a worker thread: what it throws becomes a failed run with
+    // its cause, never an exception leaving the thread.
     auto run_at = [&](const Eigen::VectorXd& p) {
-      ForwardRunOptions ro = confirm ? ForwardRunOptions{} : scull->RunOptions();
-      ro.keep_records = true;
-      if (!confirm) return scull->model().Evaluate(p, ro);
-      const ForwardModel m(confirm_case);
-      Eigen::VectorXd q = m.defaults();
-      for (const std::string& name : names) q[m.parameters().IndexOf(name)] = p[scull->model().parameters().IndexOf(name)];
-      return m.Evaluate(q, ro);
+      try {
+        ForwardRunOptions ro = confirm ? ForwardRunOptions{} : scull->RunOptions();
+        ro.keep_records = true;
+        if (!confirm) return scull->model().Evaluate(p, ro);
+        const ForwardModel m(confirm_case);
+        Eigen::VectorXd q = m.defaults();
+        for (const std::string& name : names)
+          q[m.parameters().IndexOf(name)] = p[scull->model().parameters().IndexOf(name)];
+        return m.Evaluate(q, ro);
+      } catch (const std::exception& e) {
+        ForwardEvaluation failed;
+        failed.ok = false;
+        failed.message = std::string("the run threw: ") + e.what();
+        return failed;
+      }
     };
     std::mutex print_mutex;
     auto report_run = [&](int r, const std::string& what) {
@@ -535,25 +554,30 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
       threads.clear();
       for (int r = study.hold.value_is_baseline ? 1 : 0; r < 2; ++r) {
         threads.emplace_back([&, r] {
-          double slope = held_slope[r], p_prev = NAN, s_prev = NAN;
-          for (int k = 0; k < kConfirmHoldRuns; ++k) {
-            const double p = p_at[r][hi], s_now = held.Evaluate(runs[r].outputs);
-            if (std::abs(s_now - target) <= kConfirmHoldTolerance * std::abs(target)) break;
-            if (k > 0 && s_now != s_prev && p != p_prev) slope = (s_now - s_prev) / (p - p_prev);
-            if (!(slope != 0.0) || !std::isfinite(slope)) break;
-            const double next = std::clamp(p - (s_now - target) / slope, info.lower, info.upper);
-            if (next == p) break;
-            p_prev = p;
-            s_prev = s_now;
-            p_at[r][hi] = next;
-            ForwardEvaluation again = run_at(p_at[r]);
-            ++extra_runs[r];
-            if (!again.ok) {
+          try {
+            double slope = held_slope[r], p_prev = NAN, s_prev = NAN;
+            for (int k = 0; k < kConfirmHoldRuns; ++k) {
+              const double p = p_at[r][hi], s_now = held.Evaluate(runs[r].outputs);
+              if (std::abs(s_now - target) <= kConfirmHoldTolerance * std::abs(target)) break;
+              if (k > 0 && s_now != s_prev && p != p_prev) slope = (s_now - s_prev) / (p - p_prev);
+              if (!(slope != 0.0) || !std::isfinite(slope)) break;
+              const double next = std::clamp(p - (s_now - target) / slope, info.lower, info.upper);
+              if (next == p) break;
+              p_prev = p;
+              s_prev = s_now;
+              p_at[r][hi] = next;
+              ForwardEvaluation again = run_at(p_at[r]);
+              ++extra_runs[r];
+              if (!again.ok) {
+                runs[r] = std::move(again);
+                break;
+              }
               runs[r] = std::move(again);
-              break;
+              report_run(r, fmt::format("at {} = {:.6g} {}", study.hold.by, next, info.unit));
             }
-            runs[r] = std::move(again);
-            report_run(r, fmt::format("at {} = {:.6g} {}", study.hold.by, next, info.unit));
+          } catch (const std::exception& e) {
+            runs[r].ok = false;
+            runs[r].message = std::string("re-solving the held output threw: ") + e.what();
           }
         });
       }
@@ -659,14 +683,12 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   if (study.has_overrides)
     report["notes"].push_back("The optimization ran on the case with the study's case_overrides (" +
                               study.case_path + " changed as study.toml says).");
-  io::WriteJsonAtomically(dir / "report_data.json", report);
   const std::string script = options.report_script.empty()
                                  ? std::string(ROWFLOW_SOURCE_DIR) + "/optimize/report/study_report.py"
                                  : options.report_script;
-  const std::string cmd = fmt::format("python3 '{}' '{}' '{}'", script, (dir / "report_data.json").string(),
-                                      (dir / "report.html").string());
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) fmt::print(stderr, "rowflow optimize: the report failed ({}), exit {}\n", cmd, rc);
+  const ReportOutcome report_outcome =
+      WriteAndRenderReport(report, dir / "report_data.json", script, dir / "report.html");
+  if (!report_outcome.ok) fmt::print(stderr, "rowflow optimize: error: {}\n", report_outcome.error);
 
   say(fmt::format("{} = {:.8g} {} at baseline, {:.8g} {} at the optimum ({:+.4f} %)", problem->objective_name(),
                   v0.objective, problem->objective_unit(), vs.objective, problem->objective_unit(),
@@ -676,9 +698,9 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
                   evaluator.evaluations(), evaluator.new_evaluations(), evaluator.forward_runs(),
                   evaluator.adjoint_sweeps(), forward_equivalents, elapsed()));
   if (!confirmation_line.empty()) say(confirmation_line);
-  say(fmt::format("wrote {} and {}", (dir / "result.json").string(), (dir / "report.html").string()));
+  say(WrittenFilesLine(dir, {"result.json", "best_case.toml", "report.html"}));
   const bool failed = !summary.message.empty() && summary.termination == "FAILED_EVALUATION";
-  return failed || rc != 0 ? 1 : 0;
+  return failed || !report_outcome.ok ? 1 : 0;
 }
 
 }  // namespace rowflow::optimize

@@ -18,7 +18,8 @@ endforeach()
 add_library(rowflow_solver STATIC ${sources})
 target_include_directories(rowflow_solver PUBLIC ${PROJECT_SOURCE_DIR} ${GMSH_INCLUDE_DIR})
 target_link_libraries(rowflow_solver PUBLIC Eigen3::Eigen fmt::fmt
-  nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus ${GMSH_LIBRARY})
+  nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus ${GMSH_LIBRARY}
+  PRIVATE PkgConfig::XXHASH)
 
 foreach(test_src ${tests})
   get_filename_component(name ${test_src} NAME_WE)

@@ -33,3 +33,14 @@ target_compile_definitions(sensitivity_cli_test PRIVATE ROWFLOW_BINARY="$<TARGET
   ROWFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(sensitivity_cli_test rowflow)
 target_link_libraries(sensitivity_cli_test PRIVATE rowflow_optimize)
+
+# Faults injected into whole runs: a full disk, I/O errors on each output
+# (the preloaded io_fault_shim), the output directory's lock, NaN results.
+add_library(io_fault_shim SHARED faults/io_fault_shim.cc)
+# Never sanitized: it is preloaded into every process of a run, Python too.
+target_compile_options(io_fault_shim PRIVATE -Wno-pedantic -fno-sanitize=all)
+target_link_libraries(io_fault_shim PRIVATE dl)
+rowflow_system_test(fault_injection_test)
+target_compile_definitions(fault_injection_test PRIVATE ROWFLOW_BINARY="$<TARGET_FILE:rowflow>"
+  ROWFLOW_FAULT_SHIM="$<TARGET_FILE:io_fault_shim>")
+add_dependencies(fault_injection_test rowflow io_fault_shim)

@@ -187,7 +187,7 @@ TEST_F(OptimizeCli, ScullStudyWritesResultsThatReRun) {
     ++images;
   EXPECT_EQ(images, 3);  // convergence, one stroke, the variables' change
   const std::string history = ReadText(out / "history.csv");
-  EXPECT_EQ(history.rfind("# rowflow evaluation record v1 fingerprint=", 0), 0u);
+  EXPECT_EQ(history.rfind("# rowflow evaluation record v2 fingerprint=", 0), 0u);
   EXPECT_EQ(Lines(out / "history.csv"), 2 + j["evaluations"]["distinct_points"].get<int>());
 }
 

@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <exception>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -57,7 +58,11 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
   int idle = 0, active = options_.threads, running = 0;
   int evaluated = 0, from_record = 0, failed = 0;
   std::vector<std::pair<long, EvaluationEntry>> mine;
-  auto work = [&] {
+  // The first exception a worker met outside an evaluation (the record
+  // could not be written: a full disk, an I/O error): the batch stops and
+  // the main thread rethrows it once every worker has returned.
+  std::exception_ptr failure;
+  auto work_loop = [&] {
     for (;;) {
       long i = 0;
       {
@@ -82,20 +87,25 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
         entry = *e;
         recorded = true;
       } else {
-        PointValues v;
-        try {
-          v = optimize::EvaluateTimed(problem_, x, gradient);
-        } catch (const std::exception& e) {
-          v = PointValues();
-          v.message = std::string("evaluation threw: ") + e.what();
-        }
-        entry = records_.Append(x, v);
+        entry = records_.Append(x, optimize::EvaluateTimed(problem_, x, gradient));
       }
       std::lock_guard<std::mutex> lock(mutex);
       mine.emplace_back(i, std::move(entry));
       --running;
       ++(recorded ? from_record : evaluated);
       if (!mine.back().second.values.ok) ++failed;
+      to_main.notify_one();
+    }
+  };
+  auto work = [&] {
+    try {
+      work_loop();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!failure) failure = std::current_exception();
+      no_more = true;
+      --active;
+      to_workers.notify_all();
       to_main.notify_one();
     }
   };
@@ -128,7 +138,7 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
       dispenser->Serve();
       const bool finished = dispenser->Finished();
       lock.lock();
-      if (no_more && active == 0 && finished) break;
+      if (no_more && active == 0 && (finished || failure)) break;
       // Woken by a worker that wants an index or is done (the predicate:
       // no wake-up is lost between the checks), else every millisecond to
       // serve the other ranks and poll for answers.
@@ -149,6 +159,7 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
     }
   }
   for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
 
   // Every rank's results to every rank, as record lines: "<point> <line>".
   std::string lines = fmt::format("{} {}\n", evaluated, from_record);

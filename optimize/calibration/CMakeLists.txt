@@ -6,9 +6,9 @@ pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)
 
 add_library(rowflow_calibration STATIC wave_frames.cc synthetic_video.cc observation_operator.cc
   wave_calibration.cc calibration_study.cc boat_track.cc twin_data.cc
-  calibration_runner.cc wave_gauges.cc)
+  calibration_runner.cc wave_gauges.cc point_store.cc)
 find_package(Ceres REQUIRED)
-target_link_libraries(rowflow_calibration PUBLIC rowflow_adjoint PRIVATE PkgConfig::NETCDF Ceres::ceres)
+target_link_libraries(rowflow_calibration PUBLIC rowflow_adjoint PRIVATE rowflow_optimize PkgConfig::NETCDF Ceres::ceres)
 # The report script's location and rowflow_version.h (ROWFLOW_VERSION).
 target_compile_definitions(rowflow_calibration PRIVATE ROWFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(rowflow_calibration PRIVATE ${PROJECT_BINARY_DIR}/generated)

@@ -6,13 +6,18 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <nlohmann/json.hpp>
 
 #include "optimize/calibration/boat_track.h"
 #include "optimize/calibration/twin_data.h"
+#include "optimize/study_outputs.h"
 #include "rowflow_version.h"
 #include "solver/io/atomic_file.h"
+#include "solver/io/checksum.h"
+#include "solver/io/directory_lock.h"
 #include "solver/io/csv_writer.h"
 #include "solver/model/parameter_registry.h"
 
@@ -72,6 +77,10 @@ nlohmann::json ResultJson(const CalibrationStudy& study, const CalibrationResult
   j["loss"] = {{"function", study.options.loss}, {"scale_sigma", study.options.loss_scale}};
   j["forward_runs"] = r.forward_runs;
   j["tangent_sweeps"] = r.tangent_sweeps;
+  // A resumed run's points answered from DIR/points (not run again), and
+  // store files found unsound (run again).
+  j["points_from_store"] = r.points_from_store;
+  j["points_rejected_from_store"] = r.points_rejected_from_store;
   j["wall_time_s"] = r.wall_time_s;
   if (!r.ok) return j;
   const size_t n = study.parameters.size();
@@ -231,6 +240,30 @@ nlohmann::json ReportJson(const CalibrationStudy& study, const CalibrationResult
   return j;
 }
 
+// The bytes of everything a calibration fits, hashed (io/checksum.h): a
+// stored point is only answered for the same data.
+std::string DataChecksum(const WaveFrames& data, const TrackData* track, const GaugeData* gauges) {
+  std::string bytes;
+  const auto add = [&](const std::vector<double>& v) {
+    bytes.append(reinterpret_cast<const char*>(v.data()), sizeof(double) * v.size());
+  };
+  add(data.x_m);
+  add(data.y_m);
+  add(data.time_s);
+  add(data.eta_m);
+  if (track) {
+    add(track->track.time_s);
+    add(track->track.surge_m);
+    add(track->track.heave_m);
+    add(track->track.pitch_rad);
+  }
+  if (gauges) {
+    add(gauges->series.time_s);
+    add(gauges->series.eta_m);
+  }
+  return io::ChecksumHex(bytes);
+}
+
 }  // namespace
 
 int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_dir, const CalibrationRunOptions& ro) {
@@ -286,7 +319,33 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
     fmt::print(stderr, "rowflow calibrate: --out {}: {}\n", out_dir, ec.message());
     return 2;
   }
+  std::string lock_error;
+  const std::unique_ptr<io::DirectoryLock> lock =
+      io::DirectoryLock::Acquire(out_dir, "rowflow calibrate " + study.path, &lock_error);
+  if (!lock) {
+    fmt::print(stderr, "rowflow calibrate: {}\nrowflow calibrate: nothing was written\n", lock_error);
+    return 2;
+  }
   const fs::path out = out_dir;
+  const fs::path points_dir = out / "points";
+  const bool has_points = fs::exists(points_dir) && !fs::is_empty(points_dir);
+  if (has_points && !ro.resume) {
+    fmt::print(stderr,
+               "rowflow calibrate: {} holds a previous run's points: resume it with --resume, or choose another "
+               "--out\nrowflow calibrate: nothing was written\n",
+               points_dir.string());
+    return 2;
+  }
+  if (ro.resume && ro.progress)
+    fmt::print("rowflow calibrate: resume: {}\n",
+               has_points ? "the points in " + points_dir.string() + " are answered from there"
+                          : "no point was stored in " + points_dir.string() + ": the run starts from the beginning");
+  // What besides a point decides its results: the code, the study and case
+  // files, the data; each draw is its own calibration.
+  const std::string study_text = [&] {
+    std::ifstream in(study.path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
   std::optional<SynthesizedVideo> film;
   nlohmann::json provenance;
   if (study.synthesis) {
@@ -384,6 +443,11 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
                                         : ""));
     CalibrationOptions o = options;
     o.progress = ro.progress && d == 0;
+    o.point_store_dir = points_dir.string();
+    o.point_store_key = fmt::format("{} | study {} | case {} | data {} | draw {}", ROWFLOW_VERSION,
+                                    io::ChecksumHex(study_text), io::ChecksumHex(study.case_text),
+                                    DataChecksum(data, has_track ? &track : nullptr, has_gauges ? &gauges : nullptr),
+                                    d);
     CalibrationResult r =
         CalibrateWaves(config, data, study.parameters, o, has_track ? &track : nullptr, has_gauges ? &gauges : nullptr);
     nlohmann::json rj = ResultJson(study, r, truth, has_track);
@@ -410,10 +474,12 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
                    CalibrationParameterUnit(name),
                    truth.contains(name) ? fmt::format("  (true {:.6g})", truth[name].get<double>()) : std::string());
       }
-      fmt::print("  {} iterations, {} forward runs, {} tangent sweeps, {:.2f} forward runs per iteration (target "
+      fmt::print("  {} iterations, {} forward runs, {} tangent sweeps{}, {:.2f} forward runs per iteration (target "
                  "{:.2f}), {:.1f} s; elapsed {:.1f} s\n",
-                 r.iterations, r.forward_runs, r.tangent_sweeps, r.forward_units_per_iteration,
-                 rj["target_forward_units_per_iteration"].get<double>(), r.wall_time_s, elapsed());
+                 r.iterations, r.forward_runs, r.tangent_sweeps,
+                 r.points_from_store > 0 ? fmt::format(", {} points from the store", r.points_from_store) : "",
+                 r.forward_units_per_iteration, rj["target_forward_units_per_iteration"].get<double>(), r.wall_time_s,
+                 elapsed());
     }
     if (d > 0) continue;
     result = rj;
@@ -579,11 +645,9 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
   const std::string script = ro.report_script.empty()
                                  ? std::string(ROWFLOW_SOURCE_DIR) + "/optimize/report/calibration_report.py"
                                  : ro.report_script;
-  const std::string cmd = fmt::format("python3 '{}' '{}' '{}'", script, (out / "report_data.json").string(),
-                                      (out / "report.html").string());
-  const int report_rc = std::system(cmd.c_str());
-  if (report_rc != 0) {
-    fmt::print(stderr, "rowflow calibrate: the report failed ({}), exit {}\n", cmd, report_rc);
+  if (const optimize::ReportOutcome outcome = optimize::RenderReport(out / "report_data.json", script, out / "report.html");
+      !outcome.ok) {
+    fmt::print(stderr, "rowflow calibrate: error: {}\n", outcome.error);
     rc = 1;
   }
   if (ro.progress) {
@@ -592,9 +656,12 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
         fmt::print("  draws: {:<22} mean {:.6g}, spread {}, mean reported std {}, ratio {}\n",
                    p["name"].get<std::string>(), p["mean"].get<double>(), p["spread"].dump(),
                    p["reported_std"].dump(), p["ratio"].dump());
-    fmt::print("{}\nwrote {}/calibrated.json, best_case.toml, modelled.nc{}{}{} and report.html in {:.1f} s\n",
-               r0.message, out.string(), has_track ? ", track_fit.csv" : "", has_gauges ? ", gauges_fit.csv" : "",
-               draws > 1 ? ", draws.json" : "", elapsed());
+    std::vector<std::string> files = {"calibrated.json", "best_case.toml", "modelled.nc"};
+    if (has_track) files.push_back("track_fit.csv");
+    if (has_gauges) files.push_back("gauges_fit.csv");
+    if (draws > 1) files.push_back("draws.json");
+    files.push_back("report.html");
+    fmt::print("{}\n{} in {:.1f} s\n", r0.message, optimize::WrittenFilesLine(out, files), elapsed());
   }
   return rc;
 }

@@ -29,6 +29,8 @@
 //   report_data.json, report.html        the report (optimize/report/calibration_report.py):
 //                     observed and modelled frames, residual maps, the track fit
 //   draws.json        with draws > 1: every draw's estimates and deviations
+//   points/           every evaluated point (point_store.h): what --resume
+//                     replays after a kill
 // Draw 0 is the calibration calibrated.json and the report describe.
 //
 // Exit codes: 0 written; 1 a run or the report failed (calibrated.json
@@ -46,6 +48,10 @@ struct CalibrationRunOptions {
   std::string command_line;   // for provenance
   std::string report_script;  // empty: the source tree's calibration_report.py
   int draws = 0;              // > 0: overrides the study's synthesis.draws
+  // Continue a killed run in the same DIR: the points DIR/points holds
+  // (point_store.h) are answered from there, for the same study, case,
+  // data, draw and code only. Without it an existing DIR/points is refused.
+  bool resume = false;
 };
 
 int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_dir,

@@ -6,12 +6,15 @@
 #include <Eigen/SVD>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "adjoint/scull_sweep.h"
 #include "optimize/calibration/observation_operator.h"
+#include "optimize/calibration/point_store.h"
 #include "solver/model/scull_run.h"
 
 namespace rowflow::calibration {
@@ -118,8 +121,9 @@ class Evaluator {
  public:
   Evaluator(const CaseConfig& base, const WaveFrames& data, const std::vector<CalibrationParameter>& p,
             Eigen::VectorXd scale, double sigma, const TrackData* track, const GaugeData* gauges = nullptr)
-      : base_(base), data_(data), params_(p), scale_(std::move(scale)), sigma_(sigma) {
-    ScullModel model(base_);
+      : base_(base), data_(data), params_(p), scale_(std::move(scale)), sigma_(sigma),
+        geometry_(std::make_unique<ScullModel>(base_)) {
+    const ScullModel& model = *geometry_;
     const FlowCase& fc = *model.flow_case();
     op_ = std::make_unique<ObservationOperator>(fc.mesh(), fc.step().locator(), data_,
                                                 base_.frame == "boat_fixed", base_.motion.x0_m);
@@ -181,17 +185,36 @@ class Evaluator {
     // rejected candidate: keep the point before the current one too.
     if (has_point_ && z != cur_.z && has_kept_ && z == kept_.z && (!jacobian || kept_.has_jacobian)) {
       std::swap(cur_, kept_);
+      observed_ = false;  // the operators hold the other point's run
       return true;
     }
     const bool same = has_point_ && z == cur_.z;
     if (same && (!jacobian || cur_.has_jacobian)) return true;
+    // A point a killed run had finished, from the store.
+    if (!same && store_) {
+      Point stored;
+      if (const std::optional<std::string> bytes = store_->Load(z);
+          bytes && DecodePoint(*bytes, &stored) && stored.z == z && (!jacobian || stored.has_jacobian)) {
+        if (has_point_) {
+          kept_ = std::move(cur_);
+          has_kept_ = true;
+        }
+        cur_ = std::move(stored);
+        has_point_ = true;
+        observed_ = false;
+        return true;
+      }
+    }
     const CaseConfig config = ConfigAt(z);
     const double tau = Nuisance(z, "data.time_offset_s"), delta = Nuisance(z, "data.datum_offset_m");
     op_->set_time_offset_s(tau);
     if (track_) track_->set_time_offset_s(tau);
     ScullModel model(config);
-    if (!same) {
-      if (has_point_) {
+    // The forward run: for a new point, and again for the current one when
+    // the operators no longer hold its run (their tangents take the cells
+    // the run chose); the second gives the same values bit for bit.
+    if (!same || !observed_) {
+      if (!same && has_point_) {
         kept_ = cur_;
         has_kept_ = true;
       }
@@ -234,6 +257,8 @@ class Evaluator {
       }
       cur_ = std::move(p);
       has_point_ = true;
+      observed_ = true;
+      if (store_) store_->Save(z, EncodePoint(cur_));
     }
     if (!jacobian) return true;
     Eigen::MatrixXd& J = cur_.jacobian;
@@ -311,8 +336,11 @@ class Evaluator {
       }
     }
     cur_.has_jacobian = true;
+    if (store_) store_->Save(z, EncodePoint(cur_));
     return true;
   }
+  // Points are kept in and answered from `store` (not owned; null: none).
+  void set_store(PointStore* store) { store_ = store; }
   const Eigen::VectorXd& residual() const { return cur_.residual; }
   // Each residual row's weight 1/sigma.
   Eigen::VectorXd RowWeights() const {
@@ -357,6 +385,10 @@ class Evaluator {
   const std::vector<CalibrationParameter>& params_;
   Eigen::VectorXd scale_;
   double sigma_;
+  // The model whose mesh and point locator the observation operators keep
+  // references to: owned here so that it outlives them (the calibration's
+  // runs build their own models on the same mesh).
+  std::unique_ptr<ScullModel> geometry_;
   std::unique_ptr<ObservationOperator> op_;
   std::unique_ptr<TrackObservation> track_;
   std::unique_ptr<ObservationOperator> gauges_;  // the wave gauges, if any
@@ -366,6 +398,63 @@ class Evaluator {
   std::vector<char> used_;            // per residual row: inside the run's window
   Point cur_, kept_;  // the current point and the one before
   bool has_point_ = false, has_kept_ = false;
+  bool observed_ = false;  // the operators hold cur_'s forward run
+  PointStore* store_ = nullptr;
+
+  // A point's bytes in the store (everything but z, which names the file).
+  static std::string EncodePoint(const Point& p) {
+    std::string out;
+    const auto pod = [&](const auto& v) { out.append(reinterpret_cast<const char*>(&v), sizeof v); };
+    const auto vec = [&](const Eigen::VectorXd& v) {
+      pod(static_cast<int64_t>(v.size()));
+      if (v.size() > 0) out.append(reinterpret_cast<const char*>(v.data()), sizeof(double) * v.size());
+    };
+    vec(p.z);
+    vec(p.residual);
+    vec(p.modelled_waves);
+    vec(p.wave_rate);
+    vec(p.modelled_track);
+    vec(p.track_rate);
+    vec(p.modelled_gauges);
+    pod(static_cast<int32_t>(p.has_jacobian));
+    pod(static_cast<int32_t>(p.uncovered));
+    pod(static_cast<int64_t>(p.jacobian.rows()));
+    pod(static_cast<int64_t>(p.jacobian.cols()));
+    if (p.jacobian.size() > 0)
+      out.append(reinterpret_cast<const char*>(p.jacobian.data()), sizeof(double) * p.jacobian.size());
+    return out;
+  }
+  // False when `bytes` is not a point of this evaluator's shape.
+  bool DecodePoint(const std::string& bytes, Point* p) const {
+    size_t at = 0;
+    const auto take = [&](void* dst, size_t n) {
+      if (n > bytes.size() - at) return false;
+      if (n > 0) std::memcpy(dst, bytes.data() + at, n);
+      at += n;
+      return true;
+    };
+    const auto vec = [&](Eigen::VectorXd* v) {
+      int64_t n = 0;
+      if (!take(&n, sizeof n) || n < 0 || static_cast<uint64_t>(n) > (bytes.size() - at) / sizeof(double))
+        return false;
+      v->resize(n);
+      return take(v->data(), sizeof(double) * n);
+    };
+    int32_t has_jacobian = 0, uncovered = 0;
+    int64_t rows = 0, cols = 0;
+    if (!vec(&p->z) || !vec(&p->residual) || !vec(&p->modelled_waves) || !vec(&p->wave_rate) ||
+        !vec(&p->modelled_track) || !vec(&p->track_rate) || !vec(&p->modelled_gauges) ||
+        !take(&has_jacobian, sizeof has_jacobian) || !take(&uncovered, sizeof uncovered) ||
+        !take(&rows, sizeof rows) || !take(&cols, sizeof cols))
+      return false;
+    if (p->residual.size() != m() || p->z.size() != n() || p->modelled_waves.size() != m_waves()) return false;
+    if (has_jacobian ? (rows != m() || cols != n()) : (rows != 0 || cols != 0)) return false;
+    p->jacobian.resize(rows, cols);
+    if (!take(p->jacobian.data(), sizeof(double) * rows * cols) || at != bytes.size()) return false;
+    p->has_jacobian = has_jacobian != 0;
+    p->uncovered = uncovered;
+    return true;
+  }
 };
 
 // Rows [begin, begin + count) of the evaluator's residuals as one residual
@@ -452,6 +541,11 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   const bool estimate_sigma = options.sigma_m == 0.0 && !(data.standard_deviation_m > 0);
   const double sigma = options.sigma_m > 0 ? options.sigma_m : (data.standard_deviation_m > 0 ? data.standard_deviation_m : 1.0);
   Evaluator eval(base, data, parameters, scale, sigma, track, gauges);
+  std::unique_ptr<PointStore> store;
+  if (!options.point_store_dir.empty()) {
+    store = std::make_unique<PointStore>(options.point_store_dir, options.point_store_key);
+    eval.set_store(store.get());
+  }
   res.observations = eval.m();
   res.wave_observations = eval.m_waves();
   res.track_observations = eval.m_track();
@@ -563,6 +657,10 @@ CalibrationResult CalibrateWaves(const CaseConfig& base, const WaveFrames& data,
   }
   res.forward_runs = eval.forward_runs;
   res.tangent_sweeps = eval.tangent_sweeps;
+  if (store) {
+    res.points_from_store = store->loaded();
+    res.points_rejected_from_store = store->rejected();
+  }
   for (const ceres::IterationSummary& it : summary.iterations)
     res.history.push_back({it.iteration, it.cost, it.gradient_max_norm, it.step_norm, it.cumulative_time_in_seconds});
   res.modelled_frames = data;

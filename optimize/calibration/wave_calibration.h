@@ -88,6 +88,11 @@ struct CalibrationOptions {
   std::string loss = "none";
   double loss_scale = 3.0;
   bool progress = true;  // one line per iteration (cost, gradient norm, step)
+  // The calibration's durable record (point_store.h): every evaluated point
+  // kept in this directory, and answered from it when a killed run is run
+  // again. Empty: none. point_store_key: what else decides a point's
+  // results (the study's fingerprint and the draw).
+  std::string point_store_dir, point_store_key;
   bool IsValid(std::string* error) const;
 };
 
@@ -145,6 +150,9 @@ struct CalibrationResult {
   Eigen::MatrixXd jacobian_per_unit;
   Eigen::VectorXd row_weight;
   int forward_runs = 0, tangent_sweeps = 0;
+  // Points answered from the point store (a resumed run's finished points)
+  // and store files found unsound and computed again.
+  int points_from_store = 0, points_rejected_from_store = 0;
   // Measured costs: one tangent sweep in forward runs (their mean wall
   // times), and the model's wall time per iteration in forward runs (the
   // issue's target: at most 1 + 1.5 x number of parameters).

@@ -16,8 +16,10 @@
 #include "optimize/batch/batch_evaluator.h"
 #include "optimize/batch/record_set.h"
 #include "optimize/scull_study_problem.h"
+#include "optimize/study_outputs.h"
 #include "optimize/study_runner.h"
 #include "solver/io/atomic_file.h"
+#include "solver/io/directory_lock.h"
 #include "solver/model/scull_checkpoint.h"
 #include "solver/model/start_momentum.h"
 
@@ -84,6 +86,7 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
   ScullState start;
   std::vector<SensitivityParameter> params;
   std::unique_ptr<batch::RecordSet> records;
+  std::unique_ptr<io::DirectoryLock> lock;  // rank 0's, held to the end of the run
   int threads = 1;
   try {
     if (options.out_dir.empty()) throw std::invalid_argument("--out: required, the output directory");
@@ -139,6 +142,16 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
       scull = p.get();
       problem = std::move(p);
     }
+    // One run per output directory: rank 0 holds the lock (the others write
+    // only below it, in their own records).
+    // Collective, so that every rank stops when rank 0 is refused.
+    std::string lock_error;
+    if (lead) {
+      fs::create_directories(dir);
+      lock = io::DirectoryLock::Acquire(dir, "rowflow sensitivity " + study.problem.path, &lock_error);
+    }
+    if (const std::string refused = group.AllGather(lead ? lock_error : std::string())[0]; !refused.empty())
+      throw std::invalid_argument(refused);
     // Collective; refuses an existing record unless resumed, before writing.
     records = std::make_unique<batch::RecordSet>(dir / "evaluations", *problem,
                                                  optimize::StudyFingerprint(study.problem), options.resume, group);
@@ -427,26 +440,19 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
                           {"command", options.command_line},
                           {"generated", UtcNow()}};
   if (!lead) return rc;
-  try {
-    io::WriteJsonAtomically(dir / "report.json", report);
-  } catch (const std::exception& e) {
-    complain(e.what());
-    return 1;
-  }
   const std::string script = options.report_script.empty()
                                  ? std::string(ROWFLOW_SOURCE_DIR) + "/optimize/report/sensitivity_report.py"
                                  : options.report_script;
-  const std::string cmd = fmt::format("python3 '{}' '{}' '{}'", script, (dir / "report.json").string(),
-                                      (dir / "report.html").string());
-  if (const int report_rc = std::system(cmd.c_str()); report_rc != 0) {
-    complain(fmt::format("the report failed ({}), exit {}", cmd, report_rc));
+  if (const optimize::ReportOutcome outcome =
+          optimize::WriteAndRenderReport(report, dir / "report.json", script, dir / "report.html");
+      !outcome.ok) {
+    complain(outcome.error);
     rc = 1;
   }
-  say(fmt::format("wrote {}/report.json and report.html: {} evaluations ({} new, {} from the record, {} failed), "
-                  "{} forward runs, {} adjoint sweeps, {:.1f} s",
-                  dir.string(), total.points, total.evaluated, total.from_record, total.failed, total.forward_runs,
-                  total.adjoint_sweeps,
-                  elapsed()));
+  say(fmt::format("{}: {} evaluations ({} new, {} from the record, {} failed), {} forward runs, {} adjoint sweeps, "
+                  "{:.1f} s",
+                  optimize::WrittenFilesLine(dir, {"report.json", "report.html"}), total.points, total.evaluated,
+                  total.from_record, total.failed, total.forward_runs, total.adjoint_sweeps, elapsed()));
   return rc;
 }
 

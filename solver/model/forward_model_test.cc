@@ -7,6 +7,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include <unistd.h>
 
 #include <filesystem>
@@ -172,7 +175,49 @@ TEST(ScullCheckpoint, MismatchIsNamed) {
     EXPECT_THAT(e.what(), HasSubstr("time step"));
   }
   io::WriteFileAtomically(path, "rowflow scull checkpoint v1\n1234");
-  EXPECT_THROW(ReadScullCheckpoint(path, model), std::runtime_error);
+  try {
+    ReadScullCheckpoint(path, model);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("another format version"));
+  }
+  std::filesystem::remove(path);
+}
+
+// A surge-only checkpoint (empty flow vectors: the case that once passed a
+// null pointer to memcpy) reads back to the same state, and no single bit
+// flipped anywhere in the file is accepted as another state.
+TEST(ScullCheckpoint, EveryBitFlipIsRefused) {
+  const ForwardModel fm(Case(QuadCase("surge_only")));
+  ScullModel model(fm.CaseAt(fm.defaults()));
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("rowflow_checkpoint_flip_" + std::to_string(::getpid()) + ".bin");
+  ScullState state = model.InitialState();
+  state.q[0] = 1.25;
+  WriteScullCheckpoint(path, model, state);
+  const ScullState back = ReadScullCheckpoint(path, model);
+  EXPECT_EQ(back.q, state.q);
+  EXPECT_EQ(back.flow.head_m.size(), 0);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  int accepted = 0, flips = 0;
+  for (size_t byte = 0; byte < bytes.size(); ++byte)
+    for (int bit = 0; bit < 8; ++bit, ++flips) {
+      std::string s = bytes;
+      s[byte] = static_cast<char>(s[byte] ^ (1 << bit));
+      io::WriteFileAtomically(path, s);
+      try {
+        ReadScullCheckpoint(path, model);
+        ++accepted;
+      } catch (const std::runtime_error& e) {
+        EXPECT_THAT(e.what(), HasSubstr(path.string()));
+      }
+    }
+  EXPECT_GT(flips, 800);
+  EXPECT_EQ(accepted, 0);
   std::filesystem::remove(path);
 }
 

@@ -2,18 +2,20 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
-#include "solver/io/atomic_file.h"
+#include "solver/io/sealed_file.h"
 
 namespace rowflow {
 
 namespace {
 
-constexpr char kMagic[] = "rowflow scull checkpoint v1\n";
+// The sealed file's kind and format version (io/sealed_file.h). v1 (no
+// length, no checksum) is no longer read.
+constexpr char kKind[] = "rowflow scull checkpoint";
+constexpr int kVersion = 2;
 
 class Writer {
  public:
@@ -24,12 +26,12 @@ class Writer {
   template <typename T>
   void Vector(const std::vector<T>& v) {
     Pod<int64_t>(static_cast<int64_t>(v.size()));
-    out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    if (!v.empty()) out_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   void Matrix(const Eigen::MatrixXd& m) {
     Pod<int64_t>(m.rows());
     Pod<int64_t>(m.cols());
-    out_.append(reinterpret_cast<const char*>(m.data()), m.size() * sizeof(double));
+    if (m.size() > 0) out_.append(reinterpret_cast<const char*>(m.data()), m.size() * sizeof(double));
   }
   void Wrench(const rowflow::Wrench& w) {
     Pod(w.force_N.x());
@@ -42,12 +44,14 @@ class Writer {
 class Reader {
  public:
   Reader(std::string data, std::string path) : data_(std::move(data)), path_(std::move(path)) {}
+  // Copies the next n bytes to dst (which may be null when n is 0: the data
+  // of an empty vector or matrix).
   void Bytes(void* dst, size_t n) {
-    if (pos_ + n > data_.size())
+    if (n > data_.size() - pos_)
       throw std::runtime_error(fmt::format("{}: truncated checkpoint (needs {} bytes at offset {}, "
                                            "file has {})",
                                            path_, n, pos_, data_.size()));
-    std::memcpy(dst, data_.data() + pos_, n);
+    if (n > 0) std::memcpy(dst, data_.data() + pos_, n);
     pos_ += n;
   }
   template <typename T>
@@ -65,12 +69,20 @@ class Reader {
   }
   template <typename T>
   std::vector<T> Vector() {
-    std::vector<T> v(static_cast<size_t>(Length()));
+    const int64_t n = Length();
+    if (static_cast<uint64_t>(n) > (data_.size() - pos_) / sizeof(T))
+      throw std::runtime_error(fmt::format("{}: corrupt checkpoint ({} elements of {} bytes at offset {}, {} "
+                                           "bytes left)",
+                                           path_, n, sizeof(T), pos_ - sizeof(int64_t), data_.size() - pos_));
+    std::vector<T> v(static_cast<size_t>(n));
     Bytes(v.data(), v.size() * sizeof(T));
     return v;
   }
   Eigen::MatrixXd Matrix() {
     const int64_t r = Length(), c = Length();
+    if (c > 0 && r > static_cast<int64_t>(data_.size() / sizeof(double)) / c)
+      throw std::runtime_error(fmt::format("{}: corrupt checkpoint ({} x {} matrix at offset {})", path_, r, c,
+                                           pos_ - 2 * sizeof(int64_t)));
     Eigen::MatrixXd m(r, c);
     Bytes(m.data(), m.size() * sizeof(double));
     return m;
@@ -114,12 +126,76 @@ Compatibility CompatibilityOf(const ScullModel& model) {
   return c;
 }
 
+// Throws naming `name` and the first field whose size, index or value
+// cannot belong to a state of a model with compatibility block m: what a
+// checksummed file from a faulty writer could still hold.
+void CheckStateShape(const ScullState& s, const Compatibility& m, const std::string& name) {
+  const auto fail = [&](const std::string& what) {
+    throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: {}", name, what));
+  };
+  const auto finite = [&](const char* field, const double* v, size_t n) {
+    for (size_t i = 0; i < n; ++i)
+      if (!std::isfinite(v[i])) fail(fmt::format("{}[{}] = {} is not finite", field, i, v[i]));
+  };
+  if (s.step < 0) fail(fmt::format("step = {} is negative", s.step));
+  finite("time_s", &s.time_s, 1);
+  finite("q_old", s.q_old.data(), 3);
+  finite("q", s.q.data(), 3);
+  finite("frame_velocity_m_s", &s.frame_velocity_m_s, 1);
+  if (!m.flow_mode) {
+    if (s.flow.head_m.size() || s.flow.u_m_s.size() || !s.hull.cells.empty())
+      fail("a surge-only checkpoint carries a flow field or hull samples");
+    return;
+  }
+  const Eigen::Index cells = m.cells, edges = m.edges, layers = m.layers;
+  if (s.flow.head_m.size() != cells || s.flow.eta_m.size() != cells || s.flow.lambda_m2_s2.size() != cells)
+    fail(fmt::format("head, eta and lambda have {}, {} and {} values for {} cells", s.flow.head_m.size(),
+                     s.flow.eta_m.size(), s.flow.lambda_m2_s2.size(), cells));
+  if (s.flow.u_m_s.rows() != layers || s.flow.u_m_s.cols() != edges)
+    fail(fmt::format("u is {} x {}, the case has {} layers x {} edges", s.flow.u_m_s.rows(), s.flow.u_m_s.cols(),
+                     layers, edges));
+  if (s.flow.w_m_s.size() != 0 && s.flow.w_m_s.cols() != cells)
+    fail(fmt::format("w has {} columns for {} cells", s.flow.w_m_s.cols(), cells));
+  finite("head_m", s.flow.head_m.data(), cells);
+  finite("eta_m", s.flow.eta_m.data(), cells);
+  finite("lambda_m2_s2", s.flow.lambda_m2_s2.data(), cells);
+  finite("u_m_s", s.flow.u_m_s.data(), s.flow.u_m_s.size());
+  finite("w_m_s", s.flow.w_m_s.data(), s.flow.w_m_s.size());
+  const HullSamples& h = s.hull;
+  if (h.samples_per_cell < 1 || h.samples_per_cell > 4096)
+    fail(fmt::format("samples_per_cell = {} outside [1, 4096]", h.samples_per_cell));
+  const size_t listed = h.cells.size(), q = static_cast<size_t>(h.samples_per_cell);
+  if (h.slot_of_cell.size() != static_cast<size_t>(cells))
+    fail(fmt::format("slot_of_cell has {} entries for {} cells", h.slot_of_cell.size(), cells));
+  if (h.psi_m.size() != listed * q || h.grad_psi.size() != listed * q || h.points_m.size() != listed * q)
+    fail(fmt::format("hull samples: {} cells x {} samples, but {} psi, {} gradients and {} points", listed, q,
+                     h.psi_m.size(), h.grad_psi.size(), h.points_m.size()));
+  for (size_t k = 0; k < listed; ++k) {
+    const int c = h.cells[k];
+    if (c < 0 || c >= cells || (k > 0 && c <= h.cells[k - 1]))
+      fail(fmt::format("hull cell {} = {} is not ascending within [0, {})", k, c, cells));
+    if (h.slot_of_cell[c] != static_cast<int>(k))
+      fail(fmt::format("slot_of_cell[{}] = {}, the cell is listed at {}", c, h.slot_of_cell[c], k));
+  }
+  size_t slotted = 0;
+  for (size_t c = 0; c < h.slot_of_cell.size(); ++c) {
+    const int k = h.slot_of_cell[c];
+    if (k < -1 || k >= static_cast<int>(listed))
+      fail(fmt::format("slot_of_cell[{}] = {} outside [-1, {})", c, k, listed));
+    slotted += k >= 0;
+  }
+  if (slotted != listed) fail(fmt::format("{} cells have a slot, {} are listed", slotted, listed));
+  finite("psi_m", h.psi_m.data(), h.psi_m.size());
+  finite("grad_psi", h.grad_psi.empty() ? nullptr : h.grad_psi[0].data(), 2 * h.grad_psi.size());
+  finite("points_m", h.points_m.empty() ? nullptr : h.points_m[0].data(), 2 * h.points_m.size());
+  finite("contact_carried", s.contact_carried.data(), s.contact_carried.size());
+}
+
 }  // namespace
 
 void WriteScullCheckpoint(const std::filesystem::path& path, const ScullModel& model,
                           const ScullState& s) {
   Writer w;
-  w.out_ = kMagic;
   const Compatibility c = CompatibilityOf(model);
   w.Pod(c.flow_mode);
   w.Pod(c.cells);
@@ -148,20 +224,16 @@ void WriteScullCheckpoint(const std::filesystem::path& path, const ScullModel& m
   w.Vector(s.hull.grad_psi);
   w.Vector(s.hull.points_m);
   w.Vector(s.contact_carried);
-  io::WriteFileAtomically(path, w.out_);
+  io::WriteSealedFile(path, kKind, kVersion, w.out_);
 }
 
 ScullState ReadScullCheckpoint(const std::filesystem::path& path, const ScullModel& model) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the checkpoint", path.string()));
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  std::string data = buf.str();
-  const size_t magic_len = sizeof(kMagic) - 1;
-  if (data.compare(0, magic_len, kMagic) != 0)
-    throw std::runtime_error(
-        fmt::format("{}: not a rowflow scull checkpoint (v1)", path.string()));
-  Reader r(data.substr(magic_len), path.string());
+  return DecodeScullCheckpoint(io::ReadSealedFile(path, kKind, kVersion), model, path.string());
+}
+
+ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& model, const std::string& name) {
+  const std::string& path_name = name;
+  Reader r(payload, name);
   Compatibility c;
   c.flow_mode = r.Pod<int32_t>();
   c.cells = r.Pod<int32_t>();
@@ -172,7 +244,7 @@ ScullState ReadScullCheckpoint(const std::filesystem::path& path, const ScullMod
   const Compatibility m = CompatibilityOf(model);
   auto mismatch = [&](const char* what, auto file, auto case_value) {
     throw std::runtime_error(fmt::format("{}: checkpoint has {} = {}, the case has {}",
-                                         path.string(), what, file, case_value));
+                                         path_name, what, file, case_value));
   };
   if (c.flow_mode != m.flow_mode)
     mismatch("flow mode", c.flow_mode ? "flow" : "surge_only", m.flow_mode ? "flow" : "surge_only");
@@ -204,11 +276,8 @@ ScullState ReadScullCheckpoint(const std::filesystem::path& path, const ScullMod
   s.hull.points_m = r.Vector<Eigen::Vector2d>();
   s.contact_carried = r.Vector<double>();
   s.dt_s = c.dt_s;  // the compatibility block's: the step that produced it
-  if (!r.at_end())
-    throw std::runtime_error(fmt::format("{}: trailing bytes after the checkpoint", path.string()));
-  if (m.flow_mode && (s.flow.head_m.size() != m.cells || s.flow.u_m_s.cols() != m.edges))
-    throw std::runtime_error(
-        fmt::format("{}: flow field sizes do not match the mesh", path.string()));
+  if (!r.at_end()) throw std::runtime_error(fmt::format("{}: trailing bytes after the checkpoint", path_name));
+  CheckStateShape(s, m, path_name);
   return s;
 }
 
