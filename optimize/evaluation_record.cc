@@ -5,9 +5,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -275,14 +277,22 @@ EvaluationEntry EvaluationRecord::ParseLine(const std::string& checked_line, int
     if (end != f[k].c_str() + f[k].size()) throw bad(fmt::format("field {} '{}' is not a number", k + 1, f[k]));
     return d;
   };
+  // A count or a flag: a whole number in [0, upper].
+  auto count = [&](size_t k, double upper) {
+    const double d = num(k);
+    if (!(d >= 0 && d <= upper && d == std::floor(d)))
+      throw bad(fmt::format("field {} '{}' is not a whole number in [0, {}]", k + 1, f[k], upper));
+    return static_cast<int>(d);
+  };
+  constexpr double kMaxCount = std::numeric_limits<int>::max();
   EvaluationEntry e;
-  e.index = static_cast<int>(num(0));
+  e.index = count(0, kMaxCount);
   PointValues& v = e.values;
-  v.ok = num(1) != 0;
-  v.has_gradient = num(2) != 0;
-  v.forward_runs = static_cast<int>(num(3));
-  v.adjoint_sweeps = static_cast<int>(num(4));
-  v.tangent_sweeps = static_cast<int>(num(5));
+  v.ok = count(1, 1) != 0;
+  v.has_gradient = count(2, 1) != 0;
+  v.forward_runs = count(3, kMaxCount);
+  v.adjoint_sweeps = count(4, kMaxCount);
+  v.tangent_sweeps = count(5, kMaxCount);
   v.wall_time_s = num(6);
   size_t k = 7;
   e.x.resize(n_);

@@ -44,3 +44,7 @@ rowflow_system_test(fault_injection_test)
 target_compile_definitions(fault_injection_test PRIVATE ROWFLOW_BINARY="$<TARGET_FILE:rowflow>"
   ROWFLOW_FAULT_SHIM="$<TARGET_FILE:io_fault_shim>")
 add_dependencies(fault_injection_test rowflow io_fault_shim)
+
+# Fuzz harnesses of every reader, replayed over their corpora (tests/fuzz/;
+# scripts/fuzz runs them under libFuzzer).
+add_subdirectory(fuzz)

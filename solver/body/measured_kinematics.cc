@@ -2,7 +2,8 @@
 
 #include <fmt/format.h>
 
-#include <Eigen/LU>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -89,18 +90,28 @@ MeasuredKinematics::MeasuredKinematics(const std::string& path) : source_(path) 
   const auto width = [&](int i) {
     return i == n - 1 ? phase_[0] + 1 - phase_[i] : phase_[i + 1] - phase_[i];
   };
-  Eigen::MatrixXd system = Eigen::MatrixXd::Zero(n, n);
+  // The system is cyclic tridiagonal, symmetric and strictly diagonally
+  // dominant (so positive definite): a sparse LDL^T solves it in O(n), where
+  // a dense factorization took O(n^3) time and O(n^2) memory (32 s and 32 MB
+  // for 2000 rows).
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(3 * static_cast<size_t>(n));
   Eigen::MatrixXd rhs(n, kNumSeries);
   for (int i = 0; i < n; ++i) {
     const int prev = (i + n - 1) % n, next = (i + 1) % n;
     const double h_prev = width(prev), h = width(i);
-    system(i, prev) += h_prev;
-    system(i, i) += 2 * (h_prev + h);
-    system(i, next) += h;
+    entries.emplace_back(i, prev, h_prev);
+    entries.emplace_back(i, i, 2 * (h_prev + h));
+    entries.emplace_back(i, next, h);
     rhs.row(i) = 6 * ((value_m_.row(next) - value_m_.row(i)) / h -
                       (value_m_.row(i) - value_m_.row(prev)) / h_prev);
   }
-  curvature_m_ = system.partialPivLu().solve(rhs);
+  Eigen::SparseMatrix<double> system(n, n);
+  system.setFromTriplets(entries.begin(), entries.end());  // duplicates (n = 2) summed
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(system);
+  if (ldlt.info() != Eigen::Success)
+    throw std::invalid_argument(fmt::format("{}: the phases give a singular spline system", path));
+  curvature_m_ = ldlt.solve(rhs);
 
   finish_phase_ = Extremum(kHandsX, +1);
   const double catch_phase = Extremum(kHandsX, -1);

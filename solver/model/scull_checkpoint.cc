@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "solver/io/sealed_file.h"
@@ -254,7 +255,11 @@ ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& m
   if (c.rowers != m.rowers) mismatch("rowers", c.rowers, m.rowers);
   if (c.dt_s != m.dt_s) mismatch("time step (s)", c.dt_s, m.dt_s);
   ScullState s;
-  s.step = static_cast<int>(r.Pod<int64_t>());
+  const int64_t step = r.Pod<int64_t>();
+  if (step < 0 || step > std::numeric_limits<int>::max())
+    throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: step = {} outside [0, {}]", path_name,
+                                         step, std::numeric_limits<int>::max()));
+  s.step = static_cast<int>(step);
   s.time_s = r.Pod<double>();
   for (int k = 0; k < 3; ++k) s.q_old[k] = r.Pod<double>();
   for (int k = 0; k < 3; ++k) s.q[k] = r.Pod<double>();
