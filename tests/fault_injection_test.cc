@@ -549,8 +549,8 @@ samples = 4
 threads = 1
 )");
   const auto argv = [&](const fs::path& out, bool resume) {
-    std::vector<std::string> a = {"mpirun", "--oversubscribe", "-np", "2", ROWFLOW_BINARY, "sensitivity",
-                                  (dir_ / "sensitivity.toml").string(), "--out", out.string()};
+    std::vector<std::string> a = testing::MpirunCommand(2, ROWFLOW_BINARY);
+    a.insert(a.end(), {"sensitivity", (dir_ / "sensitivity.toml").string(), "--out", out.string()});
     if (resume) a.push_back("--resume");
     return a;
   };

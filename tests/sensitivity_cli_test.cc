@@ -117,8 +117,9 @@ class SensitivityCli : public ::testing::Test {
     std::vector<std::string> a;
     std::string binary = ROWFLOW_BINARY;
     if (ranks > 0) {
-      a = {"--oversubscribe", "-np", std::to_string(ranks), ROWFLOW_BINARY};
-      binary = "mpirun";
+      a = testing::MpirunCommand(ranks, ROWFLOW_BINARY);
+      binary = a.front();
+      a.erase(a.begin());
     }
     a.insert(a.end(), args.begin(), args.end());
     return testing::RunCli(binary, a, dir_, fmt::format("run{}", runs_++));

@@ -78,6 +78,19 @@ inline CliRun RunCli(const std::string& binary, const std::vector<std::string>& 
   return r;
 }
 
+// The command line that runs `binary` on `ranks` MPI processes (OpenMPI's
+// mpirun, oversubscribed: CI has two cores). Under the sanitizers the ranks
+// run without LeakSanitizer: OpenMPI dlcloses its components at
+// MPI_Finalize, so their start-up allocations are reported from
+// "<unknown module>" frames that no suppression can name. AddressSanitizer
+// and UBSan stay on in the ranks, and the same code runs with leak checks
+// in the single-process runs of the same tests.
+inline std::vector<std::string> MpirunCommand(int ranks, const std::string& binary) {
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  return {"env", std::string("ASAN_OPTIONS=") + (asan ? std::string(asan) + ":" : std::string()) + "detect_leaks=0",
+          "mpirun", "--oversubscribe", "-np", std::to_string(ranks), binary};
+}
+
 // The final state of a scull case's own run (its [run] settings): a stored
 // start for fixed-length runs. Throws std::runtime_error if the run fails.
 inline ScullState StateAfterRun(const CaseConfig& config) {
