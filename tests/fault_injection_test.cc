@@ -139,19 +139,10 @@ class FaultInjection : public ::testing::Test {
 
   // `rowflow args...` with `env` (NAME=VALUE words) before it.
   CliRun Run(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
-    const std::string stem = fmt::format("run{}", runs_++);
-    std::string cmd = "env";
-    for (const std::string& e : env) cmd += " " + ShellQuote(e);
-    cmd += " " + ShellQuote(ROWFLOW_BINARY);
-    for (const std::string& a : args) cmd += " " + ShellQuote(a);
-    const fs::path out = dir_ / (stem + ".stdout"), err = dir_ / (stem + ".stderr");
-    cmd += " >" + ShellQuote(out.string()) + " 2>" + ShellQuote(err.string()) + " </dev/null";
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    return r;
+    std::vector<std::string> words = env;
+    words.push_back(ROWFLOW_BINARY);
+    words.insert(words.end(), args.begin(), args.end());
+    return testing::RunCli("env", words, dir_, fmt::format("run{}", runs_++));
   }
   CliRun Optimize(const fs::path& out, bool resume, const std::vector<std::string>& env = {}) {
     std::vector<std::string> args = {"optimize", (dir_ / "study.toml").string(), "--out", out.string()};
@@ -399,37 +390,42 @@ int CountFiles(const fs::path& dir, const std::string& suffix) {
   return n;
 }
 
-// The points of a sensitivity run's records (DIR/evaluations/rank_*.csv)
-// as "gradient|x1,x2,..." (the record's gradient flag and x columns, as
-// written): the lines a killed run left (`appended` false), or those a
-// resumed run appended after them (true: the lines past the ones counted
-// by the last call with false).
-std::set<std::string> RecordedPoints(const fs::path& out, bool appended) {
-  static std::map<std::string, int> kept;  // per record: whole lines at the kill
-  std::set<std::string> points;
+// A CSV line's fields (the records' x and flag columns are never quoted).
+std::vector<std::string> Fields(const std::string& line) {
+  std::vector<std::string> f;
+  for (size_t at = 0;;) {
+    const size_t c = line.find(',', at);
+    f.push_back(line.substr(at, c - at));
+    if (c == std::string::npos) return f;
+    at = c + 1;
+  }
+}
+
+// The whole lines of each of a sensitivity run's records
+// (DIR/evaluations/rank_*.csv), by file.
+using RecordLines = std::map<std::string, std::vector<std::string>>;
+RecordLines ReadRecords(const fs::path& out) {
+  RecordLines records;
   for (const auto& e : fs::directory_iterator(out / "evaluations")) {
     const std::string text = ReadText(e.path());
-    std::vector<std::string> lines;
+    std::vector<std::string>& lines = records[e.path().string()];
     for (size_t at = 0, nl; (nl = text.find('\n', at)) != std::string::npos; at = nl + 1)
       lines.push_back(text.substr(at, nl - at));
+  }
+  return records;
+}
+
+// The entries of `records` as "gradient|x1,x2,..." (the gradient flag and
+// the x columns, as written), past the first lines of each file that
+// `before` holds (none: all entries).
+std::set<std::string> RecordedPoints(const RecordLines& records, const RecordLines& before = {}) {
+  std::set<std::string> points;
+  for (const auto& [file, lines] : records) {
     if (lines.size() < 2) continue;
-    std::vector<std::string> header;
-    for (size_t at = 0;;) {
-      const size_t c = lines[1].find(',', at);
-      header.push_back(lines[1].substr(at, c - at));
-      if (c == std::string::npos) break;
-      at = c + 1;
-    }
-    if (!appended) kept[e.path().string()] = static_cast<int>(lines.size());
-    const size_t first = appended ? kept[e.path().string()] : 2;
-    for (size_t k = first; k < lines.size(); ++k) {
-      std::vector<std::string> f;
-      for (size_t at = 0;;) {
-        const size_t c = lines[k].find(',', at);
-        f.push_back(lines[k].substr(at, c - at));
-        if (c == std::string::npos) break;
-        at = c + 1;
-      }
+    const std::vector<std::string> header = Fields(lines[1]);
+    const auto b = before.find(file);
+    for (size_t k = std::max<size_t>(2, b == before.end() ? 0 : b->second.size()); k < lines.size(); ++k) {
+      const std::vector<std::string> f = Fields(lines[k]);
       std::string key = f[2] + "|";
       for (size_t c = 0; c < header.size() && c < f.size(); ++c)
         if (header[c].rfind("x:", 0) == 0) key += f[c] + ",";
@@ -578,7 +574,8 @@ threads = 1
   ASSERT_TRUE(WaitFor(pid, 12, [&] { return recorded(out); })) << ReadText(dir_ / "killed.log");
   KillAll(pid, out.string());
   const int lines = recorded(out);
-  const std::set<std::string> killed_points = RecordedPoints(out, false);
+  const RecordLines killed = ReadRecords(out);
+  const std::set<std::string> killed_points = RecordedPoints(killed);
   const CliRun resumed = run(out, true);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
   const nlohmann::json j = nlohmann::json::parse(ReadText(out / "report.json"));
@@ -586,7 +583,7 @@ threads = 1
   // No point the killed run recorded was evaluated again (with a gradient
   // only where the recorded one had none).
   EXPECT_GE(j["evaluations"]["from_record"].get<int>(), lines);
-  const std::set<std::string> again = RecordedPoints(out, true);
+  const std::set<std::string> again = RecordedPoints(ReadRecords(out), killed);
   for (const std::string& p : again) EXPECT_EQ(killed_points.count(p), 0u) << "evaluated again: " << p;
   const int whole_new = nlohmann::json::parse(ReadText(dir_ / "whole" / "report.json"))["evaluations"]["new"];
   fmt::print("  sensitivity on 2 ranks killed after {} recorded evaluations of {}: resumed with {} new\n", lines,

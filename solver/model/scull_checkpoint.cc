@@ -233,7 +233,6 @@ ScullState ReadScullCheckpoint(const std::filesystem::path& path, const ScullMod
 }
 
 ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& model, const std::string& name) {
-  const std::string& path_name = name;
   Reader r(payload, name);
   Compatibility c;
   c.flow_mode = r.Pod<int32_t>();
@@ -245,7 +244,7 @@ ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& m
   const Compatibility m = CompatibilityOf(model);
   auto mismatch = [&](const char* what, auto file, auto case_value) {
     throw std::runtime_error(fmt::format("{}: checkpoint has {} = {}, the case has {}",
-                                         path_name, what, file, case_value));
+                                         name, what, file, case_value));
   };
   if (c.flow_mode != m.flow_mode)
     mismatch("flow mode", c.flow_mode ? "flow" : "surge_only", m.flow_mode ? "flow" : "surge_only");
@@ -257,7 +256,7 @@ ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& m
   ScullState s;
   const int64_t step = r.Pod<int64_t>();
   if (step < 0 || step > std::numeric_limits<int>::max())
-    throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: step = {} outside [0, {}]", path_name,
+    throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: step = {} outside [0, {}]", name,
                                          step, std::numeric_limits<int>::max()));
   s.step = static_cast<int>(step);
   s.time_s = r.Pod<double>();
@@ -281,8 +280,8 @@ ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& m
   s.hull.points_m = r.Vector<Eigen::Vector2d>();
   s.contact_carried = r.Vector<double>();
   s.dt_s = c.dt_s;  // the compatibility block's: the step that produced it
-  if (!r.at_end()) throw std::runtime_error(fmt::format("{}: trailing bytes after the checkpoint", path_name));
-  CheckStateShape(s, m, path_name);
+  if (!r.at_end()) throw std::runtime_error(fmt::format("{}: trailing bytes after the checkpoint", name));
+  CheckStateShape(s, m, name);
   return s;
 }
 
