@@ -10,6 +10,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "solver/io/memory_use.h"
 #include "solver/model/start_momentum.h"
 
 namespace rowflow::adjoint {
@@ -172,10 +173,17 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
     budget.budget_states = std::max(
         2, static_cast<int>(config.gradient.checkpoint_memory_mb / std::max(StateMegabytes(start), 1e-6)));
     out.checkpoint_budget_states = budget.budget_states;
+    // The sweep holds at most min(budget, steps + 1) states at once.
+    const int held = std::min(budget.budget_states, strokes * sc.steps_per_stroke + 1);
+    io::CheckMemoryFits(held * StateMegabytes(start) * 1e6,
+                        fmt::format("gradient.checkpoint_memory_mb = {}: the adjoint sweep's {} "
+                                    "stored states of {:.2f} MB",
+                                    config.gradient.checkpoint_memory_mb, held,
+                                    StateMegabytes(start)));
     if (progress)
-      progress(fmt::format("adjoint sweep: {} steps, up to {} stored states ({:.2f} MB each)",
+      progress(fmt::format("adjoint sweep: {} steps, up to {} stored states ({:.2f} MB each), {}",
                            strokes * sc.steps_per_stroke, budget.budget_states,
-                           StateMegabytes(start)));
+                           StateMegabytes(start), io::MemoryUseText()));
     out.sweep = AdjointSweep(model, start, objective, budget);
     g.evaluations = 1;
     if (!out.sweep.ok) {
@@ -214,8 +222,8 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
       }
       derivative[k] = out.sweep.d_objective;
       if (progress)
-        progress(fmt::format("tangent sweep {}/{}: d/d{} = {:.8g}", k + 1, parameters.size(),
-                             reg[parameters[k]].name, derivative[k]));
+        progress(fmt::format("tangent sweep {}/{}: d/d{} = {:.8g}  {}", k + 1, parameters.size(),
+                             reg[parameters[k]].name, derivative[k], io::MemoryUseText()));
     }
   }
   g.objective = out.sweep.objective;

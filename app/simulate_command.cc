@@ -14,6 +14,7 @@
 #include "solver/model/parameter_registry.h"
 #include "solver/model/scull_checkpoint.h"
 #include "solver/model/scull_outputs.h"
+#include "solver/io/memory_use.h"
 
 namespace rowflow::app {
 
@@ -56,9 +57,9 @@ int RunScullCase(const SimulateArgs& args, ScullModel& model, const std::string&
   auto observer = [&](const ScullProgress& p, const ScullState& s) {
     if (args.quiet || !(p.wall_time_s >= next_report_s || p.step == p.max_steps)) return;
     fmt::print("  step {:6d}/{}  t = {:8.3f} s  wall {:7.1f} s  strokes {}  speed {:.3f} m/s  "
-               "heave {:.4f} m  pitch {:.3f} deg  constraint it {}\n",
+               "heave {:.4f} m  pitch {:.3f} deg  constraint it {}  {}\n",
                p.step, p.max_steps, p.time_s, p.wall_time_s, p.strokes, p.speed_m_s, s.q[1],
-               s.q[2] * 180 / M_PI, p.contact_iterations);
+               s.q[2] * 180 / M_PI, p.contact_iterations, io::MemoryUseText());
     std::fflush(stdout);
     next_report_s = p.wall_time_s + 2.0;
   };
@@ -135,9 +136,10 @@ int RunSimulate(const SimulateArgs& args) {
     if (args.quiet) return;
     if (r.wall_time_s >= next_report_s || r.step == r.num_steps) {
       fmt::print("  step {:6d}/{}  t = {:8.3f} s  wall {:7.1f} s  constraint it {} (solves {})  "
-                 "max|eta| {:.4f} m\n",
+                 "max|eta| {:.4f} m  {}\n",
                  r.step, r.num_steps, r.time_s, r.wall_time_s, r.diagnostics->contact.iterations,
-                 r.diagnostics->contact.linear_solves, r.state->eta_m.cwiseAbs().maxCoeff());
+                 r.diagnostics->contact.linear_solves, r.state->eta_m.cwiseAbs().maxCoeff(),
+                 io::MemoryUseText());
       std::fflush(stdout);
       next_report_s = r.wall_time_s + 2.0;
     }

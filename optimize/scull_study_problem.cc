@@ -16,6 +16,8 @@ namespace rowflow::optimize {
 std::string StudyCaseText(const StudyConfig& study) {
   toml::table c = toml::parse(study.merged_case_text, study.case_path);
   if (!c.contains("run")) c.insert("run", toml::table{});
+  if (!c["run"].is_table())
+    throw std::invalid_argument(fmt::format("{}: 'run' must be a table ([run])", study.case_path));
   toml::table& run = *c["run"].as_table();
   run.insert_or_assign("fixed_strokes", study.fixed_strokes);
   run.insert_or_assign("average_strokes", study.average_strokes);

@@ -55,7 +55,7 @@ void ReadStudyProblem(StudySection& top, StudyConfig& s, StudyUse use) {
       if (const auto t = v->value<std::string>()) {
         if (*t != "baseline") hold.Fail("value", fmt::format("\"{}\": allowed a number or \"baseline\"", *t));
         h.value_is_baseline = true;
-      } else if (const auto d = v->value<double>()) {
+      } else if (const auto d = v->value<double>(); d && v->is_number()) {
         h.value = *d;
       } else {
         hold.Fail("value", "expected a number or \"baseline\"");
@@ -76,7 +76,7 @@ void ReadStudyProblem(StudySection& top, StudyConfig& s, StudyUse use) {
     s.merged_case_text = s.case_text;
     if (overrides.table() && !overrides.table()->empty()) {
       toml::table c = ParseStudyToml(s.case_text, s.case_path);
-      MergeToml(c, *overrides.table());
+      MergeToml(c, *overrides.table(), "problem.case_overrides");
       std::ostringstream out;
       out << "# " << s.case_path << " with the case_overrides of study " << s.path << "\n" << c << "\n";
       s.merged_case_text = out.str();
@@ -157,7 +157,7 @@ StudyConfig ReadStudyConfig(const std::string& path) {
         if (const auto text = b->value<std::string>()) {
           if (*text != "baseline") c.Fail(key, fmt::format("\"{}\": allowed a number or \"baseline\"", *text));
           k.bound_is_baseline = true;
-        } else if (const auto d = b->value<double>()) {
+        } else if (const auto d = b->value<double>(); d && b->is_number()) {
           k.bound = *d;
         } else {
           c.Fail(key, "expected a number or \"baseline\"");

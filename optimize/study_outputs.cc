@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <exception>
 
@@ -59,9 +60,14 @@ ReportOutcome WriteAndRenderReport(const nlohmann::json& data, const std::filesy
   return RenderReport(data_path, script, html_path);
 }
 
-std::string WrittenFilesLine(const std::filesystem::path& dir, const std::vector<std::string>& files) {
+std::string WrittenFilesLine(const std::filesystem::path& dir, const std::vector<std::string>& files,
+                             std::filesystem::file_time_type run_started) {
   std::vector<std::string> written, missing;
-  for (const std::string& f : files) (std::filesystem::exists(dir / f) ? written : missing).push_back(f);
+  for (const std::string& f : files) {
+    std::error_code ec;
+    const auto when = std::filesystem::last_write_time(dir / f, ec);
+    (!ec && when + std::chrono::milliseconds(20) >= run_started ? written : missing).push_back(f);
+  }
   std::string line = written.empty() ? std::string("wrote nothing")
                                      : fmt::format("wrote {}/{}", dir.string(), Join(written));
   if (!missing.empty()) line += "; not written: " + Join(missing);

@@ -30,8 +30,13 @@ ReportOutcome WriteAndRenderReport(const nlohmann::json& data, const std::filesy
 ReportOutcome RenderReport(const std::filesystem::path& data_path, const std::string& script,
                            const std::filesystem::path& html_path);
 
-// "wrote DIR/a, b and c" for the names among `files` that exist in `dir`,
-// followed by "; not written: x, y" for those that do not.
-std::string WrittenFilesLine(const std::filesystem::path& dir, const std::vector<std::string>& files);
+// "wrote DIR/a, b and c" for the names among `files` that this run wrote (they
+// exist in `dir`, last written at or after `run_started`: a resumed run's
+// directory holds the previous run's files), followed by "; not written:
+// x, y" for the others. `run_started` is file_time_type::clock::now() at the
+// run's start; file systems stamp files from a coarser clock (one kernel
+// tick, 1-10 ms, behind), so a file counts from 20 ms before it.
+std::string WrittenFilesLine(const std::filesystem::path& dir, const std::vector<std::string>& files,
+                             std::filesystem::file_time_type run_started);
 
 }  // namespace rowflow::optimize

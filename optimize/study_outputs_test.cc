@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <filesystem>
 #include <fstream>
 
 namespace rowflow::optimize {
@@ -29,11 +31,23 @@ class StudyOutputsTest : public ::testing::Test {
 };
 
 TEST_F(StudyOutputsTest, ListsOnlyFilesThatExist) {
+  const auto started = std::filesystem::file_time_type::clock::now();
   std::ofstream(dir_ / "result.json") << "{}";
   std::ofstream(dir_ / "best_case.toml") << "";
-  EXPECT_EQ(WrittenFilesLine(dir_, {"result.json", "best_case.toml", "report.html"}),
+  EXPECT_EQ(WrittenFilesLine(dir_, {"result.json", "best_case.toml", "report.html"}, started),
             "wrote " + dir_.string() + "/result.json and best_case.toml; not written: report.html");
-  EXPECT_EQ(WrittenFilesLine(dir_, {"a", "b"}), "wrote nothing; not written: a and b");
+  EXPECT_EQ(WrittenFilesLine(dir_, {"a", "b"}, started), "wrote nothing; not written: a and b");
+}
+
+// A resumed run's directory holds the previous run's files: those this run
+// did not write again are not listed as written.
+TEST_F(StudyOutputsTest, APreviousRunsFilesAreNotListedAsWritten) {
+  std::ofstream(dir_ / "report.json") << "{}";
+  std::ofstream(dir_ / "report.html") << "";
+  const auto started = std::filesystem::last_write_time(dir_ / "report.html") + std::chrono::seconds(1);
+  std::filesystem::last_write_time(dir_ / "report.json", started);
+  EXPECT_EQ(WrittenFilesLine(dir_, {"report.json", "report.html"}, started),
+            "wrote " + dir_.string() + "/report.json; not written: report.html");
 }
 
 TEST_F(StudyOutputsTest, ReportThatWritesItsHtmlSucceeds) {

@@ -32,6 +32,7 @@
 #define ROWFLOW_SOURCE_DIR "."
 #endif
 #include "rowflow_version.h"
+#include "solver/io/memory_use.h"
 
 namespace rowflow::optimize {
 
@@ -221,6 +222,7 @@ bool StudyStart(const CaseConfig& study_case, const fs::path& start_path, bool r
 int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
   if (study.enumerate_crew_order) return RunCrewOrders(study, options);
   const auto t_start = std::chrono::steady_clock::now();
+  const auto files_since = std::filesystem::file_time_type::clock::now();
   auto say = [&](const std::string& line) {
     if (options.quiet) return;
     fmt::print("{}\n", line);
@@ -369,9 +371,9 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
 
   auto progress = [&](const IterationReport& r) {
     say(fmt::format("  iter {:4d}  J = {:.10g} {}  max violation {:.3e}  |dJ/dz|_free {:.3e}  evaluations {}  "
-                    "elapsed {:.1f} s",
+                    "elapsed {:.1f} s  {}",
                     r.iteration, r.objective, problem->objective_unit(), r.max_violation,
-                    r.gradient_norm, r.evaluations, r.elapsed_s));
+                    r.gradient_norm, r.evaluations, r.elapsed_s, io::MemoryUseText()));
   };
   OptimizationSummary summary;
   if (study.algorithm.library == "ipopt")
@@ -698,7 +700,7 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
                   evaluator.evaluations(), evaluator.new_evaluations(), evaluator.forward_runs(),
                   evaluator.adjoint_sweeps(), forward_equivalents, elapsed()));
   if (!confirmation_line.empty()) say(confirmation_line);
-  say(WrittenFilesLine(dir, {"result.json", "best_case.toml", "report.html"}));
+  say(WrittenFilesLine(dir, {"result.json", "best_case.toml", "report.html"}, files_since));
   const bool failed = !summary.message.empty() && summary.termination == "FAILED_EVALUATION";
   return failed || !report_outcome.ok ? 1 : 0;
 }

@@ -22,10 +22,19 @@ toml::table ParseStudyToml(const std::string& text, const std::string& source) {
   }
 }
 
-void MergeToml(toml::table& base, const toml::table& over) {
+void MergeToml(toml::table& base, const toml::table& over, const std::string& prefix) {
   for (const auto& [k, v] : over) {
-    if (v.is_table() && base.contains(k) && base[k].is_table())
-      MergeToml(*base[k].as_table(), *v.as_table());
+    const std::string key = prefix + "." + std::string(k.str());
+    const toml::node* old = base.get(k.str());
+    if (old && old->is_table() != v.is_table()) {
+      std::ostringstream value;
+      v.visit([&](const auto& n) { value << n; });
+      throw io::ConfigError(fmt::format("{} = {}: the case's '{}' is {}, so the override must be {}", key,
+                                        value.str(), k.str(), old->is_table() ? "a table" : "a value",
+                                        old->is_table() ? "a table of its keys" : "a value"));
+    }
+    if (old && v.is_table())
+      MergeToml(*base[k].as_table(), *v.as_table(), key);
     else
       base.insert_or_assign(k, v);
   }

@@ -51,7 +51,7 @@ class StudySection {
     const toml::node* n = Get(key);
     if (!n) return fallback;
     const auto v = n->value<double>();
-    if (!v) Fail(key, "expected a number");
+    if (!v || !n->is_number()) Fail(key, "expected a number");
     if (!(*v >= lo && *v <= hi)) Fail(key, fmt::format("{}: allowed [{}, {}]", *v, lo, hi));
     return *v;
   }
@@ -59,7 +59,7 @@ class StudySection {
     const toml::node* n = Get(key);
     if (!n) return fallback;
     const auto v = n->value<int64_t>();
-    if (!v) Fail(key, "expected an integer");
+    if (!v || !n->is_integer()) Fail(key, "expected an integer");
     if (*v < lo || *v > hi) Fail(key, fmt::format("{}: allowed {} to {}", *v, lo, hi));
     return static_cast<int>(*v);
   }
@@ -67,7 +67,7 @@ class StudySection {
     const toml::node* n = Get(key);
     if (!n) return fallback;
     const auto v = n->value<bool>();
-    if (!v) Fail(key, "expected true or false");
+    if (!v || !n->is_boolean()) Fail(key, "expected true or false");
     return *v;
   }
   StudySection Table(const std::string& key) {
@@ -97,6 +97,8 @@ std::string ReadStudyText(const std::filesystem::path& p, const std::string& wha
 // `text` parsed; a syntax error is io::ConfigError "SOURCE:LINE:COLUMN: what".
 toml::table ParseStudyToml(const std::string& text, const std::string& source);
 // `over` merged into `base`: tables recursively, anything else replaced.
-void MergeToml(toml::table& base, const toml::table& over);
+// A table replaced by a value, or a value by a table, is io::ConfigError
+// naming the key under `prefix` ("problem.case_overrides.run = 1e308: ...").
+void MergeToml(toml::table& base, const toml::table& over, const std::string& prefix);
 
 }  // namespace rowflow::optimize

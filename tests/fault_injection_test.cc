@@ -1,7 +1,9 @@
 // Faults injected into whole runs of the rowflow binary, as people meet them:
 // a full disk (a tmpfs of a few pages as --out's file system), I/O errors on
 // each kind of output (tests/faults/io_fault_shim.cc, preloaded), two
-// processes given the same --out, and an evaluation whose result is NaN.
+// processes given the same --out, an evaluation whose result is NaN, SIGKILL
+// at a random point of a calibration and of a sensitivity batch on two MPI
+// ranks, and cases too large for the memory available.
 //
 // Every faulted run must end with exit code 1 and its cause on standard
 // error (never an abort), leave no temporary file, and close with a line
@@ -20,6 +22,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <map>
+#include <random>
 #include <set>
 #include <string>
 #include <thread>
@@ -74,6 +77,20 @@ max_evaluations = 5
 [confirm]
 enabled = false
 )";
+
+// The seed of the random kill points: ROWFLOW_FAULT_SEED to repeat a run,
+// else a fresh one; printed either way.
+std::mt19937_64& KillPointRandom() {
+  static std::mt19937_64 random = [] {
+    const char* given = std::getenv("ROWFLOW_FAULT_SEED");
+    const unsigned long long seed = given && *given ? std::strtoull(given, nullptr, 10) : std::random_device{}();
+    fmt::print("  kill points drawn with ROWFLOW_FAULT_SEED={}\n", seed);
+    std::fflush(stdout);  // not to be flushed again by a forked child
+    return std::mt19937_64(seed);
+  }();
+  return random;
+}
+int KillPoint(int lo, int hi) { return std::uniform_int_distribution<int>(lo, std::max(lo, hi))(KillPointRandom()); }
 
 int WholeLines(const fs::path& p) {
   const std::string s = ReadText(p);
@@ -148,6 +165,17 @@ class FaultInjection : public ::testing::Test {
     std::vector<std::string> args = {"optimize", (dir_ / "study.toml").string(), "--out", out.string()};
     if (resume) args.push_back("--resume");
     return Run(args, env);
+  }
+
+  // The environment that makes the calls `op` on files whose path contains
+  // `path` fail with EIO after `skip` of them succeed.
+  static std::vector<std::string> EioEnv(const fs::path& path, const std::string& op, int skip = 0) {
+    return {"LD_PRELOAD=" + std::string(ROWFLOW_FAULT_SHIM), "ROWFLOW_FAULT_PATH=" + path.string(),
+            "ROWFLOW_FAULT_OP=" + op, fmt::format("ROWFLOW_FAULT_SKIP={}", skip),
+            fmt::format("ROWFLOW_FAULT_ERRNO={}", EIO),
+            // The shim comes before the sanitizers' runtime in a sanitized build.
+            std::string("ASAN_OPTIONS=verify_asan_link_order=0:") +
+                (std::getenv("ASAN_OPTIONS") ? std::getenv("ASAN_OPTIONS") : "")};
   }
 
   // The unfaulted study: its result and best case, the reference.
@@ -262,20 +290,104 @@ TEST_F(FaultInjection, IoErrorOnEachOutput) {
   for (const auto& [file, op, skip] : faults) {
     const std::string what = fmt::format("{} {} after {}", file, op, skip);
     const fs::path out = dir_ / fmt::format("eio_{}_{}_{}", file, op, skip);
-    const CliRun r = Optimize(out, false,
-                              {"LD_PRELOAD=" + std::string(ROWFLOW_FAULT_SHIM),
-                               "ROWFLOW_FAULT_PATH=" + (out / file).string(), "ROWFLOW_FAULT_OP=" + op,
-                               fmt::format("ROWFLOW_FAULT_SKIP={}", skip),
-                               fmt::format("ROWFLOW_FAULT_ERRNO={}", EIO),
-                               // The shim comes before the sanitizers' runtime in a sanitized build.
-                               std::string("ASAN_OPTIONS=verify_asan_link_order=0:") +
-                                   (std::getenv("ASAN_OPTIONS") ? std::getenv("ASAN_OPTIONS") : "")});
+    const CliRun r = Optimize(out, false, EioEnv(out / file, op, skip));
     ExpectCleanFailure(r, out, "Input/output error", what);
     EXPECT_NE(r.err.find(file), std::string::npos) << what << ": the error names the file: " << r.err;
     const int recorded = ExpectResumedToReference(out, what);
     fmt::print("  EIO on {:<16} {:<5} after {} calls: exit {}; resumed with {} evaluations recorded\n", file, op,
                skip, r.exit_code, recorded);
   }
+}
+
+// EIO on each of a simulation's outputs (the re-runnable case, the summary,
+// the time series, the checkpoint), on write and on fsync: exit 1 naming
+// the file, no temporary left, nothing half-written; run again without the
+// fault, the outputs are the unfaulted run's byte for byte.
+TEST_F(FaultInjection, IoErrorOnEachSimulationOutput) {
+  const auto simulate = [&](const fs::path& out, const std::vector<std::string>& env) {
+    return Run({"simulate", (dir_ / "case.toml").string(), "--out", out.string(), "--quiet", "--checkpoint-out",
+                (out / "final.ckpt").string()},
+               env);
+  };
+  // summary.json less its wall time.
+  const auto Summary = [](const fs::path& out) {
+    nlohmann::json j = nlohmann::json::parse(ReadText(out / "summary.json"));
+    j.erase("wall_time_s");
+    return j;
+  };
+  const fs::path reference = dir_ / "sim_reference";
+  ASSERT_EQ(simulate(reference, {}).exit_code, 0);
+  const std::vector<std::string> files = {"case.toml", "summary.json", "timeseries.csv", "final.ckpt"};
+  int k = 0;
+  for (const std::string& file : files)
+    for (const char* op : {"write", "fsync"}) {
+      const std::string what = fmt::format("simulate: EIO on {} {}", file, op);
+      const fs::path out = dir_ / fmt::format("sim{}", k++);
+      const CliRun r = simulate(out, EioEnv(out / file, op));
+      ExpectCleanFailure(r, out, "Input/output error", what);
+      EXPECT_NE(r.err.find(file), std::string::npos) << what << ": " << r.err;
+      EXPECT_FALSE(fs::exists(out / file)) << what << ": written though its write failed";
+      ASSERT_EQ(simulate(out, {}).exit_code, 0) << what;
+      EXPECT_EQ(ReadText(out / "timeseries.csv"), ReadText(reference / "timeseries.csv")) << what;
+      EXPECT_EQ(ReadText(out / "final.ckpt"), ReadText(reference / "final.ckpt")) << what;
+      EXPECT_EQ(Summary(out), Summary(reference)) << what;
+      fmt::print("  {}: exit {}, no temporary; re-run identical\n", what, r.exit_code);
+    }
+}
+
+// A case too large for the memory available is refused before anything is
+// built or written, with the estimate and the limit (here a cap of 2000 MB
+// and 1000 MB, as on a smaller machine or a shared node); so is an adjoint
+// gradient whose checkpoints would not fit.
+TEST_F(FaultInjection, CasesBeyondTheMemoryAreRefusedBeforeTheRun) {
+  // About 1.4 million triangles (0.03 m in a 40 m x 14 m basin).
+  std::string fine = "name = \"fine\"\n" + testing::QuadCrewTables("flow", 5.8) + R"(
+[mesh]
+x_min_m = -25.0
+x_max_m = 15.0
+y_min_m = -7.0
+y_max_m = 7.0
+spacing_m = 0.03
+[run]
+steps_per_stroke = 30
+fixed_strokes = 1
+average_strokes = 1
+)";
+  WriteText(dir_ / "fine.toml", fine);
+  const auto t0 = std::chrono::steady_clock::now();
+  const CliRun r = Run({"simulate", (dir_ / "fine.toml").string(), "--out", (dir_ / "fine").string()},
+                       {"ROWFLOW_MEMORY_LIMIT_MB=2000"});
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("mesh.spacing_m = 0.03: the flow solver's"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("triangles"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("GB, more than the"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ROWFLOW_MEMORY_LIMIT_MB = 2000"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nothing was written"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "fine"));
+  fmt::print("  {}: refused in {:.2f} s\n", r.err.substr(0, r.err.find('\n')), seconds);
+
+  // A long adjoint run allowed 100 GB of checkpoints: 20 strokes of 300
+  // steps keep 6001 states of the CI quad (0.22 MB each, 1.3 GB).
+  WriteText(dir_ / "long.toml", "name = \"long\"\n" + testing::QuadCrewTables("flow", 5.8) +
+                                    testing::QuadCiMeshTables() + R"(
+[run]
+steps_per_stroke = 300
+fixed_strokes = 20
+average_strokes = 1
+[gradient]
+checkpoint_memory_mb = 100000
+)");
+  const CliRun g = Run({"gradient", (dir_ / "long.toml").string(), "--objective", "mean_speed_m_s", "--out",
+                        (dir_ / "long").string(), "--quiet"},
+                       {"ROWFLOW_MEMORY_LIMIT_MB=1000"});
+  EXPECT_EQ(g.exit_code, 2) << g.err;
+  EXPECT_NE(g.err.find("gradient.checkpoint_memory_mb = 100000: the adjoint sweep's 6001 stored states"),
+            std::string::npos)
+      << g.err;
+  EXPECT_NE(g.err.find("ROWFLOW_MEMORY_LIMIT_MB = 1000"), std::string::npos) << g.err;
+  EXPECT_FALSE(fs::exists(dir_ / "long"));
+  fmt::print("  {}\n", g.err.substr(0, g.err.find('\n')));
 }
 
 // A second process given the same --out is refused by the first's lock,
@@ -451,7 +563,7 @@ nlohmann::json CalibrationNumbers(const fs::path& path) {
 }
 
 // A calibration (the CI quad's friction scale from its synthesized waves)
-// killed with SIGKILL after 5 of its points, resumed with
+// killed with SIGKILL after a random number of its points, resumed with
 // --resume: the same calibrated.json bit for bit, and no finished point run
 // again (at most the one in progress).
 TEST_F(FaultInjection, KilledCalibrationResumesBitIdentically) {
@@ -481,7 +593,9 @@ upper = 0.1575
   const nlohmann::json reference = CalibrationNumbers(dir_ / "whole" / "calibrated.json");
   const int total_runs =
       nlohmann::json::parse(ReadText(dir_ / "whole" / "calibrated.json"))["forward_runs"].get<int>();
-  for (int kill_after : {5}) {
+  const int total_points = CountFiles(dir_ / "whole" / "points", ".point");
+  ASSERT_GE(total_points, 4);
+  for (int kill_after : {KillPoint(1, total_points - 1)}) {
     const fs::path out = dir_ / fmt::format("killed{}", kill_after);
     const pid_t pid = Spawn({ROWFLOW_BINARY, "calibrate", (dir_ / "calibrate.toml").string(), "--out", out.string(),
                              "--quiet"},
@@ -501,14 +615,30 @@ upper = 0.1575
     EXPECT_GE(from_store, stored - 1);
     EXPECT_LE(runs, total_runs - from_store + 1);
     EXPECT_TRUE(Temporaries(out / "points").empty());
-    fmt::print("  calibration killed after {} stored points: resumed with {} from the store, {} forward runs "
-               "(uninterrupted {})\n",
-               stored, from_store, runs, total_runs);
+    fmt::print("  calibration killed after {} of {} stored points: resumed with {} from the store, {} forward "
+               "runs (uninterrupted {})\n",
+               stored, total_points, from_store, runs, total_runs);
+
+    // EIO on each of the finished calibration's outputs, resumed from its
+    // store: exit 1 naming the file and no temporary; resumed again without
+    // the fault, the same numbers.
+    for (const char* file : {"calibrated.json", "best_case.toml", "modelled.nc", "report_data.json", "report.html"}) {
+      const std::string what = fmt::format("calibrate: EIO on {}", file);
+      std::vector<std::string> a = {"calibrate", (dir_ / "calibrate.toml").string(), "--out", out.string(),
+                                    "--quiet", "--resume"};
+      const CliRun faulted = Run(a, EioEnv(out / file, "write"));
+      ExpectCleanFailure(faulted, out, "Input/output error", what);
+      EXPECT_NE(faulted.err.find(file), std::string::npos) << what << ": " << faulted.err;
+      const CliRun again = calibrate(out, true);
+      ASSERT_EQ(again.exit_code, 0) << what << ": " << again.err;
+      EXPECT_EQ(CalibrationNumbers(out / "calibrated.json"), reference) << what;
+      fmt::print("  {}: exit {}; resumed to the same numbers\n", what, faulted.exit_code);
+    }
   }
 }
 
 // A sensitivity study (the surge-only quad: Morris, Sobol, DGSM) on two MPI
-// ranks killed with SIGKILL (mpirun and both ranks) after 12 evaluations,
+// ranks killed with SIGKILL (mpirun and both ranks) after a random number of evaluations,
 // resumed on two ranks: report.json's numbers bit for bit as the
 // uninterrupted run's, and each whole line of the killed records one
 // evaluation fewer than the uninterrupted run made.
@@ -569,9 +699,11 @@ threads = 1
   const CliRun whole = run(dir_ / "whole", false);
   ASSERT_EQ(whole.exit_code, 0) << whole.err;
   const nlohmann::json reference = numbers(dir_ / "whole" / "report.json");
+  const int whole_new = nlohmann::json::parse(ReadText(dir_ / "whole" / "report.json"))["evaluations"]["new"];
+  const int kill_after = KillPoint(2, whole_new - 4);
   const fs::path out = dir_ / "killed";
   const pid_t pid = Spawn(argv(out, false), dir_ / "killed.log");
-  ASSERT_TRUE(WaitFor(pid, 12, [&] { return recorded(out); })) << ReadText(dir_ / "killed.log");
+  ASSERT_TRUE(WaitFor(pid, kill_after, [&] { return recorded(out); })) << ReadText(dir_ / "killed.log");
   KillAll(pid, out.string());
   const int lines = recorded(out);
   const RecordLines killed = ReadRecords(out);
@@ -585,9 +717,27 @@ threads = 1
   EXPECT_GE(j["evaluations"]["from_record"].get<int>(), lines);
   const std::set<std::string> again = RecordedPoints(ReadRecords(out), killed);
   for (const std::string& p : again) EXPECT_EQ(killed_points.count(p), 0u) << "evaluated again: " << p;
-  const int whole_new = nlohmann::json::parse(ReadText(dir_ / "whole" / "report.json"))["evaluations"]["new"];
   fmt::print("  sensitivity on 2 ranks killed after {} recorded evaluations of {}: resumed with {} new\n", lines,
              whole_new, j["evaluations"]["new"].get<int>());
+
+  // EIO on the finished study's report, resumed from its records: exit 1
+  // naming the file; resumed again, the same numbers and no evaluation.
+  for (const char* file : {"report.json", "report.html"}) {
+    const std::string what = fmt::format("sensitivity: EIO on {}", file);
+    std::vector<std::string> a = argv(out, true);
+    std::vector<std::string> env = EioEnv(out / file, "write");
+    env.insert(env.begin(), "env");
+    a.insert(a.begin(), env.begin(), env.end());
+    const CliRun faulted =
+        testing::RunCli(a[0], std::vector<std::string>(a.begin() + 1, a.end()), dir_, fmt::format("eio_{}", file));
+    ExpectCleanFailure(faulted, out, "Input/output error", what);
+    EXPECT_NE(faulted.err.find(file), std::string::npos) << what << ": " << faulted.err;
+    const CliRun again = run(out, true);
+    ASSERT_EQ(again.exit_code, 0) << what << ": " << again.err;
+    EXPECT_EQ(numbers(out / "report.json"), reference) << what;
+    EXPECT_EQ(nlohmann::json::parse(ReadText(out / "report.json"))["evaluations"]["new"].get<int>(), 0) << what;
+    fmt::print("  {}: exit {}; resumed to the same numbers with no new evaluation\n", what, faulted.exit_code);
+  }
 }
 
 }  // namespace

@@ -100,6 +100,12 @@ TEST_F(OptimizeCli, BadInputExitsTwoAndWritesNothing) {
                                                              21, "stroke.rate_spm")},
       {"bounds beyond the registry's",
        std::string(kQuadStudy).replace(std::string(kQuadStudy).find("upper = 0.5"), 11, "upper = 0.9")},
+      {"a case table overridden by a value",
+       std::string(kQuadStudy).replace(std::string(kQuadStudy).find("[run]"), 5,
+                                       "[problem.case_overrides]\nrun = 1e308\n[run]")},
+      {"a case value overridden by a table",
+       std::string(kQuadStudy).replace(std::string(kQuadStudy).find("[run]"), 5,
+                                       "[problem.case_overrides]\nname = { a = 1 }\n[run]")},
       {"equality for a bounds-only algorithm",
        std::string(kQuadStudy).replace(std::string(kQuadStudy).find("LD_SLSQP"), 8, "LD_LBFGS") +
            "[[constraints]]\nexpression = \"crew.rower_1.mass_kg + crew.rower_2.mass_kg\"\nequal = 180\n"},

@@ -478,6 +478,16 @@ upper = {}
   EXPECT_EQ(rb.exit_code, 2) << rb.err;
   EXPECT_NE(rb.err.find("\"drag.form_factor_k\" is not one of"), std::string::npos) << rb.err;
   EXPECT_FALSE(fs::exists(dir_ / "bad"));
+  // Bounds outside the parameter's physical range (a negative friction).
+  WriteText(dir_ / "bad2.toml", "case = \"quad.toml\"\n[data]\nwaves = \"waves.nc\"\n[[parameters]]\nname = "
+                                "\"drag.friction_scale\"\ninitial = 0.1\nlower = -1e308\nupper = 0.2\n");
+  const RunResult rb2 = Run({"calibrate", (dir_ / "bad2.toml").string(), "--out", (dir_ / "bad2").string()});
+  EXPECT_EQ(rb2.exit_code, 2) << rb2.err;
+  EXPECT_NE(rb2.err.find("parameters[0] (drag.friction_scale): [lower = -1e+308, upper = 0.2] 1: allowed within "
+                         "[0.001, 1] 1"),
+            std::string::npos)
+      << rb2.err;
+  EXPECT_FALSE(fs::exists(dir_ / "bad2"));
 }
 
 // A twin study that makes its own data ([synthesis]): the CI quad filmed

@@ -1,4 +1,5 @@
 #include "optimize/batch/batch_evaluator.h"
+#include "solver/io/memory_use.h"
 
 #include <fmt/format.h>
 
@@ -151,10 +152,10 @@ std::vector<PointValues> BatchEvaluator::Evaluate(const std::vector<Eigen::Vecto
       // Rank 0 sees its own work; the others' is taken to match it.
       const double share = static_cast<double>(n) / ranks;
       const double left = evaluated > 0 ? elapsed() / d * std::max(0.0, share - d) : 0.0;
-      fmt::print("    {}: {} of {} points done{}{}, {} running, {} failed, {} left\n", phase, d * ranks, n,
+      fmt::print("    {}: {} of {} points done{}{}, {} running, {} failed, {} left, {}\n", phase, d * ranks, n,
                  ranks > 1 ? fmt::format(" (rank 0's {} x {} ranks)", d, ranks) : std::string(),
                  from_record > 0 ? fmt::format(", {} from the record", from_record) : std::string(), running, failed,
-                 evaluated > 0 ? fmt::format("~{:.0f} s", left) : std::string("?"));
+                 evaluated > 0 ? fmt::format("~{:.0f} s", left) : std::string("?"), io::MemoryUseText());
       std::fflush(stdout);
     }
   }

@@ -6,7 +6,7 @@ pkg_check_modules(NETCDF REQUIRED IMPORTED_TARGET netcdf)
 
 add_library(rowflow_calibration STATIC wave_frames.cc synthetic_video.cc observation_operator.cc
   wave_calibration.cc calibration_study.cc boat_track.cc twin_data.cc
-  calibration_runner.cc wave_gauges.cc point_store.cc)
+  calibration_runner.cc wave_gauges.cc point_store.cc netcdf_classic_header.cc)
 find_package(Ceres REQUIRED)
 target_link_libraries(rowflow_calibration PUBLIC rowflow_adjoint PRIVATE rowflow_optimize PkgConfig::NETCDF Ceres::ceres)
 # The report script's location and rowflow_version.h (ROWFLOW_VERSION).
@@ -15,6 +15,9 @@ target_include_directories(rowflow_calibration PRIVATE ${PROJECT_BINARY_DIR}/gen
 
 rowflow_add_test(wave_frames_test wave_frames_test.cc unit)
 target_link_libraries(wave_frames_test PRIVATE rowflow_calibration PkgConfig::NETCDF)
+
+rowflow_add_test(netcdf_classic_header_test netcdf_classic_header_test.cc unit)
+target_link_libraries(netcdf_classic_header_test PRIVATE rowflow_calibration PkgConfig::NETCDF)
 
 rowflow_add_test(synthetic_video_test synthetic_video_test.cc unit)
 target_link_libraries(synthetic_video_test PRIVATE rowflow_calibration)

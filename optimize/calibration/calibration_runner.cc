@@ -20,6 +20,7 @@
 #include "solver/io/directory_lock.h"
 #include "solver/io/csv_writer.h"
 #include "solver/model/parameter_registry.h"
+#include "solver/io/memory_use.h"
 
 namespace rowflow::calibration {
 
@@ -268,6 +269,7 @@ std::string DataChecksum(const WaveFrames& data, const TrackData* track, const G
 
 int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_dir, const CalibrationRunOptions& ro) {
   const auto wall0 = std::chrono::steady_clock::now();
+  const auto files_since = std::filesystem::file_time_type::clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
   CaseConfig config, truth_config, refined_config;
   WaveFrames data;
@@ -356,8 +358,8 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
                  study.synthesis->video.pixel_m, study.synthesis->noise.waves_m);
     const ScullObserver observer = [&](const ScullProgress& p, const ScullState&) {
       if (ro.progress && p.step % 100 == 0)
-        fmt::print("  truth step {:6d}  t = {:8.3f} s  wall {:7.1f} s  speed {:.3f} m/s\n", p.step, p.time_s,
-                   p.wall_time_s, p.speed_m_s);
+        fmt::print("  truth step {:6d}  t = {:8.3f} s  wall {:7.1f} s  speed {:.3f} m/s  {}\n", p.step, p.time_s,
+                   p.wall_time_s, p.speed_m_s, io::MemoryUseText());
     };
     try {
       film = SynthesizeScullVideo(truth_config, study.synthesis->video, observer);
@@ -661,7 +663,7 @@ int RunCalibrationStudy(const CalibrationStudy& study, const std::string& out_di
     if (has_gauges) files.push_back("gauges_fit.csv");
     if (draws > 1) files.push_back("draws.json");
     files.push_back("report.html");
-    fmt::print("{}\n{} in {:.1f} s\n", r0.message, optimize::WrittenFilesLine(out, files), elapsed());
+    fmt::print("{}\n{} in {:.1f} s\n", r0.message, optimize::WrittenFilesLine(out, files, files_since), elapsed());
   }
   return rc;
 }

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "optimize/calibration/wave_calibration.h"
 #include "solver/io/config_reader.h"
 
 namespace rowflow::calibration {
@@ -147,7 +148,7 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
     CalibrationParameter p;
     const std::string key = fmt::format("parameters[{}]", i);
     auto number = [&](const char* k) {
-      const std::optional<double> v = (*t)[k].value<double>();
+      const std::optional<double> v = (*t)[k].is_number() ? (*t)[k].value<double>() : std::nullopt;
       if (!v) throw io::ConfigError(fmt::format("{}: {}.{} is missing or not a number", path, key, k));
       return *v;
     };
@@ -164,6 +165,10 @@ CalibrationStudy ReadCalibrationStudy(const std::string& path) {
     if (!(p.lower < p.upper) || !(p.initial >= p.lower && p.initial <= p.upper))
       throw io::ConfigError(fmt::format("{}: {} ({}): initial = {} must lie in [lower = {}, upper = {}]", path, key,
                                         p.name, p.initial, p.lower, p.upper));
+    if (double lo = 0, hi = 0; CalibrationParameterRange(p.name, &lo, &hi) && !(p.lower >= lo && p.upper <= hi))
+      throw io::ConfigError(fmt::format("{}: {} ({}): [lower = {}, upper = {}] {}: allowed within [{}, {}] {}", path,
+                                        key, p.name, p.lower, p.upper, CalibrationParameterUnit(p.name), lo, hi,
+                                        CalibrationParameterUnit(p.name)));
     if (!IsNuisanceParameter(p.name) && p.initial == 0.0)
       throw io::ConfigError(fmt::format("{}: {} ({}): initial = 0: a model parameter's start must be non-zero", path,
                                         key, p.name));

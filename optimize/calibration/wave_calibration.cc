@@ -16,6 +16,7 @@
 #include "optimize/calibration/observation_operator.h"
 #include "optimize/calibration/point_store.h"
 #include "solver/model/scull_run.h"
+#include "solver/io/memory_use.h"
 
 namespace rowflow::calibration {
 
@@ -28,6 +29,25 @@ std::string CalibrationParameterUnit(const std::string& name) {
   if (name == "data.time_offset_s") return "s";
   if (name == "data.datum_offset_m") return "m";
   return "1";
+}
+
+bool CalibrationParameterRange(const std::string& name, double* lower, double* upper) {
+  struct Range {
+    const char* name;
+    double lower, upper;
+  };
+  static constexpr Range kRanges[] = {{"flow.chezy_m05_s", 1.0, 1000.0},
+                                      {"drag.friction_scale", 1e-3, 1.0},
+                                      {"drag.ittc_b", 0.5, 5.0},
+                                      {"data.time_offset_s", -10.0, 10.0},
+                                      {"data.datum_offset_m", -1.0, 1.0}};
+  for (const Range& r : kRanges)
+    if (name == r.name) {
+      *lower = r.lower;
+      *upper = r.upper;
+      return true;
+    }
+  return false;
 }
 
 double CalibrationParameterValue(const CaseConfig& c, const std::string& name) {
@@ -486,8 +506,8 @@ class RowsCost : public ceres::CostFunction {
 class Progress : public ceres::IterationCallback {
  public:
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    fmt::print("  iteration {:3d}  cost {:.6e}  |gradient| {:.3e}  |step| {:.3e}  {:.1f} s\n", s.iteration, s.cost,
-               s.gradient_max_norm, s.step_norm, s.cumulative_time_in_seconds);
+    fmt::print("  iteration {:3d}  cost {:.6e}  |gradient| {:.3e}  |step| {:.3e}  {:.1f} s  {}\n", s.iteration,
+               s.cost, s.gradient_max_norm, s.step_norm, s.cumulative_time_in_seconds, io::MemoryUseText());
     return ceres::SOLVER_CONTINUE;
   }
 };

@@ -60,6 +60,11 @@ struct CalibrationParameter {
 bool IsNuisanceParameter(const std::string& name);
 // The unit of a calibration parameter, for reports ("m^0.5/s", "1", "s", "m").
 std::string CalibrationParameterUnit(const std::string& name);
+// The physical range a calibration parameter's bounds must lie in: Chezy
+// [1, 1000] m^0.5/s, friction scale (1 + k) a [0.001, 1], ITTC exponent b
+// [0.5, 5], the data's clock offset [-10, 10] s and datum [-1, 1] m. False
+// for an unknown name.
+bool CalibrationParameterRange(const std::string& name, double* lower, double* upper);
 
 // The parameter's value in `config`, and `config` with it set (throws
 // std::invalid_argument naming an unknown parameter).

@@ -6,8 +6,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <stdexcept>
+
+#include "optimize/calibration/netcdf_classic_header.h"
+#include "solver/io/memory_use.h"
 
 namespace rowflow::calibration {
 
@@ -15,15 +21,21 @@ namespace {
 
 const char* const kFrames[] = {"earth_fixed", "boat_fixed"};
 
+// The system's error behind a failed NetCDF call, when there is one: HDF5
+// reports a failed write(2) (a full disk, an I/O error) as NetCDF's
+// "Permission denied" or "HDF error".
+std::string SystemCause() { return errno != 0 ? fmt::format("; the system: {}", std::strerror(errno)) : ""; }
+
 // An open NetCDF dataset, closed on scope exit.
 class Dataset {
  public:
   Dataset(const std::filesystem::path& path, bool create) : path_(path.string()) {
+    errno = 0;
     const int status = create ? nc_create(path_.c_str(), NC_CLOBBER | NC_NETCDF4, &id_)
                               : nc_open(path_.c_str(), NC_NOWRITE, &id_);
     if (status != NC_NOERR)
-      throw WaveDataError(fmt::format("{}: cannot {} ({})", path_, create ? "create" : "open as NetCDF",
-                                      nc_strerror(status)));
+      throw WaveDataError(fmt::format("{}: cannot {} ({}{})", path_, create ? "create" : "open as NetCDF",
+                                      nc_strerror(status), SystemCause()));
   }
   ~Dataset() {
     if (id_ >= 0) nc_close(id_);
@@ -33,9 +45,11 @@ class Dataset {
   int id() const { return id_; }
   const std::string& path() const { return path_; }
   void Check(int status, const std::string& what) const {
-    if (status != NC_NOERR) throw WaveDataError(fmt::format("{}: {}: {}", path_, what, nc_strerror(status)));
+    if (status != NC_NOERR)
+      throw WaveDataError(fmt::format("{}: {}: {}{}", path_, what, nc_strerror(status), SystemCause()));
   }
   void Close() {
+    errno = 0;
     const int status = nc_close(id_);
     id_ = -1;
     Check(status, "closing");
@@ -108,6 +122,21 @@ Variable Inquire(const Dataset& ds, const std::string& name, const char* role) {
   return v;
 }
 
+// Refuses a variable whose values cannot fit in the memory available: a
+// corrupt or foreign header may declare dimensions of any length, and the
+// library fills what the file does not hold. Counted at 16 bytes a value:
+// the doubles read and the library's conversion buffer.
+void CheckValuesFit(const Dataset& ds, const std::string& name, const char* role, const std::vector<size_t>& shape) {
+  double values = 1.0;
+  for (size_t n : shape) values *= static_cast<double>(n);
+  try {
+    io::CheckMemoryFits(16.0 * values, fmt::format("{}: variable \"{}\" ({}) of dimensions ({}), {:.4g} values,",
+                                                   ds.path(), name, role, fmt::join(shape, ", "), values));
+  } catch (const std::invalid_argument& e) {
+    throw WaveDataError(e.what());
+  }
+}
+
 std::vector<double> Coordinate(const Dataset& ds, const std::string& name, const char* role,
                                bool (*unit_ok)(const std::string&), const char* unit) {
   const Variable v = Inquire(ds, name, role);
@@ -120,6 +149,7 @@ std::vector<double> Coordinate(const Dataset& ds, const std::string& name, const
   if (!unit_ok(units))
     throw WaveDataError(fmt::format("{}: variable \"{}\" ({}) has units \"{}\", expected {}", ds.path(),
                                     name, role, units, unit));
+  CheckValuesFit(ds, name, role, v.shape);
   std::vector<double> c(v.shape[0]);
   ds.Check(nc_get_var_double(ds.id(), v.id, c.data()), "reading " + name);
   for (size_t k = 0; k < c.size(); ++k) {
@@ -167,6 +197,8 @@ size_t WaveFrames::ValidPixels(size_t t) const {
 WaveFrames ReadWaveFrames(const std::filesystem::path& path, const WaveFrameNames& names) {
   std::string error;
   if (!names.IsValid(&error)) throw WaveDataError(fmt::format("{}: {}", path.string(), error));
+  if (const std::string header = ClassicHeaderError(path); !header.empty())
+    throw WaveDataError(fmt::format("{}: {}", path.string(), header));
   const Dataset ds(path, false);
   WaveFrames f;
   f.frame = TextAttribute(ds, NC_GLOBAL, names.frame_attribute);
@@ -195,6 +227,7 @@ WaveFrames ReadWaveFrames(const std::filesystem::path& path, const WaveFrameName
   if (!IsLengthUnit(units))
     throw WaveDataError(fmt::format("{}: variable \"{}\" (elevation) has units \"{}\", expected metres (m)",
                                     ds.path(), names.elevation, units));
+  CheckValuesFit(ds, names.elevation, "elevation", e.shape);
   f.eta_m.resize(f.nt() * f.ny() * f.nx());
   ds.Check(nc_get_var_double(ds.id(), e.id, f.eta_m.data()), "reading " + names.elevation);
   // Missing pixels: _FillValue (the library's default fill when absent) and

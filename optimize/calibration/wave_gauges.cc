@@ -26,7 +26,10 @@ WaveGaugeSeries ReadWaveGauges(const std::string& path, const std::vector<WaveGa
       throw std::invalid_argument(fmt::format("{}: gauge {} has a non-finite position", path, g.name));
     columns.push_back(g.name);
   }
-  const io::CsvColumns t = io::ReadCsvColumns(path, columns, "the wave gauges", 2);
+  // A gauge's empty, "nan" or "NaN" cell: no value at that time (as
+  // WriteWaveGauges writes it).
+  const io::CsvColumns t = io::ReadCsvColumns(path, columns, "the wave gauges", 2,
+                                              std::vector<std::string>(columns.begin() + 1, columns.end()));
   t.RequireIncreasing("time_s");
   WaveGaugeSeries s;
   s.frame = frame;

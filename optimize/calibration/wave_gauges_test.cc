@@ -49,6 +49,38 @@ TEST(WaveGauges, RoundTripAndRefusals) {
   EXPECT_NE(ErrorOf(path, {}, "earth_fixed").find("no gauges named"), std::string::npos);
 }
 
+// A gauge without a value at some time (NaN in the series) is written so
+// that it reads back as no value; empty cells and "NaN" read the same, an
+// infinity or text does not.
+TEST(WaveGauges, MissingValuesRoundTrip) {
+  WaveGaugeSeries s;
+  s.gauges = {{"east", 1.0, 2.0}, {"west", -1.0, 2.0}};
+  s.time_s = {0.0, 0.05, 0.1};
+  s.eta_m = {0.001, std::nan(""), 0.003, 0.0, std::nan(""), -0.5};
+  const std::string path = (std::filesystem::temp_directory_path() / "rowflow_gauges_missing.csv").string();
+  WriteWaveGauges(path, s);
+  const WaveGaugeSeries r = ReadWaveGauges(path, s.gauges, "earth_fixed");
+  ASSERT_EQ(r.eta_m.size(), s.eta_m.size());
+  for (size_t k = 0; k < s.eta_m.size(); ++k) {
+    if (std::isnan(s.eta_m[k])) {
+      EXPECT_TRUE(std::isnan(r.eta_m[k])) << k;
+    } else {
+      EXPECT_EQ(r.eta_m[k], s.eta_m[k]) << k;
+    }
+  }
+  const WaveGaugeSeries e = ReadWaveGauges(Write("rowflow_gauges_empty.csv", "time_s,east,west\n0,,1\n1,NaN,2\n"),
+                                           s.gauges, "earth_fixed");
+  EXPECT_TRUE(std::isnan(e.eta_m[0]) && std::isnan(e.eta_m[2]));
+  EXPECT_EQ(e.eta_m[3], 2.0);
+  EXPECT_NE(ErrorOf(Write("rowflow_gauges_inf.csv", "time_s,east,west\n0,inf,1\n1,0,2\n"), s.gauges, "earth_fixed")
+                .find(":2: column east: \"inf\" is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(Write("rowflow_gauges_time.csv", "time_s,east,west\n,0,1\n1,0,2\n"), s.gauges, "earth_fixed")
+                .find(":2: column time_s"),
+            std::string::npos)
+      << "the time column has no missing values";
+}
+
 // Two gauges beside the CI quad's track, earth-fixed, 20 Hz, synthesized
 // through the observation operator; with 1 mm of noise they join the
 // frames in the fit, which recovers the friction scale within two

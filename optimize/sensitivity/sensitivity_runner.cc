@@ -65,6 +65,7 @@ std::string UtcNow() {
 int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptions& options,
                         const batch::ProcessGroup& group) {
   const auto t_start = std::chrono::steady_clock::now();
+  const auto files_since = std::filesystem::file_time_type::clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(); };
   const bool lead = group.rank() == 0;
   auto say = [&](const std::string& line) {
@@ -451,7 +452,7 @@ int RunSensitivityStudy(const SensitivityStudy& study, const SensitivityRunOptio
   }
   say(fmt::format("{}: {} evaluations ({} new, {} from the record, {} failed), {} forward runs, {} adjoint sweeps, "
                   "{:.1f} s",
-                  optimize::WrittenFilesLine(dir, {"report.json", "report.html"}), total.points, total.evaluated,
+                  optimize::WrittenFilesLine(dir, {"report.json", "report.html"}, files_since), total.points, total.evaluated,
                   total.from_record, total.failed, total.forward_runs, total.adjoint_sweeps, elapsed()));
   return rc;
 }

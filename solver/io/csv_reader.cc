@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string_view>
 
@@ -41,7 +42,10 @@ void CsvColumns::RequireIncreasing(const std::string& name) const {
 }
 
 CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& required,
-                          const std::string& what, int min_rows) {
+                          const std::string& what, int min_rows, const std::vector<std::string>& may_be_missing) {
+  std::vector<bool> missing_ok(required.size(), false);
+  for (size_t j = 0; j < required.size(); ++j)
+    missing_ok[j] = std::find(may_be_missing.begin(), may_be_missing.end(), required[j]) != may_be_missing.end();
   std::ifstream in(path);
   if (!in) throw std::invalid_argument(fmt::format("{}: cannot read {}", path, what));
   CsvColumns t;
@@ -70,6 +74,10 @@ CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string
       const auto where = [&] { return fmt::format("{}:{}: column {}", path, line_number, required[j]); };
       if (field_of_column[j] >= fields.size()) throw std::invalid_argument(where() + ": no value");
       const std::string_view field = fields[field_of_column[j]];
+      if (missing_ok[j] && (field.empty() || field == "nan" || field == "NaN")) {
+        t.columns[j].push_back(std::numeric_limits<double>::quiet_NaN());
+        continue;
+      }
       double value = 0;
       const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), value);
       if (error != std::errc() || end != field.data() + field.size() || !std::isfinite(value))

@@ -37,8 +37,11 @@ std::string_view TrimCsvField(std::string_view s);
 std::vector<std::string_view> SplitCsvLine(std::string_view line);
 
 // Reads `required` columns of `path`; `what` names the file's role in
-// errors ("the boat track"). At least min_rows rows.
+// errors ("the boat track"). At least min_rows rows. In the columns named in
+// `may_be_missing` an empty field, "nan" or "NaN" is no value (read as NaN);
+// infinities are refused there too.
 CsvColumns ReadCsvColumns(const std::string& path, const std::vector<std::string>& required,
-                          const std::string& what, int min_rows = 1);
+                          const std::string& what, int min_rows = 1,
+                          const std::vector<std::string>& may_be_missing = {});
 
 }  // namespace rowflow::io

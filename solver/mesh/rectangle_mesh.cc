@@ -81,21 +81,36 @@ std::vector<double> GradedCoordinates(double lo, double hi, double coarse, doubl
   return out;
 }
 
+// The lattice's row ordinates and column abscissae (x at half-lattice
+// resolution, so that odd rows can use midpoints).
+void LatticeCoordinates(const RectangleMeshOptions& o, std::vector<double>* ys,
+                        std::vector<double>* xf) {
+  const double s3 = std::sqrt(3.0) / 2.0;
+  *ys = GradedCoordinates(o.y_min_m, o.y_max_m, o.spacing_m, o.refine_spacing_m, o.refine_y_min_m,
+                          o.refine_y_max_m, o.grading_length_m, s3);
+  *xf = GradedCoordinates(o.x_min_m, o.x_max_m, o.spacing_m, o.refine_spacing_m, o.refine_x_min_m,
+                          o.refine_x_max_m, o.grading_length_m, 1.0);
+}
+
 }  // namespace
+
+long long RectangleMeshTriangleCount(const RectangleMeshOptions& o) {
+  std::string error;
+  if (!o.IsValid(&error)) throw std::invalid_argument(error);
+  std::vector<double> ys, xf;
+  LatticeCoordinates(o, &ys, &xf);
+  // Each strip between two rows zips nx + (nx + 1) edges into triangles.
+  const long long nx = static_cast<long long>(xf.size()) - 1, ny = static_cast<long long>(ys.size()) - 1;
+  return ny * (2 * nx + 1);
+}
 
 Mesh MakeRectangleMesh(const RectangleMeshOptions& o) {
   std::string error;
   if (!o.IsValid(&error)) throw std::invalid_argument(error);
-  const double s3 = std::sqrt(3.0) / 2.0;
   // Lattice: rows at y_r; even rows carry nodes at xi = 0, 1, ..., nx;
   // odd rows at xi = 0, 0.5, 1.5, ..., nx - 0.5, nx.
-  const std::vector<double> ys = GradedCoordinates(o.y_min_m, o.y_max_m, o.spacing_m,
-                                                   o.refine_spacing_m, o.refine_y_min_m,
-                                                   o.refine_y_max_m, o.grading_length_m, s3);
-  // x coordinates at half-lattice resolution so odd rows can use midpoints.
-  const std::vector<double> xf = GradedCoordinates(o.x_min_m, o.x_max_m, o.spacing_m,
-                                                   o.refine_spacing_m, o.refine_x_min_m,
-                                                   o.refine_x_max_m, o.grading_length_m, 1.0);
+  std::vector<double> ys, xf;
+  LatticeCoordinates(o, &ys, &xf);
   const int nx = static_cast<int>(xf.size()) - 1;
   const int ny = static_cast<int>(ys.size()) - 1;
   auto xmid = [&](int k) { return 0.5 * (xf[k] + xf[k + 1]); };

@@ -35,4 +35,8 @@ struct RectangleMeshOptions {
 
 Mesh MakeRectangleMesh(const RectangleMeshOptions& options);
 
+// The number of triangles MakeRectangleMesh makes from valid `options`,
+// without making them (what memory estimates need before the mesh exists).
+long long RectangleMeshTriangleCount(const RectangleMeshOptions& options);
+
 }  // namespace rowflow

@@ -43,6 +43,22 @@ TEST(RectangleMesh, GradedMeshPassesTheQualityCheck) {
   EXPECT_GT(outside, 0.45);
 }
 
+TEST(RectangleMesh, TriangleCountIsTheMeshsOwnWithoutMakingIt) {
+  RectangleMeshOptions uniform;
+  uniform.spacing_m = 0.7;
+  RectangleMeshOptions graded;
+  graded.spacing_m = 0.5;
+  graded.refine_spacing_m = 0.3;
+  RectangleMeshOptions strip;
+  strip.x_min_m = 0;
+  strip.x_max_m = 40;
+  strip.y_min_m = -2;
+  strip.y_max_m = 3;
+  strip.spacing_m = 0.45;
+  for (const RectangleMeshOptions& o : {uniform, graded, strip})
+    EXPECT_EQ(RectangleMeshTriangleCount(o), MakeRectangleMesh(o).num_cells());
+}
+
 TEST(RectangleMesh, BoundaryKindsFollowTheSides) {
   RectangleMeshOptions o;
   o.spacing_m = 1.0;

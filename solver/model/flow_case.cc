@@ -6,12 +6,18 @@
 
 #include "solver/mesh/cell_field_sampler.h"
 #include "solver/mesh/mesh_quality.h"
+#include "solver/model/case_memory.h"
 
 namespace rowflow {
 
 namespace {
-std::unique_ptr<Mesh> BuildMesh(const MeshConfig& c) {
+// The case's mesh, refused before it is made (built-in rectangles) or before
+// the solver is built on it (Gmsh files) when the case cannot fit in memory.
+std::unique_ptr<Mesh> BuildMesh(const CaseConfig& config) {
+  const MeshConfig& c = config.mesh;
+  if (c.source != "gmsh") CheckFlowCaseMemory(RectangleMeshTriangleCount(c.rectangle), config);
   Mesh m = c.source == "gmsh" ? ReadGmshMesh(c.gmsh) : MakeRectangleMesh(c.rectangle);
+  if (c.source == "gmsh") CheckFlowCaseMemory(m.num_cells(), config);
   const MeshQualityReport q = CheckMeshQuality(m);
   if (!q.ok) throw std::invalid_argument(q.message);
   return std::make_unique<Mesh>(std::move(m));
@@ -19,7 +25,7 @@ std::unique_ptr<Mesh> BuildMesh(const MeshConfig& c) {
 }  // namespace
 
 FlowCase::FlowCase(const CaseConfig& config)
-    : config_(config), mesh_(BuildMesh(config.mesh)), motion_(config.motion) {
+    : config_(config), mesh_(BuildMesh(config)), motion_(config.motion) {
   if (config.hull.enabled) {
     hull_shape_ = MakeHullShape(config.hull);
     const double keel = std::min(config.motion.z_m, config.motion.z_start_m) -
