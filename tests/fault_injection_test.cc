@@ -22,7 +22,6 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <map>
-#include <random>
 #include <set>
 #include <string>
 #include <thread>
@@ -77,20 +76,6 @@ max_evaluations = 5
 [confirm]
 enabled = false
 )";
-
-// The seed of the random kill points: ROWFLOW_FAULT_SEED to repeat a run,
-// else a fresh one; printed either way.
-std::mt19937_64& KillPointRandom() {
-  static std::mt19937_64 random = [] {
-    const char* given = std::getenv("ROWFLOW_FAULT_SEED");
-    const unsigned long long seed = given && *given ? std::strtoull(given, nullptr, 10) : std::random_device{}();
-    fmt::print("  kill points drawn with ROWFLOW_FAULT_SEED={}\n", seed);
-    std::fflush(stdout);  // not to be flushed again by a forked child
-    return std::mt19937_64(seed);
-  }();
-  return random;
-}
-int KillPoint(int lo, int hi) { return std::uniform_int_distribution<int>(lo, std::max(lo, hi))(KillPointRandom()); }
 
 int WholeLines(const fs::path& p) {
   const std::string s = ReadText(p);
@@ -168,11 +153,12 @@ class FaultInjection : public ::testing::Test {
   }
 
   // The environment that makes the calls `op` on files whose path contains
-  // `path` fail with EIO after `skip` of them succeed.
-  static std::vector<std::string> EioEnv(const fs::path& path, const std::string& op, int skip = 0) {
+  // `path` fail with `error` (EIO, ENOSPC) after `skip` of them succeed.
+  static std::vector<std::string> EioEnv(const fs::path& path, const std::string& op, int skip = 0,
+                                         int error = EIO) {
     return {"LD_PRELOAD=" + std::string(ROWFLOW_FAULT_SHIM), "ROWFLOW_FAULT_PATH=" + path.string(),
             "ROWFLOW_FAULT_OP=" + op, fmt::format("ROWFLOW_FAULT_SKIP={}", skip),
-            fmt::format("ROWFLOW_FAULT_ERRNO={}", EIO),
+            fmt::format("ROWFLOW_FAULT_ERRNO={}", error),
             // The shim comes before the sanitizers' runtime in a sanitized build.
             std::string("ASAN_OPTIONS=verify_asan_link_order=0:") +
                 (std::getenv("ASAN_OPTIONS") ? std::getenv("ASAN_OPTIONS") : "")};
@@ -595,7 +581,7 @@ upper = 0.1575
       nlohmann::json::parse(ReadText(dir_ / "whole" / "calibrated.json"))["forward_runs"].get<int>();
   const int total_points = CountFiles(dir_ / "whole" / "points", ".point");
   ASSERT_GE(total_points, 4);
-  for (int kill_after : {KillPoint(1, total_points - 1)}) {
+  for (int kill_after : {testing::RandomKillPoint(1, total_points - 1)}) {
     const fs::path out = dir_ / fmt::format("killed{}", kill_after);
     const pid_t pid = Spawn({ROWFLOW_BINARY, "calibrate", (dir_ / "calibrate.toml").string(), "--out", out.string(),
                              "--quiet"},
@@ -619,15 +605,19 @@ upper = 0.1575
                "runs (uninterrupted {})\n",
                stored, total_points, from_store, runs, total_runs);
 
-    // EIO on each of the finished calibration's outputs, resumed from its
-    // store: exit 1 naming the file and no temporary; resumed again without
-    // the fault, the same numbers.
-    for (const char* file : {"calibrated.json", "best_case.toml", "modelled.nc", "report_data.json", "report.html"}) {
-      const std::string what = fmt::format("calibrate: EIO on {}", file);
+    // EIO on each of the finished calibration's outputs (and a full disk
+    // under the NetCDF one), resumed from its store: exit 1 naming the file
+    // and the cause, no temporary; resumed again without the fault, the same
+    // numbers.
+    const std::vector<std::pair<std::string, int>> faults = {
+        {"calibrated.json", EIO}, {"best_case.toml", EIO},    {"modelled.nc", EIO},
+        {"modelled.nc", ENOSPC},  {"report_data.json", EIO}, {"report.html", EIO}};
+    for (const auto& [file, error] : faults) {
+      const std::string what = fmt::format("calibrate: {} on {}", error == EIO ? "EIO" : "ENOSPC", file);
       std::vector<std::string> a = {"calibrate", (dir_ / "calibrate.toml").string(), "--out", out.string(),
                                     "--quiet", "--resume"};
-      const CliRun faulted = Run(a, EioEnv(out / file, "write"));
-      ExpectCleanFailure(faulted, out, "Input/output error", what);
+      const CliRun faulted = Run(a, EioEnv(out / file, "write", 0, error));
+      ExpectCleanFailure(faulted, out, error == EIO ? "Input/output error" : "No space left on device", what);
       EXPECT_NE(faulted.err.find(file), std::string::npos) << what << ": " << faulted.err;
       const CliRun again = calibrate(out, true);
       ASSERT_EQ(again.exit_code, 0) << what << ": " << again.err;
@@ -700,7 +690,7 @@ threads = 1
   ASSERT_EQ(whole.exit_code, 0) << whole.err;
   const nlohmann::json reference = numbers(dir_ / "whole" / "report.json");
   const int whole_new = nlohmann::json::parse(ReadText(dir_ / "whole" / "report.json"))["evaluations"]["new"];
-  const int kill_after = KillPoint(2, whole_new - 4);
+  const int kill_after = testing::RandomKillPoint(2, whole_new - 4);
   const fs::path out = dir_ / "killed";
   const pid_t pid = Spawn(argv(out, false), dir_ / "killed.log");
   ASSERT_TRUE(WaitFor(pid, kill_after, [&] { return recorded(out); })) << ReadText(dir_ / "killed.log");

@@ -283,8 +283,9 @@ TEST_F(OptimizeCli, CrewOrderIsEnumeratedAroundTheOptimization) {
   EXPECT_TRUE(fs::exists(out / "best_case.toml"));
 }
 
-// Killed with SIGKILL after a few evaluations, resumed: the uninterrupted
-// run's optimum, bit for bit, and no finished evaluation repeated.
+// Killed with SIGKILL after a random number of evaluations, resumed: the
+// uninterrupted run's optimum, bit for bit, and no finished evaluation
+// repeated.
 TEST_F(OptimizeCli, KilledStudyResumesToTheSameOptimum) {
   WriteText(dir_ / "case.toml", testing::CiQuadStudyCase());
   WriteText(dir_ / "study.toml", kQuadStudy);
@@ -293,6 +294,7 @@ TEST_F(OptimizeCli, KilledStudyResumesToTheSameOptimum) {
   const nlohmann::json ref = nlohmann::json::parse(ReadText(whole / "result.json"));
   const int total = ref["evaluations"]["distinct_points"].get<int>();
   ASSERT_GE(total, 4);
+  const int kill_after = testing::RandomKillPoint(1, total - 2);
 
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
@@ -302,7 +304,7 @@ TEST_F(OptimizeCli, KilledStudyResumesToTheSameOptimum) {
     ::_exit(127);
   }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
-  while (!fs::exists(killed / "history.csv") || Lines(killed / "history.csv") < 2 + 3) {
+  while (!fs::exists(killed / "history.csv") || Lines(killed / "history.csv") < 2 + kill_after) {
     ASSERT_LT(std::chrono::steady_clock::now(), deadline);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -85,6 +86,20 @@ inline CliRun RunCli(const std::string& binary, const std::vector<std::string>& 
 // "<unknown module>" frames that no suppression can name. AddressSanitizer
 // and UBSan stay on in the ranks, and the same code runs with leak checks
 // in the single-process runs of the same tests.
+// A random point in [lo, max(lo, hi)] at which a fault test kills a run:
+// the draws of one test process come from one seed, ROWFLOW_FAULT_SEED if
+// set (to repeat a failing draw), else a fresh one; printed either way.
+inline int RandomKillPoint(int lo, int hi) {
+  static std::mt19937_64 random = [] {
+    const char* given = std::getenv("ROWFLOW_FAULT_SEED");
+    const unsigned long long seed = given && *given ? std::strtoull(given, nullptr, 10) : std::random_device{}();
+    fmt::print("  kill points drawn with ROWFLOW_FAULT_SEED={}\n", seed);
+    std::fflush(stdout);  // not to be flushed again by a forked child
+    return std::mt19937_64(seed);
+  }();
+  return std::uniform_int_distribution<int>(lo, std::max(lo, hi))(random);
+}
+
 inline std::vector<std::string> MpirunCommand(int ranks, const std::string& binary) {
   const char* asan = std::getenv("ASAN_OPTIONS");
   return {"env", std::string("ASAN_OPTIONS=") + (asan ? std::string(asan) + ":" : std::string()) + "detect_leaks=0",
