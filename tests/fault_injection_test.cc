@@ -714,10 +714,18 @@ threads = 1
   // naming the file; resumed again, the same numbers and no evaluation.
   for (const char* file : {"report.json", "report.html"}) {
     const std::string what = fmt::format("sensitivity: EIO on {}", file);
+    // argv's "env ASAN_OPTIONS=... mpirun ...", the fault's variables added
+    // to the same env and its ASAN_OPTIONS merged into the ranks' (a second
+    // env would replace them).
     std::vector<std::string> a = argv(out, true);
-    std::vector<std::string> env = EioEnv(out / file, "write");
-    env.insert(env.begin(), "env");
-    a.insert(a.begin(), env.begin(), env.end());
+    ASSERT_EQ(a[0], "env");
+    for (const std::string& e : EioEnv(out / file, "write"))
+      if (e.rfind("ASAN_OPTIONS=", 0) != 0) a.insert(a.begin() + 1, e);
+    for (std::string& w : a)
+      if (w.rfind("ASAN_OPTIONS=", 0) == 0) {
+        w.insert(std::string("ASAN_OPTIONS=").size(), "verify_asan_link_order=0:");
+        break;
+      }
     const CliRun faulted =
         testing::RunCli(a[0], std::vector<std::string>(a.begin() + 1, a.end()), dir_, fmt::format("eio_{}", file));
     ExpectCleanFailure(faulted, out, "Input/output error", what);

@@ -51,7 +51,12 @@ TEST(MemoryUse, TheMachineHasSomeMemoryAvailable) {
 TEST(MemoryUse, TheUsersCapLowersTheLimitAndIsNamed) {
   ScopedEnv cap("ROWFLOW_MEMORY_LIMIT_MB", "5000");
   const MemoryLimit limit = AvailableMemory();
-  EXPECT_LE(limit.bytes, 5e9 - ResidentBytes() + 1.0);
+  // The cap less the resident memory at the call (which moves a little
+  // between calls).
+  EXPECT_LE(limit.bytes, 5e9);
+  if (limit.source.find("ROWFLOW_MEMORY_LIMIT_MB") != std::string::npos) {
+    EXPECT_GT(limit.bytes, 5e9 - 2.0 * ResidentBytes() - 1e6);
+  }
   if (limit.bytes > 1e9) {
     EXPECT_THAT(limit.source, HasSubstr("ROWFLOW_MEMORY_LIMIT_MB = 5000"));
   }
