@@ -68,9 +68,9 @@ MemoryLimit AvailableMemory() {
       throw std::invalid_argument(fmt::format(
           "ROWFLOW_MEMORY_LIMIT_MB = '{}' in the environment: allowed a number of megabytes > 0",
           cap));
-    consider(mb * 1e6 - ResidentBytes(),
-             fmt::format("ROWFLOW_MEMORY_LIMIT_MB = {} less this process's {}", cap,
-                         FormatBytes(ResidentBytes())));
+    const double resident = ResidentBytes();
+    consider(mb * 1e6 - resident,
+             fmt::format("ROWFLOW_MEMORY_LIMIT_MB = {} less this process's {}", cap, FormatBytes(resident)));
   }
   return limit;
 }
