@@ -47,8 +47,9 @@ std::vector<std::string> CrewParameterNames(const CaseConfig& config) {
 CrewLinearization::CrewLinearization(const ScullModel& model, const std::vector<int>& active_in)
     : model_(model), names_(CrewParameterNames(model.config())) {
   if (model.scull().crew.oars.model != "prescribed")
-    throw std::invalid_argument(
-        "the crew's derivatives do not cover oars.model = \"blade\" yet");
+    throw std::invalid_argument(fmt::format(
+        "{} oars.model = \"{}\" yet: gradients need \"prescribed\"",
+        "the crew's derivatives do not cover", model.scull().crew.oars.model));
   std::vector<int> active = active_in;
   if (active.empty())
     for (int i = 0; i < num_parameters(); ++i) active.push_back(i);

@@ -1,5 +1,7 @@
 #include "adjoint/scull_step_linearization.h"
 
+#include <fmt/format.h>
+
 #include <ceres/jet.h>
 
 #include <Eigen/LU>
@@ -250,8 +252,9 @@ ScullStepLinearization::ScullStepLinearization(const ScullModel& model,
     throw std::invalid_argument(
         "the scull step's linearization needs dynamics.coupling = \"implicit\" in the flow mode");
   if (model.scull().crew.oars.model != "prescribed")
-    throw std::invalid_argument(
-        "the scull step's linearization does not differentiate oars.model = \"blade\" yet");
+    throw std::invalid_argument(fmt::format(
+        "{} oars.model = \"{}\" yet: gradients need \"prescribed\"",
+        "the scull step's linearization does not differentiate", model.scull().crew.oars.model));
   impl_ = std::make_unique<Impl>(model, crew);
 }
 

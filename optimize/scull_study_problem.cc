@@ -57,9 +57,19 @@ ScullStudyProblem::ScullStudyProblem(const CaseConfig& base, const StudyConfig& 
       objective_(adjoint::Objective::Parse(study.objective)) {
   const ParameterRegistry& reg = model_.parameters();
   const Eigen::VectorXd p0 = model_.defaults();
+  const std::string oars_model = base.scull ? base.scull->crew.oars.model : "";
   for (const StudyVariable& v : study.variables) {
     const int i = reg.IndexOf(v.name);
     const ParameterInfo& info = reg[i];
+    const bool drive_timing = v.name == "stroke.rate_spm" || v.name == "stroke.drive_fraction" ||
+                              v.name.rfind("stroke.drive_", 0) == 0;
+    if (drive_timing && oars_model == "prescribed")
+      throw std::invalid_argument(fmt::format(
+          "design variable {}: with oars.model = \"prescribed\" the oar follows the prescribed "
+          "hands, so at fixed power a longer or differently timed drive buys impulse that no "
+          "blade could deliver; optimize the drive's timing with oars.model = \"dynamic\", "
+          "where the water sets the oar's speed",
+          v.name));
     const double lo = std::isnan(v.lower) ? info.lower : v.lower;
     const double hi = std::isnan(v.upper) ? info.upper : v.upper;
     if (lo < info.lower || hi > info.upper)

@@ -59,9 +59,9 @@ name = "crew.rower_3.phase_offset"
 lower = -0.05
 upper = 0.05
 [[variables]]
-name = "stroke.drive_fraction"
-lower = 0.4
-upper = 0.5
+name = "crew.rower_2.phase_offset"
+lower = -0.04
+upper = 0.04
 [algorithm]
 name = "LD_SLSQP"
 xtol_rel = 1e-3
@@ -94,12 +94,13 @@ TEST_F(OptimizeCli, BadInputExitsTwoAndWritesNothing) {
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"unknown key", std::string(kQuadStudy) + "colour = \"red\"\n"},
       {"unknown algorithm", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("LD_SLSQP"), 8, "LD_NOPE")},
-      {"not a parameter", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("stroke.drive_fraction"), 21,
+      {"not a parameter", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("crew.rower_2.phase_offset"), 25,
                                                           "stroke.drive_share")},
-      {"not differentiated", std::string(kQuadStudy).replace(std::string(kQuadStudy).find("stroke.drive_fraction"),
-                                                             21, "stroke.rate_spm")},
+      {"drive timing with prescribed oars",
+       std::string(kQuadStudy).replace(std::string(kQuadStudy).find("crew.rower_2.phase_offset"), 25,
+                                       "stroke.drive_fraction")},
       {"bounds beyond the registry's",
-       std::string(kQuadStudy).replace(std::string(kQuadStudy).find("upper = 0.5"), 11, "upper = 0.9")},
+       std::string(kQuadStudy).replace(std::string(kQuadStudy).find("upper = 0.04"), 12, "upper = 0.9")},
       {"a case table overridden by a value",
        std::string(kQuadStudy).replace(std::string(kQuadStudy).find("[run]"), 5,
                                        "[problem.case_overrides]\nrun = 1e308\n[run]")},

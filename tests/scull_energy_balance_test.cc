@@ -65,6 +65,42 @@ TEST(ScullEnergyBalance, SurgeOnlyBladeModelClosesAtSecondOrder) {
   ExpectSecondOrder(toml, 60, 1e-4);
 }
 
+// Dynamic oars: the water decides the oar's speed, the body follows the
+// handle, and the drive ends at the finish angle inside a step.
+std::string DynamicQuad(const std::string& mode, const std::string& extra = "") {
+  std::string toml = testing::QuadCrewTables(mode, 5.8, extra);
+  toml.replace(toml.find("target_power_W = 500.0"), 22,
+               "model = \"dynamic\"\npeak_handle_force_N = 380.0");
+  return toml;
+}
+
+TEST(ScullEnergyBalance, SurgeOnlyDynamicOarsCloseAtSecondOrder) {
+  ExpectSecondOrder(DynamicQuad("surge_only"), 60, 1e-4);
+}
+
+TEST(ScullEnergyBalance, DynamicOarsHandleWorkIsSlipPlusWorkOnTheMotion) {
+  // Handle work = blade slip work (from the blade law) + the oar wrench's
+  // work on boat and crew; the slip work is >= 0 step by step (checked in
+  // body/oar_drive_test.cc), and the mismatch of the two bookkeepings is the
+  // time scheme's, falling at second order.
+  std::vector<double> gap, slip;
+  for (int steps : {60, 120, 240}) {
+    const ForwardModel fm(ParseCaseConfig(
+        DynamicQuad("surge_only") + "[run]\nsteps_per_stroke = " + std::to_string(steps) +
+            "\nfixed_strokes = 4\naverage_strokes = 2\n",
+        "dynamic.toml"));
+    const ForwardEvaluation e = fm.Evaluate(fm.defaults());
+    ASSERT_TRUE(e.ok) << e.message;
+    gap.push_back(e.outputs.at("energy_oar_loss_J") - e.outputs.at("energy_blade_slip_J"));
+    slip.push_back(e.outputs.at("energy_blade_slip_J"));
+    EXPECT_GT(slip.back(), 0.05 * e.outputs.at("energy_handle_J"));
+  }
+  ::testing::Test::RecordProperty("gaps_J", ::testing::PrintToString(gap));
+  EXPECT_LT(std::abs(gap[0]), 1e-2 * slip[0]);
+  EXPECT_GT(std::log2(std::abs(gap[0] / gap[1])), 1.8) << gap[0] << " " << gap[1];
+  EXPECT_GT(std::log2(std::abs(gap[1] / gap[2])), 1.8) << gap[1] << " " << gap[2];
+}
+
 TEST(ScullEnergyBalance, CoupledToTheFlowClosesAtSecondOrder) {
   // 2.4k triangles, 5 m deep, boat-fixed frame. Measured: -2.2, -0.54,
   // -0.095 J of 7.5 kJ (60, 120, 240 steps per stroke). The water side (the

@@ -83,6 +83,7 @@ class CrewT {
   // Peak handle force per oar (N) after any power scaling (prescribed mode).
   T peak_handle_force_N() const { return peak_force_N_; }
   const std::vector<T>& pin_x_m() const { return pin_x_m_; }
+  const StrokeCycleT<T>& cycle(int rower) const { return cycles_[rower]; }
   const CrewOptionsT<T>& options() const { return options_; }
 
  private:

@@ -10,7 +10,7 @@
 namespace rowflow {
 
 template <typename T>
-CrewT<T>::CrewT(const CrewOptionsT<T>& o) : options_(o), curve_(o.oars.force_curve) {
+CrewT<T>::CrewT(const CrewOptionsT<T>& o) : options_(o), curve_(o.oars.force_curve, o.oars.force_peak_fraction) {
   using std::sin;
   constexpr bool checked = std::is_same_v<T, double>;
   if constexpr (checked) {
@@ -42,6 +42,8 @@ CrewT<T>::CrewT(const CrewOptionsT<T>& o) : options_(o), curve_(o.oars.force_cur
     }
   }
   peak_force_N_ = T(o.oars.model == "blade" ? 0.0 : o.oars.peak_handle_force_N);
+  // (The dynamic oars' power depends on the boat speed: this is their first
+  // guess, model/scull_model.h refines it stroke by stroke.)
   if (o.oars.target_power_W > 0 && !cycles_.empty())
     peak_force_N_ = o.oars.target_power_W / PowerPerPeakNewton();
 }
@@ -72,7 +74,7 @@ T CrewT<T>::PowerPerPeakNewton() const {
     const double t = period * k / n;
     const RowerPoseT<T> mid = cycles_[0].PoseAt(t - 0.5 * period / n);
     const T theta = OarAngle(0, cycles_[0].PoseAt(t));
-    work += 2.0 * curve_.Shape(mid.drive_progress) * options_.oars.inboard_m * (theta - theta_prev);
+    work += options_.oars.oars_per_rower() * curve_.Shape(mid.drive_progress) * options_.oars.inboard_m * (theta - theta_prev);
     theta_prev = theta;
   }
   return work / period;
@@ -128,7 +130,7 @@ CrewStateT<T> CrewT<T>::StateAt(double t, double boat_speed_m_s) const {
         os.handle_force_N = f.normal_force_N * oar.outboard_m / oar.inboard_m;
         blade_fx = f.force_N.x();
         os.blade_slip_m_s = immersion > 0 ? v.norm() : 0.0;
-        os.blade_loss_W = -2 * f.force_N.dot(v);
+        os.blade_loss_W = -oar.oars_per_rower() * f.force_N.dot(v);
         os.angle_of_attack_deg = f.angle_of_attack_rad * 180 / M_PI;
       } else {
         throw std::logic_error("the crew's derivatives do not cover oars.model = \"blade\"");
@@ -137,10 +139,10 @@ CrewStateT<T> CrewT<T>::StateAt(double t, double boat_speed_m_s) const {
       os.handle_force_N = pose.drive ? T(peak_force_N_ * curve_.Shape(pose.drive_progress)) : T(0.0);
       blade_fx = os.handle_force_N * oar.inboard_m / oar.outboard_m * c;
     }
-    os.power_W = 2.0 * os.handle_force_N * oar.inboard_m * theta_dot;
-    os.propulsive_force_N = 2.0 * blade_fx;
-    const T pin_fx = 2.0 * (blade_fx + os.handle_force_N * c);
-    const T hands_fx = -2.0 * os.handle_force_N * c;
+    os.power_W = oar.oars_per_rower() * os.handle_force_N * oar.inboard_m * theta_dot;
+    os.propulsive_force_N = oar.oars_per_rower() * blade_fx;
+    const T pin_fx = oar.oars_per_rower() * (blade_fx + os.handle_force_N * c);
+    const T hands_fx = -oar.oars_per_rower() * os.handle_force_N * c;
     os.hands_force_x_N = hands_fx;
     const V2 pin(pin_x_m_[i], T(options_.mounting.handle_height_m));
     st.oar_wrench_body.force_N.x() += pin_fx + hands_fx;

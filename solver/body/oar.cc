@@ -28,12 +28,27 @@ bool OarOptions::IsValid(std::string* error) const {
   if (!(target_power_W >= 0 && target_power_W <= 3000))
     return fail(fmt::format("oars.target_power_W = {}: allowed [0, 3000] (0: use the peak force)",
                             target_power_W));
-  if (model != "prescribed" && model != "blade")
-    return fail(fmt::format("oars.model = \"{}\": allowed \"prescribed\", \"blade\"", model));
-  if (model == "blade") {
-    if (target_power_W > 0)
-      return fail("oars.target_power_W needs oars.model = \"prescribed\": with the blade model "
-                  "the power follows from the kinematics and the boat speed");
+  if (!(force_peak_fraction >= 0.2 && force_peak_fraction <= 0.7))
+    return fail(fmt::format("oars.force_peak_fraction = {}: allowed [0.2, 0.7]", force_peak_fraction));
+  if (model != "prescribed" && model != "blade" && model != "dynamic")
+    return fail(fmt::format(
+        "oars.model = \"{}\": allowed \"prescribed\", \"blade\", \"dynamic\"", model));
+  if (rig != "scull" && rig != "sweep")
+    return fail(fmt::format("oars.rig = \"{}\": allowed \"scull\", \"sweep\"", rig));
+  if (model == "dynamic") {
+    if (!(catch_time_s > 0 && catch_time_s <= 0.3))
+      return fail(fmt::format("oars.catch_time_s = {}: allowed (0, 0.3]", catch_time_s));
+    if (!(recovery_blend_fraction > 0 && recovery_blend_fraction <= 1))
+      return fail(fmt::format("oars.recovery_blend_fraction = {}: allowed (0, 1]",
+                              recovery_blend_fraction));
+    if (!(max_drive_fraction >= 0.3 && max_drive_fraction <= 0.9))
+      return fail(fmt::format("oars.max_drive_fraction = {}: allowed [0.3, 0.9]",
+                              max_drive_fraction));
+  }
+  if (model == "blade" || model == "dynamic") {
+    if (model == "blade" && target_power_W > 0)
+      return fail("oars.target_power_W needs oars.model = \"prescribed\" or \"dynamic\": with "
+                  "the blade model the power follows from the kinematics and the boat speed");
     if (!(blade.area_m2 > 0 && blade.area_m2 <= 0.3))
       return fail(fmt::format("oars.blade_area_m2 = {}: allowed (0, 0.3]", blade.area_m2));
     if (!(blade.lift_coefficient >= 0 && blade.lift_coefficient <= 3))
@@ -51,7 +66,8 @@ bool OarOptions::IsValid(std::string* error) const {
   return true;
 }
 
-HandleForceCurve::HandleForceCurve(const std::string& source) : source_(source) {
+HandleForceCurve::HandleForceCurve(const std::string& source, double peak_fraction)
+    : source_(source), exponent_(std::log(0.5) / std::log(peak_fraction)) {
   if (source == "builtin") return;
   std::ifstream in(source);
   if (!in) throw std::invalid_argument("oars.force_curve: cannot open '" + source + "'");

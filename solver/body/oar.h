@@ -1,13 +1,16 @@
-// Sculls, in two modes (oars.model):
+// Sculls, in three modes (oars.model); "dynamic", where the water decides
+// the oar's speed, is in body/oar_drive.h and body/crew_drive.h:
 //  - "prescribed" (paper section 2.3: the oarlock forces F_s and handle
 //    forces F_m of eq. 17 are given): the handle force follows a force curve
 //    against drive progress;
 //  - "blade": the blade force follows from the blade's velocity relative to
 //    the water (body/oar_blade.h), the handle force from the oar's moment
 //    balance, and the rower's power from both.
-// Each rower pulls a pair of sculls symmetrically; lateral components cancel
-// between the two sides and vertical components are neglected, so every
-// force on boat and crew is along x_b.
+// Each sculler pulls a pair of sculls symmetrically, each sweep rower one
+// oar with the crew's sides alternating (oars.rig); lateral components
+// cancel between the two sides and vertical components are neglected, so
+// every force on boat and crew is along x_b. The factor 2 below is the
+// number of oars per rower, n: 2 sculling, 1 sweep.
 //
 // The oar is a rigid, massless lever pivoting at the pin. With F_h the
 // handle force per oar (normal to the shaft, from a force curve against
@@ -49,7 +52,12 @@
 namespace rowflow {
 
 struct OarOptions {
-  std::string model = "prescribed";  // or "blade"
+  std::string model = "prescribed";  // or "blade", "dynamic" (body/crew_drive.h)
+  // "scull": a pair of sculls per rower; "sweep": one oar per rower, the
+  // crew's sides alternating, so that in the planar model only the number
+  // of oars changes.
+  std::string rig = "scull";
+  double oars_per_rower() const { return rig == "sweep" ? 1.0 : 2.0; }
   double inboard_m = 0.88;         // hands to pin along the shaft
   double outboard_m = 1.75;        // pin to the blade's centre of pressure
   double catch_angle_deg = -60.0;  // oar angle at the catch (blade toward the bow)
@@ -58,6 +66,10 @@ struct OarOptions {
   // "drive_progress,handle_force_N" (the paper's measured input), scaled so
   // that its peak is peak_handle_force_N.
   std::string force_curve = "builtin";
+  // The builtin curve's peak, as a fraction of the drive (prescribed and
+  // blade modes: of its time; dynamic: of the oar's sweep from catch to
+  // finish angle).
+  double force_peak_fraction = 0.4;
   double peak_handle_force_N = 340.0;
   // If > 0, the peak is instead set so that each rower's mean power over a
   // cycle is this (W); the power depends only on the kinematics here, so the
@@ -67,6 +79,13 @@ struct OarOptions {
   BladeLaw blade;
   double blade_entry_fraction = 0.08;
   double blade_gate_speed_m_s = 0.3;
+  // Dynamic mode (body/crew_drive.h): the time over which the oar goes from
+  // rest at the catch to the water's speed (s); the share of the recovery
+  // over which the handle's finish speed dies out; the longest drive, as a
+  // share of the cycle, before the blade is lifted wherever it is.
+  double catch_time_s = 0.05;
+  double recovery_blend_fraction = 0.3;
+  double max_drive_fraction = 0.75;
   bool IsValid(std::string* error) const;
 };
 
@@ -74,7 +93,7 @@ struct OarOptions {
 class HandleForceCurve {
  public:
   // Throws std::invalid_argument naming the file and line on bad CSV.
-  explicit HandleForceCurve(const std::string& source);
+  explicit HandleForceCurve(const std::string& source, double peak_fraction = 0.4);
   // In [0, 1]; 0 outside the drive. Any scalar (double, ceres::Jet).
   template <typename T>
   T Shape(const T& drive_progress) const;
@@ -83,6 +102,7 @@ class HandleForceCurve {
  private:
   std::string source_;
   std::vector<double> progress_, shape_;  // CSV samples; empty for builtin
+  double exponent_ = 0.0;                 // builtin: tau^g = 1/2 at the peak
 };
 
 template <typename T>
@@ -92,13 +112,12 @@ T HandleForceCurve::Shape(const T& tau) const {
   using std::sin;
   if (tau <= 0.0 || tau >= 1.0) return T(0.0);
   if (progress_.empty()) {
-    // s^1.5 with s = sin(pi tau^g), tau^g = 1/2 at tau = 0.4 (peak at 40 %
-    // of the drive, as in measured sculling curves), its ends rounded by a
-    // quintic smooth step of s / 0.3 so that the curve is C2 at the catch
-    // and the finish (the gradients' time sums need that; s^1.5 alone is
-    // only C1 there).
-    const double g = std::log(0.5) / std::log(0.4);
-    const T s = sin(M_PI * pow(tau, g));
+    // s^1.5 with s = sin(pi tau^g), tau^g = 1/2 at the peak (by default at
+    // 40 % of the drive, as in measured sculling curves), its ends rounded
+    // by a quintic smooth step of s / 0.3 so that the curve is C2 at the
+    // catch and the finish (the gradients' time sums need that; s^1.5 alone
+    // is only C1 there).
+    const T s = sin(M_PI * pow(tau, exponent_));
     return pow(s, 1.5) * SmoothStep5(T(s / 0.3));
   }
   if (tau <= progress_.front() || tau >= progress_.back()) return T(0.0);

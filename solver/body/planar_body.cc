@@ -86,7 +86,10 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
   std::vector<PointMass> a0, a1, a2;  // t^{n-1}, t^n, t^{n+1}
   Gather(*in.crew_old, &a0);
   Gather(*in.crew, &a1);
-  Gather(*in.crew_new, &a2);
+  std::vector<PointMass> responded;
+  Wrench response;
+  if (in.crew_response) in.crew_response(qn1, &responded, &response);
+  Gather(in.crew_response ? responded : *in.crew_new, &a2);
   const Eigen::Vector2d o(in.q[0], in.q[1]);
   const double dt2 = in.dt_s * in.dt_s;
   // Implicit forces as (F_x, F_z, M_O) for a candidate q^{n+1}.
@@ -108,8 +111,10 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
   };
   const Eigen::Vector3d w_explicit(in.explicit_wrench.force_N.x(), in.explicit_wrench.force_N.y(),
                                    in.explicit_wrench.moment_Nm);
+  const Eigen::Vector3d w_response(response.force_N.x(), response.force_N.y(), response.moment_Nm);
   const bool has_implicit = in.position_wrench || in.velocity_wrench;
-  const Eigen::Vector3d wrench = w_explicit + (has_implicit ? implicit(qn1) : Eigen::Vector3d::Zero());
+  const Eigen::Vector3d w_fixed = w_explicit + (has_implicit ? implicit(qn1) : Eigen::Vector3d::Zero());
+  const Eigen::Vector3d wrench = w_fixed + w_response;
   *r = MomentumResidual<double>(boat_.pitch_inertia_kg_m2, in.dt_s, options_.gravity_m_s2, a0, a1,
                                 a2, in.q_old, in.q, qn1, wrench);
   Eigen::Matrix3d j = Eigen::Matrix3d::Zero();
@@ -135,6 +140,26 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
         qm[c] -= h;
         j.col(c) -= dt2 * (implicit(qp) - implicit(qm)) / (2 * h);
       }
+    if (in.crew_response)
+      for (int col = 0; col < 3; ++col) {
+      // Through the crew: its segments at t^{n+1} and its wrench, by central
+      // differences.
+      if (!free_[col]) continue;
+      const double h = 1e-7;
+      Eigen::Vector3d r_side[2];
+      for (int side = 0; side < 2; ++side) {
+        Eigen::Vector3d qs = qn1;
+        qs[col] += side ? -h : h;
+        std::vector<PointMass> c, as;
+        Wrench w;
+        in.crew_response(qs, &c, &w);
+        Gather(c, &as);
+        r_side[side] = MomentumResidual<double>(
+            boat_.pitch_inertia_kg_m2, in.dt_s, options_.gravity_m_s2, a0, a1, as, in.q_old, in.q,
+            qn1, Eigen::Vector3d(w_fixed + Eigen::Vector3d(w.force_N.x(), w.force_N.y(), w.moment_Nm)));
+      }
+      j.col(col) += (r_side[0] - r_side[1]) / (2 * h);
+    }
   }
   for (int d = 0; d < 3; ++d)
     if (!free_[d]) {

@@ -94,6 +94,12 @@ struct BodyStepInput {
   // central velocity (q^{n+1} - q^{n-1}) / (2 dt) (moment about the
   // reference point at t^n).
   std::function<Wrench(const Eigen::Vector3d& q, const Eigen::Vector3d& v)> velocity_wrench;
+  // A crew whose motion responds to the boat's (dynamic oars,
+  // body/crew_drive.h): for a candidate q^{n+1}, its segments at t^{n+1}
+  // (replacing crew_new) and the part of the wrench at t^n that depends on
+  // it (moment about the reference point at t^n).
+  std::function<void(const Eigen::Vector3d& q_new, std::vector<PointMass>* crew_new, Wrench* wrench)>
+      crew_response;
 };
 
 struct BodyStepSummary {
@@ -113,8 +119,8 @@ class PlanarBody {
 
   // Residual R(q^{n+1}) (rows: x momentum, z momentum, angular momentum
   // about O; units kg m, kg m^2) and its Jacobian dR/dq^{n+1}, including the
-  // implicit callbacks (by central differences) but not the implicit flow
-  // wrench. Fixed DOFs have rows q_j - q_fixed_j.
+  // implicit callbacks and the crew's response (by central differences)
+  // but not the implicit flow wrench. Fixed DOFs have rows q_j - q_fixed_j.
   void Residual(const BodyStepInput& in, const Eigen::Vector3d& q_new, Eigen::Vector3d* r,
                 Eigen::Matrix3d* jacobian) const;
 

@@ -131,6 +131,31 @@ class StrokeCycleT {
   StrokeCycleT(const StrokeCycleOptionsT<T>& options, const RowerMounting& mounting,
                const RowerBodyT<T>& body);
   RowerPoseT<T> PoseAt(double t_s) const;
+  // The parametric cycle's pieces, for oars whose drive is decided by the
+  // water (body/crew_drive.h): extension of legs, trunk and arms in [0, 1]
+  // (0 at the catch) at drive progress tau (the drive's windows) or at
+  // recovery progress tau (the recovery's windows, from the finish pose back
+  // to the catch), and the pose at an extension. With `hands_x_m` the hands
+  // sit there instead (the oar's handle) and the arms' segments between the
+  // shoulders and it. Parametric cycles only.
+  Eigen::Matrix<T, 3, 1> DriveExtension(const T& tau) const;
+  Eigen::Matrix<T, 3, 1> RecoveryExtension(const T& tau) const;
+  RowerPoseT<T> PoseAtExtension(const Eigen::Matrix<T, 3, 1>& e, const T* hands_x_m = nullptr) const;
+  // The body following the handle (double only): the extension at which the
+  // hands have covered the fraction xi of their catch-to-finish travel.
+  // Legs, trunk and arms share the handle's motion: the legs' share r_L is
+  // 1 up to l0 and falls to 0 at drive_legs_end as a quintic smooth step, the
+  // arms' share r_A rises from 0 at drive_arms_start to 1 at a1, the trunk
+  // takes the rest, r_T = 1 - r_L - r_A; l0 and a1 follow from each part's
+  // own travel (the integral of its share), so the hands reach the finish
+  // exactly when every part does. At the catch the legs alone move the
+  // handle, at the finish the arms alone. Throws std::invalid_argument
+  // naming the windows when no such split exists (a share would turn
+  // negative).
+  Eigen::Matrix<double, 3, 1> HandleTravelExtension(double xi) const;
+  // The hands' travel from catch to finish along x_b, m.
+  double handle_travel_m() const;
+  bool measured() const { return measured_ != nullptr; }
   const std::array<T, kNumSegments>& segment_masses_kg() const { return masses_kg_; }
   const StrokeCycleOptionsT<T>& options() const { return options_; }
   const RowerBodyT<T>& body() const { return body_; }

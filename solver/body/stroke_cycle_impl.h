@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <type_traits>
@@ -64,34 +65,39 @@ StrokeCycleT<T>::StrokeCycleT(const StrokeCycleOptionsT<T>& o, const RowerMounti
 }
 
 template <typename T>
-Eigen::Matrix<T, 3, 1> StrokeCycleT<T>::Extension(const T& phase, bool* drive, T* progress) const {
+Eigen::Matrix<T, 3, 1> StrokeCycleT<T>::DriveExtension(const T& tau) const {
   using stroke_cycle_internal::Window;
   const StrokeCycleOptionsT<T>& o = options_;
-  const T zero(0.0), one(1.0);
+  return {Window(tau, T(0.0), o.drive_legs_end), Window(tau, o.drive_trunk_start, o.drive_trunk_end),
+          Window(tau, o.drive_arms_start, T(1.0))};
+}
+
+template <typename T>
+Eigen::Matrix<T, 3, 1> StrokeCycleT<T>::RecoveryExtension(const T& tau) const {
+  using stroke_cycle_internal::Window;
+  const StrokeCycleOptionsT<T>& o = options_;
+  return {1.0 - Window(tau, o.recovery_legs_start, T(1.0)),
+          1.0 - Window(tau, o.recovery_trunk_start, o.recovery_trunk_end),
+          1.0 - Window(tau, T(0.0), o.recovery_arms_end)};
+}
+
+template <typename T>
+Eigen::Matrix<T, 3, 1> StrokeCycleT<T>::Extension(const T& phase, bool* drive, T* progress) const {
+  const StrokeCycleOptionsT<T>& o = options_;
   if (phase < o.drive_fraction) {
     const T tau = phase / o.drive_fraction;
     *drive = true;
     *progress = tau;
-    return {Window(tau, zero, o.drive_legs_end), Window(tau, o.drive_trunk_start, o.drive_trunk_end),
-            Window(tau, o.drive_arms_start, one)};
+    return DriveExtension(tau);
   }
-  const T tau = (phase - o.drive_fraction) / (1.0 - o.drive_fraction);
   *drive = false;
-  *progress = zero;
-  return {1.0 - Window(tau, o.recovery_legs_start, one),
-          1.0 - Window(tau, o.recovery_trunk_start, o.recovery_trunk_end),
-          1.0 - Window(tau, zero, o.recovery_arms_end)};
+  *progress = T(0.0);
+  return RecoveryExtension(T((phase - o.drive_fraction) / (1.0 - o.drive_fraction)));
 }
 
 template <typename T>
 RowerPoseT<T> StrokeCycleT<T>::PoseAt(double t_s) const {
-  using std::acos;
-  using std::atan2;
-  using std::cos;
   using std::floor;
-  using std::sin;
-  using std::sqrt;
-  using V2 = Eigen::Matrix<T, 2, 1>;
   const StrokeCycleOptionsT<T>& o = options_;
   RowerPoseT<T> pose;
   T phase = t_s / o.period_s() - body_.phase_offset;
@@ -105,7 +111,27 @@ RowerPoseT<T> StrokeCycleT<T>::PoseAt(double t_s) const {
     pose.drive_progress = pose.drive ? T(phase / measured_->finish_phase()) : T(0.0);
     return pose;
   }
-  const Eigen::Matrix<T, 3, 1> e = Extension(phase, &pose.drive, &pose.drive_progress);
+  bool drive = false;
+  T progress(0.0);
+  const Eigen::Matrix<T, 3, 1> e = Extension(phase, &drive, &progress);
+  RowerPoseT<T> out = PoseAtExtension(e);
+  out.cycle_phase = phase;
+  out.drive = drive;
+  out.drive_progress = progress;
+  return out;
+}
+
+template <typename T>
+RowerPoseT<T> StrokeCycleT<T>::PoseAtExtension(const Eigen::Matrix<T, 3, 1>& e,
+                                               const T* hands_x_m) const {
+  using std::acos;
+  using std::atan2;
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  using V2 = Eigen::Matrix<T, 2, 1>;
+  const StrokeCycleOptionsT<T>& o = options_;
+  RowerPoseT<T> pose;
   // Hip on the seat; knee from the two-link leg, bent upward.
   const V2 hip(body_.seat_x_m + o.seat_travel_m * (e[0] - 0.5), T(mounting_.hip_height_m));
   const V2 d = hip - ankle_m_;
@@ -121,7 +147,7 @@ RowerPoseT<T> StrokeCycleT<T>::PoseAt(double t_s) const {
   const V2 along(sin(trunk_rad), cos(trunk_rad));
   const V2 shoulder = hip + trunk_m_ * along;
   const T reach = o.arm_reach_catch_m + (o.arm_reach_finish_m - o.arm_reach_catch_m) * e[2];
-  pose.hands_m = {shoulder.x() - reach, T(mounting_.handle_height_m)};
+  pose.hands_m = {hands_x_m ? *hands_x_m : T(shoulder.x() - reach), T(mounting_.handle_height_m)};
   // Centres of mass along the segments (Winter 2009 Table 4.1: thigh and
   // shank 0.433 from the proximal joint; trunk at mid length). The arms have
   // no elbow in this model: upper arms and forearms sit at 0.25 and 0.70 of
@@ -136,6 +162,58 @@ RowerPoseT<T> StrokeCycleT<T>::PoseAt(double t_s) const {
   s[static_cast<int>(Segment::kShanks)] = knee + 0.433 * (ankle_m_ - knee);
   s[static_cast<int>(Segment::kFeet)] = ankle_m_;
   return pose;
+}
+
+}  // namespace rowflow
+
+namespace rowflow {
+
+namespace stroke_cycle_internal {
+// The integral of the quintic smooth step from 0 to u (u for u >= 1 less
+// 1/2).
+inline double SmoothStep5Integral(double u) {
+  if (u <= 0) return 0.0;
+  if (u >= 1) return u - 0.5;
+  const double u4 = u * u * u * u;
+  return u4 * (2.5 + u * (-3.0 + u));
+}
+}  // namespace stroke_cycle_internal
+
+template <typename T>
+double StrokeCycleT<T>::handle_travel_m() const {
+  const StrokeCycleOptionsT<T>& o = options_;
+  const double deg = M_PI / 180.0;
+  return ValueOf(o.seat_travel_m) +
+         trunk_m_ * (std::sin(ValueOf(o.trunk_angle_finish_deg) * deg) -
+                     std::sin(ValueOf(o.trunk_angle_catch_deg) * deg)) +
+         ValueOf(o.arm_reach_catch_m) - ValueOf(o.arm_reach_finish_m);
+}
+
+template <typename T>
+Eigen::Matrix<double, 3, 1> StrokeCycleT<T>::HandleTravelExtension(double xi) const {
+  using stroke_cycle_internal::SmoothStep5Integral;
+  const StrokeCycleOptionsT<T>& o = options_;
+  const double deg = M_PI / 180.0;
+  const double a_c = ValueOf(o.trunk_angle_catch_deg) * deg, a_f = ValueOf(o.trunk_angle_finish_deg) * deg;
+  const double total = handle_travel_m();
+  const double legs = ValueOf(o.seat_travel_m) / total;
+  const double arms = (ValueOf(o.arm_reach_catch_m) - ValueOf(o.arm_reach_finish_m)) / total;
+  const double l1 = ValueOf(o.drive_legs_end), l0 = 2 * legs - l1;
+  const double a0 = ValueOf(o.drive_arms_start), a1 = 2 * (1 - arms) - a0;
+  if (!(legs > 1e-3 && arms > 1e-3 && 1 - legs - arms > 1e-3 && l0 >= 0 && l0 <= l1 && a1 >= a0 &&
+        a1 <= 1))
+    throw std::invalid_argument(fmt::format(
+        "the body cannot follow the handle: legs, trunk and arms move the hands {:.3f}, {:.3f} "
+        "and {:.3f} of their travel, which needs stroke.drive_legs_end = {} in [{:.3f}, {:.3f}] "
+        "and stroke.drive_arms_start = {} in [{:.3f}, {:.3f}] (dynamic oars: fractions of the "
+        "handle travel)",
+        legs, 1 - legs - arms, arms, l1, legs, 2 * legs, a0, 1 - 2 * arms, 1 - arms));
+  const double x = std::clamp(xi, 0.0, 1.0);
+  const double r_legs = x - (l1 - l0) * SmoothStep5Integral((x - l0) / std::max(l1 - l0, 1e-12));
+  const double r_arms = (a1 - a0) * SmoothStep5Integral((x - a0) / std::max(a1 - a0, 1e-12));
+  const double r_trunk = x - r_legs - r_arms;
+  const double s = std::clamp(std::sin(a_c) + total * r_trunk / trunk_m_, -1.0, 1.0);
+  return {r_legs / legs, (std::asin(s) - a_c) / (a_f - a_c), r_arms / arms};
 }
 
 }  // namespace rowflow

@@ -119,8 +119,14 @@ RacingShellHull RacingShellHull::Eight() { return Fit(kEight); }
 // giving L_wl = 13.26 m, B_wl = 0.437 m, T = 0.155 m. (Lazauskas' FISA quad
 // by K. Filter, sres4.htm, scaled to 0.456 m^3 is 12.23 m x 0.424 m x 0.172 m:
 // real quads are shorter and deeper than this interpolation.)
-RacingShellHull RacingShellHull::Quad() {
-  const double volume_m3 = 0.423;
+RacingShellHull RacingShellHull::Quad() { return Interpolated(0.423); }
+
+// Double (and pair) at 2 x 90 kg + 27 kg + 2 pairs of sculls x 2.8 kg =
+// 218 kg: V = 0.218 m^3, by the same power law: L_wl = 10.4 m, B_wl =
+// 0.36 m, T = 0.128 m.
+RacingShellHull RacingShellHull::Double() { return Interpolated(0.218); }
+
+RacingShellHull RacingShellHull::Interpolated(double volume_m3) {
   const double log_volume_ratio =
       std::log(volume_m3 / kEmpacherSingle.displaced_volume_m3) /
       std::log(kEight.displaced_volume_m3 / kEmpacherSingle.displaced_volume_m3);

@@ -58,6 +58,9 @@ class RacingShellHull final : public HullShapeFromDepth<RacingShellHull> {
   static RacingShellHull EmpacherSingle();  // V 0.104 m^3, L 7.93 m, B 0.274 m, T 0.101 m
   static RacingShellHull Eight();           // V 0.862 m^3, L 17.22 m, B 0.554 m, T 0.193 m
   static RacingShellHull Quad();            // V 0.423 m^3, L, B, T interpolated (see .cc)
+  static RacingShellHull Double();          // V 0.218 m^3, interpolated alike
+  // L, B, T on the power law in V through the single and the eight.
+  static RacingShellHull Interpolated(double displaced_volume_m3);
 
   Eigen::Vector2d footprint_min_m() const override;
   Eigen::Vector2d footprint_max_m() const override;

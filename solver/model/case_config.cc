@@ -10,6 +10,7 @@
 #include "solver/hull/racing_shell_hull.h"
 #include "solver/hull/semi_ellipsoid_hull.h"
 #include "solver/io/config_reader.h"
+#include "solver/model/boat_class.h"
 
 namespace rowflow {
 
@@ -108,9 +109,17 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
     io::ConfigTable h = root.Table("hull");
     HullConfig& o = c.hull;
     o.enabled = h.GetBool("enabled", o.enabled);
+    // A [boat] class brings its racing-shell preset.
+    const BoatClass* boat_class =
+        root.Has("boat") ? FindBoatClass(root.Table("boat").GetString("class", "")) : nullptr;
+    if (boat_class) {
+      o.shape = "racing_shell";
+      o.racing_preset = boat_class->hull_preset;
+    }
     o.shape = h.GetString("shape", o.shape, {"semi_ellipsoid", "offset_table", "racing_shell"});
     if (o.shape == "racing_shell") {
-      o.racing_preset = h.GetString("preset", o.racing_preset, {"single", "quad", "eight", "custom"});
+      o.racing_preset =
+          h.GetString("preset", o.racing_preset, {"single", "double", "quad", "eight", "custom"});
       if (o.racing_preset == "custom") {
         o.displaced_volume_m3 = h.RequireDouble("displaced_volume_m3", 1e-4, 100);
         o.waterline_length_m = h.RequireDouble("waterline_length_m", 0.1, 100);
@@ -260,6 +269,8 @@ std::unique_ptr<HullShape> MakeHullShape(const HullConfig& c) {
       return std::make_unique<RacingShellHull>(RacingShellHull::EmpacherSingle());
     if (c.racing_preset == "eight") return std::make_unique<RacingShellHull>(RacingShellHull::Eight());
     if (c.racing_preset == "quad") return std::make_unique<RacingShellHull>(RacingShellHull::Quad());
+    if (c.racing_preset == "double")
+      return std::make_unique<RacingShellHull>(RacingShellHull::Double());
     RacingShellDimensions d;
     d.displaced_volume_m3 = c.displaced_volume_m3;
     d.waterline_length_m = c.waterline_length_m;

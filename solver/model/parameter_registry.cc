@@ -44,8 +44,10 @@ ParameterRegistry::ParameterRegistry(const CaseConfig& base) {
   }
   // The parametric cycle's shape (not with measured kinematics).
   if (rowing && s.crew.stroke.kinematics_csv.empty()) {
-    e.push_back(Entry("stroke.drive_fraction", "1", "drive time / cycle time", 0.3, 0.65,
-                      [=](CaseConfig& c) { return &stroke(c).drive_fraction; }));
+    // (Dynamic oars: the drive's time is an output, decided by the water.)
+    if (s.crew.oars.model != "dynamic")
+      e.push_back(Entry("stroke.drive_fraction", "1", "drive time / cycle time", 0.3, 0.65,
+                        [=](CaseConfig& c) { return &stroke(c).drive_fraction; }));
     struct Window {
       const char* key;
       const char* text;

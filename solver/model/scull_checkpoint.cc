@@ -14,9 +14,9 @@ namespace rowflow {
 namespace {
 
 // The sealed file's kind and format version (io/sealed_file.h). v1 (no
-// length, no checksum) is no longer read.
+// length, no checksum) and v2 (no crew drive state) are no longer read.
 constexpr char kKind[] = "rowflow scull checkpoint";
-constexpr int kVersion = 2;
+constexpr int kVersion = 3;
 
 class Writer {
  public:
@@ -225,6 +225,7 @@ void WriteScullCheckpoint(const std::filesystem::path& path, const ScullModel& m
   w.Vector(s.hull.grad_psi);
   w.Vector(s.hull.points_m);
   w.Vector(s.contact_carried);
+  w.Vector(s.crew_drive);
   io::WriteSealedFile(path, kKind, kVersion, w.out_);
 }
 
@@ -279,6 +280,22 @@ ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& m
   s.hull.grad_psi = r.Vector<Eigen::Vector2d>();
   s.hull.points_m = r.Vector<Eigen::Vector2d>();
   s.contact_carried = r.Vector<double>();
+  s.crew_drive = r.Vector<double>();
+  for (size_t i = 0; i < s.crew_drive.size(); ++i)
+    if (!std::isfinite(s.crew_drive[i]))
+      throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: crew_drive[{}] = {} is not finite",
+                                           name, i, s.crew_drive[i]));
+  if (model.crew_drive()) {
+    try {
+      CrewDriveState::Unpack(s.crew_drive, model.crew().num_rowers());
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: {}", name, e.what()));
+    }
+  } else if (!s.crew_drive.empty()) {
+    throw std::runtime_error(fmt::format(
+        "{}: checkpoint holds a dynamic-oar crew state, the case has oars.model = \"{}\"", name,
+        model.scull().crew.oars.model));
+  }
   s.dt_s = c.dt_s;  // the compatibility block's: the step that produced it
   if (!r.at_end()) throw std::runtime_error(fmt::format("{}: trailing bytes after the checkpoint", name));
   CheckStateShape(s, m, name);

@@ -5,18 +5,33 @@
 #include <filesystem>
 
 #include "solver/io/config_reader.h"
+#include "solver/model/boat_class.h"
 
 namespace rowflow {
 
 void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, double gravity,
                       ScullConfig* c) {
   const std::string& src = root.source();
+  const BoatClass* boat_class = nullptr;  // [boat] class: defaults below
   {
     io::ConfigTable b = root.Table("boat");
+    boat_class = FindBoatClass(b.GetString("class", "", BoatClassNames()));
+    double com_z = 0.0;
+    if (boat_class) {
+      c->boat.mass_kg = boat_class->boat_mass_kg;
+      c->boat.pitch_inertia_kg_m2 = boat_class->pitch_inertia_kg_m2;
+      com_z = 0.05;
+      OarOptions& o = c->crew.oars;
+      o.rig = boat_class->sweep ? "sweep" : "scull";
+      o.inboard_m = boat_class->inboard_m;
+      o.outboard_m = boat_class->outboard_m;
+      o.catch_angle_deg = boat_class->catch_angle_deg;
+      o.blade.area_m2 = boat_class->blade_area_m2;
+    }
     c->mode = b.GetString("mode", c->mode, {"flow", "surge_only"});
     c->boat.mass_kg = b.GetDouble("mass_kg", c->boat.mass_kg, 1e-3, 1e5);
     c->boat.center_of_mass_m.x() = b.GetDouble("center_of_mass_x_m", 0.0, -100, 100);
-    c->boat.center_of_mass_m.y() = b.GetDouble("center_of_mass_z_m", 0.0, -100, 100);
+    c->boat.center_of_mass_m.y() = b.GetDouble("center_of_mass_z_m", com_z, -100, 100);
     c->boat.pitch_inertia_kg_m2 =
         b.GetDouble("pitch_inertia_kg_m2", c->boat.pitch_inertia_kg_m2, 0, 1e7);
     const double ballast = b.GetDouble("ballast_mass_kg", 0.0, 0, 1e4);
@@ -25,11 +40,26 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     // Always one ballast entry (possibly 0 kg), so that the parameter
     // registry can move and weigh it.
     c->ballast.push_back({ballast, {bx, bz}});
+    // The coxswain: a fixed mass at the stern, seated on the deck plane.
+    const double cox = b.GetDouble("coxswain_kg", boat_class ? boat_class->coxswain_kg : 0.0, 0, 150);
+    if (cox > 0)
+      c->ballast.push_back(
+          {cox, {b.GetDouble("coxswain_x_m", boat_class ? boat_class->CoxswainX() : 0.0, -100, 100),
+                 0.25}});
     io::CheckOptions(c->boat, src);
   }
   {
     io::ConfigTable k = root.Table("crew");
-    const std::vector<double> masses = k.GetDoubles("masses_kg", {}, 30, 150);
+    const std::vector<double> masses = k.GetDoubles(
+        "masses_kg", boat_class ? std::vector<double>(boat_class->rowers, 90.0) : std::vector<double>{},
+        30, 150);
+    if (boat_class && static_cast<int>(masses.size()) != boat_class->rowers)
+      throw io::ConfigError(fmt::format("{}: crew.masses_kg has {} entries; boat.class = \"{}\" "
+                                        "has {} rowers",
+                                        src, masses.size(), boat_class->name, boat_class->rowers));
+    std::vector<double> class_seats;
+    for (int i = 0; boat_class && i < boat_class->rowers; ++i)
+      class_seats.push_back(boat_class->SeatX(i));
     const size_t n = masses.size();
     auto sized = [&](const char* key, std::vector<double> v) {
       if (v.size() != n)
@@ -38,7 +68,7 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
       return v;
     };
     const auto stature = sized("statures_m", k.GetDoubles("statures_m", std::vector<double>(n, 1.90), 1.4, 2.2));
-    const auto seat = sized("seat_x_m", k.GetDoubles("seat_x_m", std::vector<double>(n, 0.0), -50, 50));
+    const auto seat = sized("seat_x_m", k.GetDoubles("seat_x_m", boat_class ? class_seats : std::vector<double>(n, 0.0), -50, 50));
     const auto phase = sized("phase_offsets", k.GetDoubles("phase_offsets", std::vector<double>(n, 0.0), -0.5, 0.5));
     const auto sex = k.GetStrings("sexes", std::vector<std::string>(n, "male"), {"male", "female"});
     if (sex.size() != n)
@@ -91,8 +121,14 @@ void ParseScullConfig(io::ConfigTable& root, const std::string& source_dir, doub
     if (o.force_curve != "builtin" && std::filesystem::path(o.force_curve).is_relative())
       o.force_curve = (std::filesystem::path(source_dir) / o.force_curve).string();
     o.peak_handle_force_N = s.GetDouble("peak_handle_force_N", o.peak_handle_force_N, 0, 3000);
+    o.force_peak_fraction = s.GetDouble("force_peak_fraction", o.force_peak_fraction, 0.2, 0.7);
     o.target_power_W = s.GetDouble("target_power_W", o.target_power_W, 0, 3000);
-    o.model = s.GetString("model", o.model, {"prescribed", "blade"});
+    o.model = s.GetString("model", o.model, {"prescribed", "blade", "dynamic"});
+    o.rig = s.GetString("rig", o.rig, {"scull", "sweep"});
+    o.catch_time_s = s.GetDouble("catch_time_s", o.catch_time_s, 1e-3, 0.3);
+    o.recovery_blend_fraction =
+        s.GetDouble("recovery_blend_fraction", o.recovery_blend_fraction, 1e-3, 1);
+    o.max_drive_fraction = s.GetDouble("max_drive_fraction", o.max_drive_fraction, 0.3, 0.9);
     o.blade.area_m2 = s.GetDouble("blade_area_m2", o.blade.area_m2, 1e-3, 0.3);
     o.blade.lift_coefficient = s.GetDouble("blade_lift_coefficient", o.blade.lift_coefficient, 0, 3);
     o.blade.drag_coefficient = s.GetDouble("blade_drag_coefficient", o.blade.drag_coefficient, 1e-3, 4);

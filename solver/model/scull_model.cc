@@ -28,6 +28,8 @@ ScullModel::ScullModel(const CaseConfig& config)
   const double rho = config_.flow.density_kg_m3, g = config_.flow.gravity_m_s2;
   // Static equilibrium of boat, ballast and crew at the catch.
   const HullHydrostatics hydro(*hull_shape_);
+  if (s.crew.oars.model == "dynamic" && crew_.num_rowers() > 0)
+    crew_drive_ = std::make_unique<CrewDrive>(crew_);
   const CrewState at_catch = crew_.StateAt(0.0);
   const Eigen::Vector2d com = body_.CenterOfMass(Eigen::Vector3d::Zero(), at_catch.masses);
   equilibrium_ = hydro.FindEquilibrium(total_mass_kg(), com.x(), rho, g);
@@ -88,6 +90,32 @@ double ScullModel::air_drag_coefficient_kg_m() const {
   return 0.5 * s.air_density_kg_m3 * s.air_drag_area_m2_per_rower * crew_.num_rowers();
 }
 
+Wrench ScullModel::OarForceWrench(double fx, double pitch) const {
+  Wrench w;
+  w.force_N = {std::cos(pitch) * fx, std::sin(pitch) * fx};
+  w.moment_Nm = -config_.scull->crew.mounting.handle_height_m * fx;
+  return w;
+}
+
+double ScullModel::PinSpeed(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const {
+  const double phi = 0.5 * (q[2] + q_new[2]), h = config_.scull->crew.mounting.handle_height_m;
+  return (std::cos(phi) * (q_new[0] - q[0]) + std::sin(phi) * (q_new[1] - q[1]) -
+          h * (q_new[2] - q[2])) /
+         dt_s();
+}
+
+void ScullModel::CrewMassesOf(const ScullState& s, std::vector<PointMass>* old_masses,
+                              std::vector<PointMass>* masses) const {
+  if (crew_drive_) {
+    CrewDriveState d = CrewDriveState::Unpack(s.crew_drive, crew_.num_rowers());
+    *old_masses = std::move(d.masses_old);
+    *masses = std::move(d.masses);
+    return;
+  }
+  *old_masses = crew_.MassesAt(s.time_s - s.dt_s);
+  *masses = crew_.MassesAt(s.time_s);
+}
+
 Wrench ScullModel::AirDrag(double u) const {
   Wrench w;
   w.force_N.x() = -air_drag_coefficient_kg_m() * u * std::abs(u);
@@ -141,6 +169,7 @@ ScullState ScullModel::InitialState() const {
     st.wetted_area_m2 = equilibrium_.state.wetted_area_m2;
   }
   st.flow_wrench_old = st.flow_wrench;
+  if (crew_drive_) st.crew_drive = crew_drive_->Initial(dt_s()).Pack();
   return st;
 }
 
@@ -159,7 +188,9 @@ void ScullModel::RestoreSolverState(const ScullState& state) {
 }
 
 double ScullModel::MechanicalEnergyBefore(const ScullState& s) const {
-  return MechanicalEnergyJ(s.q_old, crew_.MassesAt(s.time_s - dt_s()), s.q, crew_.MassesAt(s.time_s));
+  std::vector<PointMass> old_masses, masses;
+  CrewMassesOf(s, &old_masses, &masses);
+  return MechanicalEnergyJ(s.q_old, old_masses, s.q, masses);
 }
 
 double ScullModel::WaterEnergyOf(const ScullState& s) const {
@@ -257,6 +288,25 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
   r->power_to_water_W = -power(hull);
 }
 
+void ScullModel::UpdateForceScales(const CrewDriveState& before,
+                                   std::vector<RowerDriveState>* after) const {
+  // Fixed power: at each rower's catch its force scale moves so that the
+  // stroke just ended would have had the target mean handle power, on the
+  // P ~ F^(3/2) of a blade that keeps up with the water (exponent 2/3),
+  // damped to 1/2 against the boat's slower response.
+  const double target = config_.scull->crew.oars.target_power_W;
+  for (size_t i = 0; i < after->size(); ++i) {
+    RowerDriveState& r = (*after)[i];
+    if (!(r.in_drive && !before.rowers[i].in_drive)) continue;
+    if (target > 0 && r.stroke_time_s > 0.5 * crew_.period_s() && r.stroke_work_J > 0) {
+      const double power = r.stroke_work_J / r.stroke_time_s;
+      r.force_scale_N *= std::pow(target / power, 0.5);
+    }
+    r.stroke_work_J = 0;
+    r.stroke_time_s = 0;
+  }
+}
+
 ScullState RetimeScullState(const ScullState& s, double period_from_s, double dt_to_s,
                             double period_to_s) {
   ScullState r = s;
@@ -268,6 +318,22 @@ ScullState RetimeScullState(const ScullState& s, double period_from_s, double dt
   r.flow_wrench_old.force_N = s.flow_wrench.force_N - (s.flow_wrench.force_N - s.flow_wrench_old.force_N) * ratio;
   r.flow_wrench_old.moment_Nm = s.flow_wrench.moment_Nm - (s.flow_wrench.moment_Nm - s.flow_wrench_old.moment_Nm) * ratio;
   r.contact_carried.clear();
+  if (!s.crew_drive.empty()) {
+    // Dynamic oars: their times at the same phase, the segments' old level
+    // moved like q^{n-1}.
+    const double stretch = period_to_s / period_from_s;
+    CrewDriveState d = CrewDriveState::Unpack(s.crew_drive, CrewDriveState::RowersIn(s.crew_drive));
+    for (RowerDriveState& w : d.rowers) {
+      w.catch_time_s *= stretch;
+      w.finish_time_s *= stretch;
+      w.stroke_time_s *= stretch;
+      w.finish_hands_speed_m_s /= stretch;
+    }
+    for (size_t k = 0; k < d.masses.size(); ++k)
+      d.masses_old[k].position_m =
+          d.masses[k].position_m - (d.masses[k].position_m - d.masses_old[k].position_m) * ratio;
+    r.crew_drive = d.Pack();
+  }
   return r;
 }
 
@@ -303,9 +369,22 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   const double theta_b = sc.dynamics.implicit_weight;
   const double u = (st->q[0] - st->q_old[0]) / dt;  // v^{n-1/2}
   // The oar forces at t^n (blade mode: with the boat speed v^{n-1/2}); the
-  // crew's segments at t^{n-1} and t^{n+1}.
-  const CrewState crew = crew_.StateAt(t, u);
-  const std::vector<PointMass> crew_old = crew_.MassesAt(t - dt), crew_new = crew_.MassesAt(t_new);
+  // crew's segments at t^{n-1} and t^{n+1}. Dynamic oars: the segments at
+  // t^{n-1} and t^n from the state; the oar forces at t^n are the mean of
+  // the loads of the step before and of this one, which, like the segments
+  // at t^{n+1}, respond to q^{n+1} (crew_response below).
+  CrewDriveState drive;
+  CrewState crew;
+  std::vector<PointMass> crew_old, crew_new;
+  if (crew_drive_) {
+    drive = CrewDriveState::Unpack(st->crew_drive, crew_.num_rowers());
+    crew.masses = drive.masses;
+    crew_old = drive.masses_old;
+  } else {
+    crew = crew_.StateAt(t, u);
+    crew_old = crew_.MassesAt(t - dt);
+    crew_new = crew_.MassesAt(t_new);
+  }
   const Eigen::Vector2d o = Xz(st->q);
 
   BodyStepInput in;
@@ -316,7 +395,21 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   in.crew_old = &crew_old;
   in.crew = &crew.masses;
   in.crew_new = &crew_new;
-  in.explicit_wrench = OarWrench(crew, st->q[2]);
+  CrewDriveStep drive_step;
+  if (crew_drive_) {
+    double before = 0;
+    for (const RowerDriveState& r : drive.rowers) before += r.half_old.propulsive_force_N;
+    in.explicit_wrench = OarForceWrench(0.5 * before, st->q[2]);
+    in.crew_response = [&](const Eigen::Vector3d& qn1, std::vector<PointMass>* masses, Wrench* w) {
+      crew_drive_->Advance(drive, t, dt, PinSpeed(st->q, qn1), &drive_step);
+      double now = 0;
+      for (const OarLoads& l : drive_step.loads) now += l.propulsive_force_N;
+      *masses = drive_step.masses;
+      *w = OarForceWrench(0.5 * now, st->q[2]);
+    };
+  } else {
+    in.explicit_wrench = OarWrench(crew, st->q[2]);
+  }
   in.explicit_wrench += AirDrag(u);
   if (trace) {
     trace->crew = crew;
@@ -490,6 +583,42 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
     r.water_sponge_J = sinks.sponge_W * dt;
   }
   if (!CheckState(*st, q_new, message)) return false;
+  if (crew_drive_) {
+    // The crew at the solution, the oar state at t^n as the mean of the two
+    // steps' loads, and the drive state at t^{n+1}.
+    crew_drive_->Advance(drive, t, dt, PinSpeed(st->q, q_new), &drive_step);
+    crew_new = drive_step.masses;
+    double prop = 0;
+    for (size_t i = 0; i < drive.rowers.size(); ++i) {
+      const OarLoads& a = drive.rowers[i].half_old;
+      OarLoads mean = a;
+      mean += drive_step.loads[i];
+      mean = mean.Scaled(0.5);
+      RowerOarState os;
+      os.oar_angle_rad = drive.rowers[i].theta_rad;
+      os.handle_force_N = mean.handle_force_N;
+      os.power_W = mean.handle_power_W;
+      os.propulsive_force_N = mean.propulsive_force_N;
+      os.blade_slip_m_s = mean.blade_slip_m_s;
+      os.blade_loss_W = mean.blade_loss_W;
+      os.hands_force_x_N = mean.hands_force_x_N;
+      crew.oars.push_back(os);
+      prop += mean.propulsive_force_N;
+      r.drive_fraction += drive_step.loads[i].drive_fraction / drive.rowers.size();
+      RowerDriveState& next = drive_step.rowers[i];
+      next.half_old = drive_step.loads[i];
+      next.stroke_work_J += drive_step.loads[i].handle_power_W * dt;
+      next.stroke_time_s += dt;
+    }
+    crew.oar_wrench_body.force_N.x() = prop;
+    crew.oar_wrench_body.moment_Nm = -sc.crew.mounting.handle_height_m * prop;
+    UpdateForceScales(drive, &drive_step.rowers);
+    CrewDriveState next;
+    next.rowers = std::move(drive_step.rowers);
+    next.masses_old = std::move(drive.masses);
+    next.masses = crew_new;
+    st->crew_drive = next.Pack();
+  }
   if (trace)
     trace->explicit_wrench << in.explicit_wrench.force_N.x(), in.explicit_wrench.force_N.y(),
         in.explicit_wrench.moment_Nm;
@@ -502,9 +631,18 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   const double u_central = (q_new[0] - st->q_old[0]) / (2 * dt);
   r.viscous_drag_N = FrictionDragN(area, u_central);
   r.air_drag_N = -AirDrag(u).force_N.x();
+  double crew_mass = 0;
+  for (const PointMass& p : crew_new) {
+    r.crew_com_x_m += p.mass_kg * p.position_m.x();
+    crew_mass += p.mass_kg;
+  }
+  if (crew_mass > 0) r.crew_com_x_m /= crew_mass;
   for (const auto& os : crew.oars) {
+    r.oar_angle_deg.push_back(os.oar_angle_rad * 180 / M_PI);
+    r.handle_force_N.push_back(os.handle_force_N);
     r.power_W.push_back(os.power_W);
     r.propulsive_force_N += os.propulsive_force_N;
+    r.power_blade_loss_W += os.blade_loss_W;
   }
   st->q_old = st->q;
   st->q = q_new;

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "solver/body/crew.h"
+#include "solver/body/crew_drive.h"
 #include "solver/body/planar_body.h"
 #include "solver/flow/flow_state.h"
 #include "solver/hull/hull_hydrostatics.h"
@@ -51,6 +52,9 @@ struct ScullState {
   // The time step that produced the state (s): the three-level body scheme
   // holds q^{n-1} at t^n - dt_s.
   double dt_s = 0.0;
+  // Dynamic oars (body/crew_drive.h): the crew's drive state at t^n,
+  // CrewDriveState::Pack(); empty otherwise.
+  std::vector<double> crew_drive;
 };
 
 // `state`, stored by a run with time step state.dt_s and stroke period
@@ -74,6 +78,9 @@ struct ScullStepRecord {
   double air_drag_N = 0.0;
   double propulsive_force_N = 0.0;    // sum over rowers, at t^n
   std::vector<double> power_W;        // per rower, at t^n
+  std::vector<double> oar_angle_deg;  // per rower, at t^n
+  std::vector<double> handle_force_N; // per rower and oar, at t^n
+  double crew_com_x_m = 0.0;          // the crew's centre of mass, x_b, at t^{n+1}
   double wetted_area_m2 = 0.0;
   double water_level_m = 0.0;         // mean eta away from the hull (flow mode)
   int contact_iterations = 0, body_iterations = 0;
@@ -90,6 +97,10 @@ struct ScullStepRecord {
   double energy_new_J = 0.0;
   double power_rowers_W = 0.0, power_handle_W = 0.0, power_oar_loss_W = 0.0;
   double power_viscous_W = 0.0, power_air_W = 0.0, power_to_water_W = 0.0;
+  // The blades' slip loss (all rowers, W, at t^n) and the share of the step
+  // the rowers' blades are in the water (mean over rowers): dynamic and
+  // blade oars.
+  double power_blade_loss_W = 0.0, drive_fraction = 0.0;
   // Flow mode: the water's mechanical energy at t^{n+1}, earth-frame
   // velocities (HydrostaticStep::WaterEnergy_J), J.
   double water_energy_new_J = 0.0;
@@ -157,6 +168,11 @@ class ScullModel {
   const CaseConfig& config() const { return config_; }
   const ScullConfig& scull() const { return *config_.scull; }
   const Crew& crew() const { return crew_; }
+  // Dynamic oars (oars.model = "dynamic"): the crew's drive; null otherwise.
+  const CrewDrive* crew_drive() const { return crew_drive_.get(); }
+  // The crew's segments at t^{n-1} and t^n of a state.
+  void CrewMassesOf(const ScullState& state, std::vector<PointMass>* masses_old,
+                    std::vector<PointMass>* masses) const;
   const PlanarBody& body() const { return body_; }
   bool has_flow() const { return flow_case_ != nullptr; }
   const FlowCase* flow_case() const { return flow_case_.get(); }
@@ -185,7 +201,17 @@ class ScullModel {
 
  private:
   Wrench OarWrench(const CrewState& crew, double pitch_rad) const;
+  // Dynamic oars: the wrench of a net propulsive force along x_b acting at
+  // the handle height (moment about the reference point), pitch at t^n.
+  Wrench OarForceWrench(double propulsive_force_N, double pitch_rad) const;
+  // Dynamic oars: the pins' speed along x_b over the step q -> q_new (they
+  // sit at the handle height above the reference point), what the blades
+  // move through the water with, m/s.
+  double PinSpeed(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
   Wrench AirDrag(double speed_m_s) const;
+  // Fixed-power mode of the dynamic oars (oars.target_power_W): renews the
+  // force scale of each rower whose catch fell in the step.
+  void UpdateForceScales(const CrewDriveState& before, std::vector<RowerDriveState>* after) const;
   double FrictionDragN(double wetted_area_m2, double speed_m_s) const;
   // Flow wrench and wetted area from hull samples and head at pose q.
   void FlowLoads(const HullSamples& hull, const FlowState& flow, const Eigen::Vector3d& q,
@@ -213,6 +239,7 @@ class ScullModel {
   std::unique_ptr<FlowCase> flow_case_;  // null in surge-only mode
   std::unique_ptr<HullShape> hull_shape_;
   Crew crew_;
+  std::unique_ptr<CrewDrive> crew_drive_;  // dynamic oars only
   PlanarBody body_;
   HydrostaticEquilibrium equilibrium_;
   // Surge-only: stiffness about the equilibrium (rows/cols heave, pitch),

@@ -129,6 +129,9 @@ void WriteScullOutputs(const std::filesystem::path& dir, const ScullModel& model
                                    "wetted_area_m2","water_level_m",     "constraint_iterations"};
   const int nr = model.crew().num_rowers();
   for (int k = 0; k < nr; ++k) cols.push_back(fmt::format("power_W_rower_{}", k + 1));
+  for (int k = 0; k < nr; ++k) cols.push_back(fmt::format("oar_angle_deg_rower_{}", k + 1));
+  for (int k = 0; k < nr; ++k) cols.push_back(fmt::format("handle_force_N_rower_{}", k + 1));
+  if (nr > 0) cols.push_back("crew_com_x_m");
   io::CsvTimeSeries ts(cols);
   for (const auto& r : sum.records) {
     std::vector<double> row = {r.time_s,         r.q[0],          r.q[1],
@@ -136,6 +139,9 @@ void WriteScullOutputs(const std::filesystem::path& dir, const ScullModel& model
                                r.viscous_drag_N, r.air_drag_N,     r.propulsive_force_N,
                                r.wetted_area_m2, r.water_level_m, double(r.contact_iterations)};
     for (int k = 0; k < nr; ++k) row.push_back(r.power_W[k]);
+    for (int k = 0; k < nr; ++k) row.push_back(r.oar_angle_deg[k]);
+    for (int k = 0; k < nr; ++k) row.push_back(r.handle_force_N[k]);
+    if (nr > 0) row.push_back(r.crew_com_x_m);
     ts.AddRow(row);
   }
   ts.WriteAtomically(dir / "timeseries.csv");

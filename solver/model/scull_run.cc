@@ -176,6 +176,24 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["mean_muscle_power_W"] = rowers / duration;
   out["propulsive_efficiency"] = out["mean_drag_N"] * out["mean_speed_m_s"] * duration / rowers;
   out["wetted_area_m2"] = Mean(area);
+  // The stroke's shape: v^3 of the mean speed over the mean of v^3 (the
+  // share of the power not lost to the speed's fluctuation, drag ~ v^2),
+  // the drive's share of the cycle and the blades' efficiency (propulsive
+  // over handle power; the rest is the blades' slip).
+  double v3 = 0, drive = 0, blade_loss = 0;
+  for (size_t k = first; k < rec.size(); ++k) {
+    v3 += std::pow(rec[k].speed_m_s, 3);
+    drive += rec[k].drive_fraction;
+    blade_loss += rec[k].power_blade_loss_W * model.dt_s();
+  }
+  const size_t n = rec.size() - first;
+  out["drag_efficiency"] = std::pow(distance / duration, 3) / (v3 / n);
+  out["mean_power_W_per_rower"] = nr > 0 ? Mean(total_power) / nr : 0.0;
+  if (model.crew_drive()) out["drive_ratio"] = drive / n;
+  if (model.scull().crew.oars.model != "prescribed") {
+    out["blade_efficiency"] = 1 - blade_loss / handle;
+    out["energy_blade_slip_J"] = blade_loss;
+  }
   out["strokes"] = sum->strokes;
   out["stroke_rate_spm"] = model.crew().options().stroke.stroke_rate_spm;
 }
@@ -204,6 +222,21 @@ void ReduceFreeOutputs(const ScullModel& model, const WindowStart& start, ScullR
   out["energy_to_water_J"] = water;
   out["delta_energy_body_J"] = rec.back().energy_new_J - start.energy_J;
   if (model.has_flow()) WaterOutputs(rec, 0, water, start.water_energy_J, &out);
+}
+
+// Fixed power with dynamic oars (oars.target_power_W): every rower's mean
+// handle power over the last stroke within 0.1 % of the target; always true
+// otherwise.
+bool PowerSettled(const ScullModel& model, const std::vector<ScullStepRecord>& rec,
+                  int steps_per_stroke) {
+  const double target = model.scull().crew.oars.target_power_W;
+  if (!model.crew_drive() || target <= 0) return true;
+  for (int j = 0; j < model.crew().num_rowers(); ++j) {
+    double p = 0;
+    for (size_t k = rec.size() - steps_per_stroke; k < rec.size(); ++k) p += rec[k].power_W[j];
+    if (std::abs(p / steps_per_stroke - target) > 1e-3 * target) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -266,7 +299,8 @@ ScullRunSummary RunScull(ScullModel& model, const ScullObserver& observer, Scull
       sum.stroke_mean_speed_m_s.push_back((st.q[0] - q_at_stroke[sum.strokes - 1][0]) / period);
       const auto& v = sum.stroke_mean_speed_m_s;
       if (sc.fixed_strokes == 0 && sum.strokes >= std::max(sc.min_strokes, 2) &&
-          std::abs(v[v.size() - 1] - v[v.size() - 2]) < sc.periodic_tolerance_m_s) {
+          std::abs(v[v.size() - 1] - v[v.size() - 2]) < sc.periodic_tolerance_m_s &&
+          PowerSettled(model, sum.records, steps_per_stroke)) {
         sum.termination = ScullRunSummary::Termination::kPeriodic;
         break;
       }

@@ -8,8 +8,10 @@ namespace {
 
 void MassesAtLevels(const ScullModel& model, const ScullState& s, std::vector<PointMass>* old_masses,
                     std::vector<PointMass>* masses) {
-  model.body().Gather(model.crew().MassesAt(s.time_s - s.dt_s), old_masses);
-  model.body().Gather(model.crew().MassesAt(s.time_s), masses);
+  std::vector<PointMass> crew_old, crew;
+  model.CrewMassesOf(s, &crew_old, &crew);
+  model.body().Gather(crew_old, old_masses);
+  model.body().Gather(crew, masses);
 }
 
 }  // namespace
