@@ -207,16 +207,28 @@ void CrewDrive::Advance(const CrewDriveState& at_n, double t_n, double dt, doubl
     if (r.in_drive) {
       const double h = t_b - t_a;
       const double beta = SmoothStep5((0.5 * (t_a + t_b) - r.catch_time_s) / o.catch_time_s);
-      double theta_b = theta_a, omega = 0, theta_m = theta_a;
-      for (int it = 0; it < 60; ++it) {
-        theta_m = 0.5 * (theta_a + theta_b);
+      // theta_b = F(theta_b) = theta_a + h omega((theta_a + theta_b) / 2),
+      // a contraction by about h |d omega / d theta| / 2 ~ 1e-2: secant
+      // steps on F(x) - x from the first two fixed-point iterates.
+      double omega = 0, theta_m = theta_a;
+      auto fixed_point = [&](double x) {
+        theta_m = 0.5 * (theta_a + x);
         const double force = r.force_scale_N * curve_.Shape(SweepProgress(ri, theta_m));
         omega = beta * oar_.BalancedSpeed(theta_m, u, force);
-        const double next = theta_a + h * omega;
-        const bool done = std::abs(next - theta_b) <= 1e-15;
-        theta_b = next;
-        if (done) break;
+        return theta_a + h * omega;
+      };
+      double x0 = theta_a, r0 = fixed_point(x0) - x0;
+      double x1 = x0 + r0, r1 = fixed_point(x1) - x1;
+      for (int it = 0; it < 60 && std::abs(r1) > 1e-15 && r1 != r0; ++it) {
+        const double x2 = x1 - r1 * (x1 - x0) / (r1 - r0);
+        x0 = x1;
+        r0 = r1;
+        x1 = x2;
+        r1 = fixed_point(x1) - x1;
       }
+      // omega and theta_m are those of the last evaluation, at x1.
+      const double theta_b = x1 + r1;
+      theta_m = 0.5 * (theta_a + x1);
       const double limit = r.catch_time_s + o.max_drive_fraction * period;
       const double theta_f = theta_finish_[i];
       if (theta_b >= theta_f || t_b >= limit) {

@@ -52,7 +52,11 @@ double OarDrive::BalancedSpeed(double theta, double u, double handle_force_N) co
   double lo = 0, hi = std::sqrt(2 * target / a) + std::sqrt(vs2) + 1e-3;
   double d;
   while (g(hi, &d) < target && hi < 1e6) hi *= 2;
-  double w = std::min(std::sqrt(target / a), hi);
+  // Start from the smaller of the drag-dominated (w >> |v_s|: G ~ c_D w^2)
+  // and the lift-dominated (w << |v_s|: G ~ 2 c_L |v_s| w) solutions.
+  double w = std::sqrt(target / a);
+  if (b > 0) w = std::min(w, target * std::sqrt(vs2) / b);
+  w = std::min(w, hi);
   for (int it = 0; it < 100; ++it) {
     const double f = g(w, &d) - target;
     if (f > 0) hi = w; else lo = w;

@@ -140,11 +140,15 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
         qm[c] -= h;
         j.col(c) -= dt2 * (implicit(qp) - implicit(qm)) / (2 * h);
       }
+    // Through the crew: its segments at t^{n+1} and its wrench, by central
+    // differences (once along the surge when the response's gradient is
+    // known, then by the chain rule).
+    const Eigen::Vector3d g_response =
+        in.crew_response_gradient ? in.crew_response_gradient(qn1) : Eigen::Vector3d::Zero();
+    const bool chain = in.crew_response_gradient && free_[0] && g_response[0] != 0.0;
     if (in.crew_response)
       for (int col = 0; col < 3; ++col) {
-      // Through the crew: its segments at t^{n+1} and its wrench, by central
-      // differences.
-      if (!free_[col]) continue;
+      if (!free_[col] || (chain && col > 0)) continue;
       const double h = 1e-7;
       Eigen::Vector3d r_side[2];
       for (int side = 0; side < 2; ++side) {
@@ -158,7 +162,13 @@ void PlanarBody::Residual(const BodyStepInput& in, const Eigen::Vector3d& qn1, E
             boat_.pitch_inertia_kg_m2, in.dt_s, options_.gravity_m_s2, a0, a1, as, in.q_old, in.q,
             qn1, Eigen::Vector3d(w_fixed + Eigen::Vector3d(w.force_N.x(), w.force_N.y(), w.moment_Nm)));
       }
-      j.col(col) += (r_side[0] - r_side[1]) / (2 * h);
+      const Eigen::Vector3d d = (r_side[0] - r_side[1]) / (2 * h);
+      if (!chain) {
+        j.col(col) += d;
+        continue;
+      }
+      for (int c = 0; c < 3; ++c)
+        if (free_[c]) j.col(c) += d * (g_response[c] / g_response[0]);
     }
   }
   for (int d = 0; d < 3; ++d)

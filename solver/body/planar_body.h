@@ -100,6 +100,10 @@ struct BodyStepInput {
   // it (moment about the reference point at t^n).
   std::function<void(const Eigen::Vector3d& q_new, std::vector<PointMass>* crew_new, Wrench* wrench)>
       crew_response;
+  // Optional: when the response depends on q^{n+1} only through one scalar
+  // s(q^{n+1}) (the pins' speed of the step), its gradient ds/dq^{n+1}; the
+  // Jacobian then differences the response once, along the surge.
+  std::function<Eigen::Vector3d(const Eigen::Vector3d& q_new)> crew_response_gradient;
 };
 
 struct BodyStepSummary {

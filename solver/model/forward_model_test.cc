@@ -161,6 +161,23 @@ TEST(ScullCheckpoint, SurgeOnlyRestartIsBitExact) {
 
 TEST(ScullCheckpoint, FlowRestartIsBitExact) { ExpectBitExactRestart(QuadCase("flow", "average_strokes = 1\n"), 1, 1); }
 
+// Dynamic oars in the fixed-power mode: the crew's drive state (oar angles,
+// the last finish, the force scales and the stroke's work so far) travels
+// in the checkpoint.
+std::string DynamicQuadCase(const std::string& mode) {
+  std::string toml = QuadCase(mode, "average_strokes = 1\n");
+  toml.replace(toml.find("target_power_W = 500.0"), 22, "model = \"dynamic\"\ntarget_power_W = 500.0");
+  return toml;
+}
+
+TEST(ScullCheckpoint, SurgeOnlyDynamicOarsRestartIsBitExact) {
+  ExpectBitExactRestart(DynamicQuadCase("surge_only"), 2, 1);
+}
+
+TEST(ScullCheckpoint, FlowDynamicOarsRestartIsBitExact) {
+  ExpectBitExactRestart(DynamicQuadCase("flow"), 1, 1);
+}
+
 TEST(ScullCheckpoint, MismatchIsNamed) {
   const ForwardModel fm(Case(QuadCase("surge_only")));
   ScullModel model(fm.CaseAt(fm.defaults()));

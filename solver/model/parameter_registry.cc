@@ -91,6 +91,10 @@ ParameterRegistry::ParameterRegistry(const CaseConfig& base) {
                         seat - 0.3, seat + 0.3,
                         [=](CaseConfig& c) { return &c.scull->crew.rowers[i].seat_x_m; }));
     }
+    if (s.crew.oars.model == "dynamic" && s.crew.oars.force_curve == "builtin")
+      e.push_back(Entry("oars.force_peak_fraction", "1",
+                        "the handle force's peak, fraction of the oar's sweep", 0.2, 0.7,
+                        [](CaseConfig& c) { return &c.scull->crew.oars.force_peak_fraction; }));
     if (s.crew.oars.model == "blade")
       e.push_back(Entry("oars.blade_area_m2", "m^2", "projected area of each blade", 0.04, 0.15,
                         [](CaseConfig& c) { return &c.scull->crew.oars.blade.area_m2; }));

@@ -11,7 +11,9 @@
 // with bottom friction on), "drag.form_factor_k", "drag.ittc_a",
 // "drag.ittc_b", and one of "oars.peak_handle_force_N",
 // "oars.target_power_W" (prescribed force curve) or "oars.blade_area_m2"
-// (blade model), the one the case uses.
+// (blade model), the one the case uses. Dynamic oars add
+// "oars.force_peak_fraction" (builtin force curve) and drop
+// "stroke.drive_fraction" (their drive time is a result).
 //
 // Bounds are physical ranges, narrower than the case file's syntax checks
 // and widened to include the case's own value; a value outside them is an error naming the parameter, the value and the

@@ -104,6 +104,14 @@ double ScullModel::PinSpeed(const Eigen::Vector3d& q, const Eigen::Vector3d& q_n
          dt_s();
 }
 
+Eigen::Vector3d ScullModel::PinSpeedGradient(const Eigen::Vector3d& q,
+                                             const Eigen::Vector3d& q_new) const {
+  const double phi = 0.5 * (q[2] + q_new[2]), h = config_.scull->crew.mounting.handle_height_m;
+  const double c = std::cos(phi), s = std::sin(phi);
+  const double dx = q_new[0] - q[0], dz = q_new[1] - q[1];
+  return Eigen::Vector3d(c, s, 0.5 * (-s * dx + c * dz) - h) / dt_s();
+}
+
 void ScullModel::CrewMassesOf(const ScullState& s, std::vector<PointMass>* old_masses,
                               std::vector<PointMass>* masses) const {
   if (crew_drive_) {
@@ -406,6 +414,9 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
       for (const OarLoads& l : drive_step.loads) now += l.propulsive_force_N;
       *masses = drive_step.masses;
       *w = OarForceWrench(0.5 * now, st->q[2]);
+    };
+    in.crew_response_gradient = [&](const Eigen::Vector3d& qn1) {
+      return PinSpeedGradient(st->q, qn1);
     };
   } else {
     in.explicit_wrench = OarWrench(crew, st->q[2]);

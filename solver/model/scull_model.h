@@ -208,6 +208,8 @@ class ScullModel {
   // sit at the handle height above the reference point), what the blades
   // move through the water with, m/s.
   double PinSpeed(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
+  // d PinSpeed / d q_new.
+  Eigen::Vector3d PinSpeedGradient(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
   Wrench AirDrag(double speed_m_s) const;
   // Fixed-power mode of the dynamic oars (oars.target_power_W): renews the
   // force scale of each rower whose catch fell in the step.
