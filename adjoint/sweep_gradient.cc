@@ -18,6 +18,10 @@ namespace rowflow::adjoint {
 bool SweepDirection(const ParameterInfo& info, const CaseConfig& config, ScullParameterVector* dir) {
   *dir = ScullParameterVector();
   const std::string& n = info.name;
+  // The sweeps differentiate the prescribed oars only (the step's
+  // linearization refuses the others).
+  if (config.scull && !config.scull->crew.rowers.empty() && config.scull->crew.oars.model != "prescribed")
+    return false;
   if (n == "flow.chezy_m05_s") dir->chezy_m05_s = 1.0;
   else if (n == "drag.ittc_a") dir->ittc_a = 1.0;
   else if (n == "drag.ittc_b") dir->ittc_b = 1.0;

@@ -262,8 +262,9 @@ OptimizationSummary RunNlopt(CachedEvaluator& evaluator, const OptimizerOptions&
   if (have_best) {
     summary.x = context.box.ToX(best_z);
     // The first-order conditions need the gradient at the optimum (for a
-    // derivative-free algorithm, one more gradient evaluation).
-    const PointValues& v = evaluator.At(summary.x, true);
+    // derivative-free algorithm, one more gradient evaluation, when the
+    // problem has gradients).
+    const PointValues& v = evaluator.At(summary.x, problem.differentiable());
     summary.objective = v.objective;
     summary.constraints = v.constraints;
     summary.first_order = ComputeFirstOrderConditions(problem, summary.x, v, context.sign,

@@ -68,6 +68,10 @@ class Problem {
   // Never throws for a failed model run (ok = false and message); const and
   // safe to call from several threads at once.
   virtual PointValues Evaluate(const Eigen::VectorXd& x, bool gradient) const = 0;
+  // Whether Evaluate can give gradients at all (a derivative-free study of
+  // a model the sweeps do not differentiate: no first-order check at the
+  // optimum).
+  virtual bool differentiable() const { return true; }
 
   int num_variables() const { return static_cast<int>(variables().size()); }
   int num_constraints() const { return static_cast<int>(constraints().size()); }

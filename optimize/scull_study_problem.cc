@@ -82,6 +82,8 @@ ScullStudyProblem::ScullStudyProblem(const CaseConfig& base, const StudyConfig& 
           v.name, p0[i], info.unit, lo, hi));
     registry_index_.push_back(i);
     variables_.push_back({v.name, info.unit, lo, hi, p0[i]});
+    if (SweepGradientObstacle(reg, base, v.name, start != nullptr) != GradientObstacle::kNone)
+      differentiable_ = false;
   }
   if (!study.hold.output.empty()) {
     hold_ = study.hold;

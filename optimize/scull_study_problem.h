@@ -59,6 +59,7 @@ class ScullStudyProblem final : public Problem {
   // The objective as an expression of the forward model's outputs.
   const adjoint::Objective& objective() const { return objective_; }
   PointValues Evaluate(const Eigen::VectorXd& x, bool gradient) const override;
+  bool differentiable() const override { return differentiable_; }
 
   // The centre-of-mass surge velocity every start is given (the stored
   // start's own, for the baseline's model; NaN: the start as stored).
@@ -101,6 +102,7 @@ class ScullStudyProblem final : public Problem {
   int fixed_strokes_;
   double start_velocity_m_s_ = std::numeric_limits<double>::quiet_NaN();
   bool maximize_;
+  bool differentiable_ = true;  // every variable differentiated by the sweeps
   adjoint::Objective objective_;
   std::vector<int> registry_index_;  // per design variable
   std::vector<DesignVariable> variables_;

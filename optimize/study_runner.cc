@@ -255,9 +255,13 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
           if (obstacle == GradientObstacle::kNotDifferentiated)
             throw std::invalid_argument(fmt::format(
                 "variables: {} is not differentiated by the adjoint sweeps "
-                "(adjoint/sweep_gradient.h); use a derivative-free algorithm (LN_BOBYQA, "
+                "(adjoint/sweep_gradient.h{}); use a derivative-free algorithm (LN_BOBYQA, "
                 "LN_COBYLA) or drop it",
-                v.name));
+                v.name,
+                study_case.scull->crew.oars.model != "prescribed"
+                    ? fmt::format(", which cover oars.model = \"prescribed\" only, not \"{}\"",
+                                  study_case.scull->crew.oars.model)
+                    : ""));
           if (obstacle == GradientObstacle::kNeedsStoredStart)
             throw std::invalid_argument(fmt::format(
                 "variables: {} needs a stored start in the flow mode: run.start = \"periodic\"",

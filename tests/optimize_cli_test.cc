@@ -161,6 +161,72 @@ TEST_F(OptimizeCli, AnalyticStudyReachesTheKnownOptimumWithNloptAndIpopt) {
 
 // The CI quad on the coupled flow model: the study's outputs, the optimum
 // re-run from best_case.toml, and the report.
+// Dynamic oars (the water sets the oar's speed): a gradient-based study is
+// refused, naming the model; a derivative-free one times the stroke at the
+// baseline's muscle power, and its optimum re-runs from what it wrote.
+TEST_F(OptimizeCli, DynamicOarsStudyIsDerivativeFreeAndHoldsMusclePower) {
+  std::string quad = testing::QuadCrewTables("surge_only", 5.8);
+  quad.replace(quad.find("target_power_W = 500.0"), 22, "model = \"dynamic\"\ntarget_power_W = 450.0");
+  WriteText(dir_ / "case.toml", "name = \"ci_quad_dynamic\"\n" + quad + "[run]\nsteps_per_stroke = 60\n");
+  const std::string study = R"(name = "ci_quad_dynamic_timing"
+[problem]
+case = "case.toml"
+objective = "mean_speed_m_s"
+sense = "maximize"
+[run]
+fixed_strokes = 2
+average_strokes = 2
+start = "periodic"
+[[variables]]
+name = "oars.force_peak_fraction"
+lower = 0.3
+upper = 0.55
+[[variables]]
+name = "crew.rower_2.phase_offset"
+lower = -0.05
+upper = 0.05
+[[constraints]]
+expression = "mean_muscle_power_W"
+at_most = "baseline"
+[algorithm]
+name = "LN_COBYLA"
+max_evaluations = 12
+[confirm]
+enabled = false
+)";
+  WriteText(dir_ / "study.toml", std::string(study).replace(study.find("LN_COBYLA"), 9, "LD_SLSQP"));
+  const RunResult refused = Run({"optimize", (dir_ / "study.toml").string(), "--out", (dir_ / "no").string()});
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("not \"dynamic\""), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir_ / "no"));
+
+  WriteText(dir_ / "study.toml", study);
+  const fs::path out = dir_ / "out";
+  const RunResult r = Run({"optimize", (dir_ / "study.toml").string(), "--out", out.string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "result.json"));
+  EXPECT_GE(j["objective"]["optimum"].get<double>(), j["objective"]["baseline"].get<double>());
+  EXPECT_FALSE(j["first_order"]["computed"].get<bool>());
+  const nlohmann::json& c = j["constraints"][0];
+  EXPECT_LE(c["optimum"].get<double>(), c["bound"].get<double>() * (1 + 1e-6));
+  // Every evaluation ran (none asked for a gradient the model lacks).
+  const std::string history = ReadText(out / "history.csv");
+  std::istringstream lines(history);
+  std::string line;
+  int rows = 0;
+  while (std::getline(lines, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("eval,", 0) == 0) continue;
+    ++rows;
+    EXPECT_EQ(line.substr(line.find(',') + 1, 2), "1,") << line;
+  }
+  EXPECT_GT(rows, 3);
+  const RunResult s = Run({"simulate", (out / "best_case.toml").string(), "--restart",
+                           (out / "best_start.ckpt").string(), "--out", (dir_ / "rerun").string(), "--quiet"});
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const nlohmann::json sim = nlohmann::json::parse(ReadText(dir_ / "rerun" / "summary.json"));
+  EXPECT_EQ(sim["outputs"]["mean_speed_m_s"].get<double>(), j["objective"]["optimum"].get<double>());
+}
+
 TEST_F(OptimizeCli, ScullStudyWritesResultsThatReRun) {
   WriteText(dir_ / "case.toml", testing::CiQuadStudyCase());
   WriteText(dir_ / "study.toml", kQuadStudy);
