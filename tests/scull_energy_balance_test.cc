@@ -94,6 +94,8 @@ TEST(ScullEnergyBalance, DynamicOarsHandleWorkIsSlipPlusWorkOnTheMotion) {
     gap.push_back(e.outputs.at("energy_oar_loss_J") - e.outputs.at("energy_blade_slip_J"));
     slip.push_back(e.outputs.at("energy_blade_slip_J"));
     EXPECT_GT(slip.back(), 0.05 * e.outputs.at("energy_handle_J"));
+    // Not recovering negative work can only cost more.
+    EXPECT_GE(e.outputs.at("mean_positive_muscle_power_W"), e.outputs.at("mean_muscle_power_W"));
   }
   ::testing::Test::RecordProperty("gaps_J", ::testing::PrintToString(gap));
   EXPECT_LT(std::abs(gap[0]), 1e-2 * slip[0]);

@@ -262,6 +262,7 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
   // (oar force on the hands), times its velocity relative to the boat.
   const double c = std::cos(q[2]), sn = std::sin(q[2]);
   const int per_rower = kNumSegments;
+  std::vector<double> rower_power(crew.masses.size() / per_rower, 0.0);
   for (size_t k = 0; k < crew.masses.size(); ++k) {
     const double m = crew.masses[k].mass_kg;
     const Eigen::Vector2d p_old = BodyToWorld(st.q_old, crew_old[k].position_m),
@@ -276,10 +277,14 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
       b -= Eigen::Vector2d(c * fx, sn * fx);
       // The hands also sweep sideways with the handles (out of the plane):
       // the part of the handle power not done along x_b.
-      r->power_rowers_W += os.power_W + fx * rel_body.x();
+      rower_power[k / per_rower] += os.power_W + fx * rel_body.x();
     }
-    r->power_rowers_W += b.dot(Eigen::Vector2d(c * rel_body.x() - sn * rel_body.y(),
-                                               sn * rel_body.x() + c * rel_body.y()));
+    rower_power[k / per_rower] += b.dot(Eigen::Vector2d(c * rel_body.x() - sn * rel_body.y(),
+                                                       sn * rel_body.x() + c * rel_body.y()));
+  }
+  for (double p : rower_power) {
+    r->power_rowers_W += p;
+    r->power_rowers_positive_W += std::max(p, 0.0);
   }
   for (const auto& os : crew.oars) r->power_handle_W += os.power_W;
   r->power_oar_loss_W = r->power_handle_W - power(OarWrench(crew, q[2]));

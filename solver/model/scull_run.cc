@@ -151,10 +151,11 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   for (int j = 0; j < nr; ++j) out[fmt::format("mean_power_W_rower_{}", j + 1)] = Mean(power[j]);
   out["energy_per_distance_J_m"] = Mean(total_power) / out["mean_speed_m_s"];
   // Energy balance of boat + crew over the window (scull_model.h records).
-  double rowers = 0, handle = 0, loss = 0, viscous = 0, air_e = 0, water = 0;
+  double rowers = 0, rowers_positive = 0, handle = 0, loss = 0, viscous = 0, air_e = 0, water = 0;
   for (size_t k = first; k < rec.size(); ++k) {
     const double dt = model.dt_s();
     rowers += rec[k].power_rowers_W * dt;
+    rowers_positive += rec[k].power_rowers_positive_W * dt;
     handle += rec[k].power_handle_W * dt;
     loss += rec[k].power_oar_loss_W * dt;
     viscous += rec[k].power_viscous_W * dt;
@@ -174,6 +175,7 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["energy_balance_remainder_J"] = remainder;
   out["energy_balance_relative"] = remainder / rowers;
   out["mean_muscle_power_W"] = rowers / duration;
+  out["mean_positive_muscle_power_W"] = rowers_positive / duration;
   out["propulsive_efficiency"] = out["mean_drag_N"] * out["mean_speed_m_s"] * duration / rowers;
   out["wetted_area_m2"] = Mean(area);
   // The stroke's shape: v^3 of the mean speed over the mean of v^3 (the

@@ -29,7 +29,10 @@
 // friction and viscosity where the case has them). Crewless cases report energy_to_water_J, delta_energy_body_J and
 // the water's two over the whole run.
 // mean_muscle_power_W = energy_rowers_J / duration (mean_power_W is the
-// handle power, as instrumented oarlocks report it).
+// handle power, as instrumented oarlocks report it): negative work (the
+// body braked, the hands pulled back) counted as recovered;
+// mean_positive_muscle_power_W counts each rower's positive power only (no
+// negative work recovered), the other bound on what the muscles pay.
 // Without a crew (the paper's sinking and pitching tests), over the last
 // run.average_time_s: deck_height_m (deck plane above the surrounding water
 // level, in the flow mode the mean eta outside the hull), heave and pitch
