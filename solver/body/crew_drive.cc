@@ -48,10 +48,6 @@ std::vector<double> CrewDriveState::Pack() const {
   return p;
 }
 
-int CrewDriveState::RowersIn(const std::vector<double>& p) {
-  return static_cast<int>(p.size() / (kPackedPerRower + 2 * 3 * kNumSegments));
-}
-
 CrewDriveState CrewDriveState::Unpack(const std::vector<double>& p, int rowers) {
   const size_t expect = static_cast<size_t>(rowers) * (kPackedPerRower + 2 * 3 * kNumSegments);
   if (p.size() != expect)

@@ -80,7 +80,6 @@ struct CrewDriveState {
   // Unpack throws std::invalid_argument when the size does not fit.
   std::vector<double> Pack() const;
   static CrewDriveState Unpack(const std::vector<double>& packed, int rowers);
-  static int RowersIn(const std::vector<double>& packed);
 };
 
 // What one step does to the crew: the states and segments at t^{n+1} and

@@ -97,7 +97,6 @@ TEST(CrewDrive, StatePacksAndUnpacks) {
   s.rowers[0].stroke_work_J = 7.25;
   const CrewDriveState back = CrewDriveState::Unpack(s.Pack(), 1);
   EXPECT_EQ(back.Pack(), s.Pack());
-  EXPECT_EQ(CrewDriveState::RowersIn(s.Pack()), 1);
   try {
     CrewDriveState::Unpack(s.Pack(), 2);
     FAIL() << "a state of one rower unpacked as two";

@@ -225,7 +225,7 @@ void WriteScullCheckpoint(const std::filesystem::path& path, const ScullModel& m
   w.Vector(s.hull.grad_psi);
   w.Vector(s.hull.points_m);
   w.Vector(s.contact_carried);
-  w.Vector(s.crew_drive);
+  w.Vector(s.crew_drive.Pack());
   io::WriteSealedFile(path, kKind, kVersion, w.out_);
 }
 
@@ -280,18 +280,18 @@ ScullState DecodeScullCheckpoint(const std::string& payload, const ScullModel& m
   s.hull.grad_psi = r.Vector<Eigen::Vector2d>();
   s.hull.points_m = r.Vector<Eigen::Vector2d>();
   s.contact_carried = r.Vector<double>();
-  s.crew_drive = r.Vector<double>();
-  for (size_t i = 0; i < s.crew_drive.size(); ++i)
-    if (!std::isfinite(s.crew_drive[i]))
+  const std::vector<double> crew_drive = r.Vector<double>();
+  for (size_t i = 0; i < crew_drive.size(); ++i)
+    if (!std::isfinite(crew_drive[i]))
       throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: crew_drive[{}] = {} is not finite",
-                                           name, i, s.crew_drive[i]));
+                                           name, i, crew_drive[i]));
   if (model.crew_drive()) {
     try {
-      CrewDriveState::Unpack(s.crew_drive, model.crew().num_rowers());
+      s.crew_drive = CrewDriveState::Unpack(crew_drive, model.crew().num_rowers());
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(fmt::format("{}: checkpoint state is not sound: {}", name, e.what()));
     }
-  } else if (!s.crew_drive.empty()) {
+  } else if (!crew_drive.empty()) {
     throw std::runtime_error(fmt::format(
         "{}: checkpoint holds a dynamic-oar crew state, the case has oars.model = \"{}\"", name,
         model.scull().crew.oars.model));

@@ -13,6 +13,14 @@ namespace rowflow {
 namespace {
 Eigen::Vector2d Xz(const Eigen::Vector3d& q) { return {q[0], q[1]}; }
 
+// A force fx along x_b and a moment (N m) in the world axes at pitch phi.
+Wrench BodyForceToWorld(double fx, double moment_Nm, double phi) {
+  Wrench w;
+  w.force_N = {std::cos(phi) * fx, std::sin(phi) * fx};
+  w.moment_Nm = moment_Nm;
+  return w;
+}
+
 // Moment of `w` (given about the reference point `ref`) about point `o`.
 double MomentAbout(const Wrench& w, const Eigen::Vector2d& ref, const Eigen::Vector2d& o) {
   return w.moment_Nm + Cross2(ref - o, w.force_N);
@@ -78,11 +86,7 @@ HullPose ScullModel::PoseOf(const Eigen::Vector3d& q) const {
 }
 
 Wrench ScullModel::OarWrench(const CrewState& crew, double pitch) const {
-  Wrench w;
-  const double fx = crew.oar_wrench_body.force_N.x();
-  w.force_N = {std::cos(pitch) * fx, std::sin(pitch) * fx};
-  w.moment_Nm = crew.oar_wrench_body.moment_Nm;
-  return w;
+  return BodyForceToWorld(crew.oar_wrench_body.force_N.x(), crew.oar_wrench_body.moment_Nm, pitch);
 }
 
 double ScullModel::air_drag_coefficient_kg_m() const {
@@ -91,10 +95,7 @@ double ScullModel::air_drag_coefficient_kg_m() const {
 }
 
 Wrench ScullModel::OarForceWrench(double fx, double pitch) const {
-  Wrench w;
-  w.force_N = {std::cos(pitch) * fx, std::sin(pitch) * fx};
-  w.moment_Nm = -config_.scull->crew.mounting.handle_height_m * fx;
-  return w;
+  return BodyForceToWorld(fx, -config_.scull->crew.mounting.handle_height_m * fx, pitch);
 }
 
 double ScullModel::PinSpeed(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const {
@@ -115,9 +116,8 @@ Eigen::Vector3d ScullModel::PinSpeedGradient(const Eigen::Vector3d& q,
 void ScullModel::CrewMassesOf(const ScullState& s, std::vector<PointMass>* old_masses,
                               std::vector<PointMass>* masses) const {
   if (crew_drive_) {
-    CrewDriveState d = CrewDriveState::Unpack(s.crew_drive, crew_.num_rowers());
-    *old_masses = std::move(d.masses_old);
-    *masses = std::move(d.masses);
+    *old_masses = s.crew_drive.masses_old;
+    *masses = s.crew_drive.masses;
     return;
   }
   *old_masses = crew_.MassesAt(s.time_s - s.dt_s);
@@ -177,7 +177,7 @@ ScullState ScullModel::InitialState() const {
     st.wetted_area_m2 = equilibrium_.state.wetted_area_m2;
   }
   st.flow_wrench_old = st.flow_wrench;
-  if (crew_drive_) st.crew_drive = crew_drive_->Initial(dt_s()).Pack();
+  if (crew_drive_) st.crew_drive = crew_drive_->Initial(dt_s());
   return st;
 }
 
@@ -301,6 +301,38 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
   r->power_to_water_W = -power(hull);
 }
 
+void ScullModel::FinishCrewDriveStep(const CrewDriveState& before, CrewDriveStep* step,
+                                     CrewState* crew, ScullStepRecord* r,
+                                     CrewDriveState* next) const {
+  double prop = 0;
+  for (size_t i = 0; i < before.rowers.size(); ++i) {
+    OarLoads mean = before.rowers[i].half_old;
+    mean += step->loads[i];
+    mean = mean.Scaled(0.5);
+    RowerOarState os;
+    os.oar_angle_rad = before.rowers[i].theta_rad;
+    os.handle_force_N = mean.handle_force_N;
+    os.power_W = mean.handle_power_W;
+    os.propulsive_force_N = mean.propulsive_force_N;
+    os.blade_slip_m_s = mean.blade_slip_m_s;
+    os.blade_loss_W = mean.blade_loss_W;
+    os.hands_force_x_N = mean.hands_force_x_N;
+    crew->oars.push_back(os);
+    prop += mean.propulsive_force_N;
+    r->drive_fraction += step->loads[i].drive_fraction / before.rowers.size();
+    RowerDriveState& after = step->rowers[i];
+    after.half_old = step->loads[i];
+    after.stroke_work_J += step->loads[i].handle_power_W * dt_s();
+    after.stroke_time_s += dt_s();
+  }
+  crew->oar_wrench_body.force_N.x() = prop;
+  crew->oar_wrench_body.moment_Nm = -config_.scull->crew.mounting.handle_height_m * prop;
+  UpdateForceScales(before, &step->rowers);
+  next->rowers = std::move(step->rowers);
+  next->masses_old = before.masses;
+  next->masses = step->masses;
+}
+
 void ScullModel::UpdateForceScales(const CrewDriveState& before,
                                    std::vector<RowerDriveState>* after) const {
   // Fixed power: at each rower's catch its force scale moves so that the
@@ -331,11 +363,11 @@ ScullState RetimeScullState(const ScullState& s, double period_from_s, double dt
   r.flow_wrench_old.force_N = s.flow_wrench.force_N - (s.flow_wrench.force_N - s.flow_wrench_old.force_N) * ratio;
   r.flow_wrench_old.moment_Nm = s.flow_wrench.moment_Nm - (s.flow_wrench.moment_Nm - s.flow_wrench_old.moment_Nm) * ratio;
   r.contact_carried.clear();
-  if (!s.crew_drive.empty()) {
+  if (!s.crew_drive.rowers.empty()) {
     // Dynamic oars: their times at the same phase, the segments' old level
     // moved like q^{n-1}.
     const double stretch = period_to_s / period_from_s;
-    CrewDriveState d = CrewDriveState::Unpack(s.crew_drive, CrewDriveState::RowersIn(s.crew_drive));
+    CrewDriveState& d = r.crew_drive;
     for (RowerDriveState& w : d.rowers) {
       w.catch_time_s *= stretch;
       w.finish_time_s *= stretch;
@@ -345,7 +377,6 @@ ScullState RetimeScullState(const ScullState& s, double period_from_s, double dt
     for (size_t k = 0; k < d.masses.size(); ++k)
       d.masses_old[k].position_m =
           d.masses[k].position_m - (d.masses[k].position_m - d.masses_old[k].position_m) * ratio;
-    r.crew_drive = d.Pack();
   }
   return r;
 }
@@ -386,11 +417,10 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   // t^{n-1} and t^n from the state; the oar forces at t^n are the mean of
   // the loads of the step before and of this one, which, like the segments
   // at t^{n+1}, respond to q^{n+1} (crew_response below).
-  CrewDriveState drive;
+  const CrewDriveState drive = st->crew_drive;  // at t^n; st's is renewed below
   CrewState crew;
   std::vector<PointMass> crew_old, crew_new;
   if (crew_drive_) {
-    drive = CrewDriveState::Unpack(st->crew_drive, crew_.num_rowers());
     crew.masses = drive.masses;
     crew_old = drive.masses_old;
   } else {
@@ -600,40 +630,9 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   }
   if (!CheckState(*st, q_new, message)) return false;
   if (crew_drive_) {
-    // The crew at the solution, the oar state at t^n as the mean of the two
-    // steps' loads, and the drive state at t^{n+1}.
     crew_drive_->Advance(drive, t, dt, PinSpeed(st->q, q_new), &drive_step);
     crew_new = drive_step.masses;
-    double prop = 0;
-    for (size_t i = 0; i < drive.rowers.size(); ++i) {
-      const OarLoads& a = drive.rowers[i].half_old;
-      OarLoads mean = a;
-      mean += drive_step.loads[i];
-      mean = mean.Scaled(0.5);
-      RowerOarState os;
-      os.oar_angle_rad = drive.rowers[i].theta_rad;
-      os.handle_force_N = mean.handle_force_N;
-      os.power_W = mean.handle_power_W;
-      os.propulsive_force_N = mean.propulsive_force_N;
-      os.blade_slip_m_s = mean.blade_slip_m_s;
-      os.blade_loss_W = mean.blade_loss_W;
-      os.hands_force_x_N = mean.hands_force_x_N;
-      crew.oars.push_back(os);
-      prop += mean.propulsive_force_N;
-      r.drive_fraction += drive_step.loads[i].drive_fraction / drive.rowers.size();
-      RowerDriveState& next = drive_step.rowers[i];
-      next.half_old = drive_step.loads[i];
-      next.stroke_work_J += drive_step.loads[i].handle_power_W * dt;
-      next.stroke_time_s += dt;
-    }
-    crew.oar_wrench_body.force_N.x() = prop;
-    crew.oar_wrench_body.moment_Nm = -sc.crew.mounting.handle_height_m * prop;
-    UpdateForceScales(drive, &drive_step.rowers);
-    CrewDriveState next;
-    next.rowers = std::move(drive_step.rowers);
-    next.masses_old = std::move(drive.masses);
-    next.masses = crew_new;
-    st->crew_drive = next.Pack();
+    FinishCrewDriveStep(drive, &drive_step, &crew, &r, &st->crew_drive);
   }
   if (trace)
     trace->explicit_wrench << in.explicit_wrench.force_N.x(), in.explicit_wrench.force_N.y(),

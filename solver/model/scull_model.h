@@ -52,9 +52,9 @@ struct ScullState {
   // The time step that produced the state (s): the three-level body scheme
   // holds q^{n-1} at t^n - dt_s.
   double dt_s = 0.0;
-  // Dynamic oars (body/crew_drive.h): the crew's drive state at t^n,
-  // CrewDriveState::Pack(); empty otherwise.
-  std::vector<double> crew_drive;
+  // Dynamic oars (body/crew_drive.h): the crew's drive state at t^n; no
+  // rowers otherwise.
+  CrewDriveState crew_drive;
 };
 
 // `state`, stored by a run with time step state.dt_s and stroke period
@@ -215,6 +215,11 @@ class ScullModel {
   // d PinSpeed / d q_new.
   Eigen::Vector3d PinSpeedGradient(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
   Wrench AirDrag(double speed_m_s) const;
+  // Dynamic oars after the step's solve: the oar state at t^n into `crew`
+  // (the mean of the loads of the step before and of this one), the
+  // record's drive fraction, and the drive state at t^{n+1} into `next`.
+  void FinishCrewDriveStep(const CrewDriveState& before, CrewDriveStep* step, CrewState* crew,
+                           ScullStepRecord* r, CrewDriveState* next) const;
   // Fixed-power mode of the dynamic oars (oars.target_power_W): renews the
   // force scale of each rower whose catch fell in the step.
   void UpdateForceScales(const CrewDriveState& before, std::vector<RowerDriveState>* after) const;
