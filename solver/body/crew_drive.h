@@ -43,6 +43,12 @@
 //    oars.recovery_blend_fraction of the recovery; theta follows the hands.
 // Parametric stroke cycles only (a measured kinematics file prescribes the
 // drive in time).
+//
+// Written once for any scalar (double; ceres::Jet for the derivatives of a
+// step with respect to the rowers' states, the boat speed, the crew's
+// parameters and the period): the events (catch, finish, the finish
+// split) are decided on the values, and the implicit midpoint solve is
+// differentiated by the implicit function theorem at its converged value.
 #pragma once
 
 #include <Eigen/Core>
@@ -54,72 +60,114 @@
 namespace rowflow {
 
 // One rower's drive at one time level t^n.
-struct RowerDriveState {
-  double theta_rad = 0.0;
+template <typename T>
+struct RowerDriveStateT {
+  T theta_rad{0.0};
   bool in_drive = false;
   // In the drive: its catch; in the recovery: the next catch (s).
-  double catch_time_s = 0.0;
+  T catch_time_s{0.0};
   // The last finish: time, the hands' speed relative to the boat then
   // (m/s), and the body's extension (legs, trunk, arms in [0, 1]).
-  double finish_time_s = 0.0;
-  double finish_hands_speed_m_s = 0.0;
-  Eigen::Vector3d finish_extension = Eigen::Vector3d::Ones();
+  T finish_time_s{0.0};
+  T finish_hands_speed_m_s{0.0};
+  Eigen::Matrix<T, 3, 1> finish_extension = Eigen::Matrix<T, 3, 1>::Constant(T(1.0));
   // Loads over the step (t^{n-1}, t^n), averaged over it.
-  OarLoads half_old;
+  OarLoadsT<T> half_old;
   // The handle force's scale: peak_handle_force_N, or what the fixed-power
   // mode (oars.target_power_W) last set it to (N per oar).
-  double force_scale_N = 0.0;
-  // Handle work and time since the last catch (J, s): what the fixed-power
-  // mode measures a stroke by.
-  double stroke_work_J = 0.0, stroke_time_s = 0.0;
+  T force_scale_N{0.0};
+  // Handle work and time since the last catch (J, s; the time from the
+  // catch itself, not from its step): what the fixed-power mode measures a
+  // stroke by.
+  T stroke_work_J{0.0}, stroke_time_s{0.0};
 };
+using RowerDriveState = RowerDriveStateT<double>;
 
 // The crew's drive state at t^n with the segments at t^{n-1} and t^n.
-struct CrewDriveState {
-  std::vector<RowerDriveState> rowers;
-  std::vector<PointMass> masses_old, masses;  // all segments, boat frame
+template <typename T>
+struct CrewDriveStateT {
+  std::vector<RowerDriveStateT<T>> rowers;
+  std::vector<PointMassT<T>> masses_old, masses;  // all segments, boat frame
   // Flattened for checkpoints (model/scull_checkpoint.h), and back;
-  // Unpack throws std::invalid_argument when the size does not fit.
+  // Unpack throws std::invalid_argument when the size does not fit. double
+  // only.
   std::vector<double> Pack() const;
-  static CrewDriveState Unpack(const std::vector<double>& packed, int rowers);
+  static CrewDriveStateT Unpack(const std::vector<double>& packed, int rowers);
 };
+using CrewDriveState = CrewDriveStateT<double>;
+template <>
+std::vector<double> CrewDriveStateT<double>::Pack() const;
+template <>
+CrewDriveStateT<double> CrewDriveStateT<double>::Unpack(const std::vector<double>& packed,
+                                                        int rowers);
 
 // What one step does to the crew: the states and segments at t^{n+1} and
 // each rower's loads averaged over the step.
-struct CrewDriveStep {
-  std::vector<RowerDriveState> rowers;
-  std::vector<PointMass> masses;
-  std::vector<OarLoads> loads;
+template <typename T>
+struct CrewDriveStepT {
+  std::vector<RowerDriveStateT<T>> rowers;
+  std::vector<PointMassT<T>> masses;
+  std::vector<OarLoadsT<T>> loads;
 };
+using CrewDriveStep = CrewDriveStepT<double>;
 
-class CrewDrive {
+template <typename T>
+class CrewDriveT {
  public:
-  // Keeps a copy of `crew`. Throws std::invalid_argument for measured
-  // kinematics (the drive would be prescribed in time).
-  explicit CrewDrive(const Crew& crew);
+  // Keeps a copy of `crew`; the cycle's period is period_s (<= 0: the
+  // crew's stroke rate). Throws std::invalid_argument for measured
+  // kinematics (the drive would be prescribed in time) or a finish the oar
+  // cannot reach (checked for double).
+  explicit CrewDriveT(const CrewT<T>& crew, const T& period_s = T(0.0));
   // At t = 0: each rower in the recovery before its first catch (or, with a
-  // negative phase offset, in the drive at the kinematic cycle's angle), at rest relative to the boat.
-  CrewDriveState Initial(double dt_s) const;
+  // negative phase offset, in the drive at the kinematic cycle's angle), at
+  // rest relative to the boat.
+  CrewDriveStateT<T> Initial(double dt_s) const;
   // Step t^n -> t^n + dt_s at boat speed U^{n+1/2} (m/s).
-  void Advance(const CrewDriveState& at_n, double t_n_s, double dt_s, double boat_speed_m_s,
-               CrewDriveStep* out) const;
+  void Advance(const CrewDriveStateT<T>& at_n, const T& t_n_s, const T& dt_s,
+               const T& boat_speed_m_s, CrewDriveStepT<T>* out) const;
+  // One rower's part of Advance (each rower's step depends only on its own
+  // state and the boat speed): its state at t^{n+1}, its loads averaged
+  // over the step and its segments appended to *masses.
+  void AdvanceRower(int rower, const RowerDriveStateT<T>& at_n, const T& t_n_s, const T& dt_s,
+                    const T& boat_speed_m_s, RowerDriveStateT<T>* after, OarLoadsT<T>* loads,
+                    std::vector<PointMassT<T>>* masses) const;
+  // What the scull's step keeps of one rower's step (model/scull_model.h)
+  // t_n -> t_n + dt_s: the loads as the next step's half_old, the stroke's
+  // handle work and time, and at a catch the fixed-power update. With
+  // target_power_W > 0, at each catch the force scale moves so that the
+  // stroke just ended would have had the target mean handle power: within a
+  // stroke the oar turns at about the water's speed whatever the force, so
+  // P ~ F and the step is the full target / P (a fixed-length run from a
+  // stored state holds the target to 0.02-0.5 % from its second stroke;
+  // the damped step (target / P)^(1/2) left it 4-7 % off). Strokes shorter
+  // than half a period (the run's first) or without work leave the scale.
+  void Settle(const RowerDriveStateT<T>& before, const OarLoadsT<T>& loads, const T& t_n_s,
+              const T& dt_s, const T& target_power_W, RowerDriveStateT<T>* after) const;
   double catch_angle_rad() const { return theta_catch_; }
-  double finish_angle_rad(int rower) const { return theta_finish_[rower]; }
+  T finish_angle_rad(int rower) const { return theta_finish_[rower]; }
+  const T& period_s() const { return period_s_; }
   // The handle's travel xi at an angle, and the oar's sweep (theta -
   // theta_c) / (theta_f - theta_c), both clamped to [0, 1].
-  double Progress(int rower, double theta_rad) const;
-  double SweepProgress(int rower, double theta_rad) const;
+  T Progress(int rower, const T& theta_rad) const;
+  T SweepProgress(int rower, const T& theta_rad) const;
 
  private:
-  RowerPose DrivePose(int rower, double theta_rad) const;
-  RowerPose RecoveryPose(int rower, const RowerDriveState& s, double t_s, double* theta_rad) const;
-  void AppendMasses(int rower, const RowerPose& pose, std::vector<PointMass>* out) const;
+  RowerPoseT<T> DrivePose(int rower, const T& theta_rad) const;
+  RowerPoseT<T> RecoveryPose(int rower, const RowerDriveStateT<T>& s, const T& t_s,
+                             T* theta_rad) const;
+  void AppendMasses(int rower, const RowerPoseT<T>& pose, std::vector<PointMassT<T>>* out) const;
 
-  Crew crew_;
+  CrewT<T> crew_;
   OarDrive oar_;
   HandleForceCurve curve_;
+  T period_s_{0.0};
   double theta_catch_ = 0.0;
-  std::vector<double> theta_finish_;
+  std::vector<T> theta_finish_;
 };
+using CrewDrive = CrewDriveT<double>;
+extern template class CrewDriveT<double>;
 
 }  // namespace rowflow
+
+#include "solver/body/crew_drive_impl.h"

@@ -141,7 +141,7 @@ class StrokeCycleT {
   Eigen::Matrix<T, 3, 1> DriveExtension(const T& tau) const;
   Eigen::Matrix<T, 3, 1> RecoveryExtension(const T& tau) const;
   RowerPoseT<T> PoseAtExtension(const Eigen::Matrix<T, 3, 1>& e, const T* hands_x_m = nullptr) const;
-  // The body following the handle (double only): the extension at which the
+  // The body following the handle: the extension at which the
   // hands have covered the fraction xi of their catch-to-finish travel.
   // Legs, trunk and arms share the handle's motion: the legs' share r_L is
   // 1 up to l0 and falls to 0 at drive_legs_end as a quintic smooth step, the
@@ -152,9 +152,11 @@ class StrokeCycleT {
   // handle, at the finish the arms alone. Throws std::invalid_argument
   // naming the windows when no such split exists (a share would turn
   // negative).
-  Eigen::Matrix<double, 3, 1> HandleTravelExtension(double xi) const;
-  // The hands' travel from catch to finish along x_b, m.
+  Eigen::Matrix<T, 3, 1> HandleTravelExtension(const T& xi) const;
+  // The hands' travel from catch to finish along x_b, m (its value, and in
+  // the scalar type).
   double handle_travel_m() const;
+  T HandleTravel_m() const;
   bool measured() const { return measured_ != nullptr; }
   const std::array<T, kNumSegments>& segment_masses_kg() const { return masses_kg_; }
   const StrokeCycleOptionsT<T>& options() const { return options_; }

@@ -170,50 +170,63 @@ namespace rowflow {
 
 namespace stroke_cycle_internal {
 // The integral of the quintic smooth step from 0 to u (u for u >= 1 less
-// 1/2).
-inline double SmoothStep5Integral(double u) {
-  if (u <= 0) return 0.0;
-  if (u >= 1) return u - 0.5;
-  const double u4 = u * u * u * u;
+// 1/2), for any scalar.
+template <typename T>
+T SmoothStep5Integral(const T& u) {
+  if (u <= 0.0) return T(0.0);
+  if (u >= 1.0) return T(u - 0.5);
+  const T u4 = u * u * u * u;
   return u4 * (2.5 + u * (-3.0 + u));
 }
 }  // namespace stroke_cycle_internal
 
 template <typename T>
-double StrokeCycleT<T>::handle_travel_m() const {
+T StrokeCycleT<T>::HandleTravel_m() const {
+  using std::sin;
   const StrokeCycleOptionsT<T>& o = options_;
   const double deg = M_PI / 180.0;
-  return ValueOf(o.seat_travel_m) +
-         trunk_m_ * (std::sin(ValueOf(o.trunk_angle_finish_deg) * deg) -
-                     std::sin(ValueOf(o.trunk_angle_catch_deg) * deg)) +
-         ValueOf(o.arm_reach_catch_m) - ValueOf(o.arm_reach_finish_m);
+  return o.seat_travel_m +
+         trunk_m_ * (sin(o.trunk_angle_finish_deg * deg) - sin(o.trunk_angle_catch_deg * deg)) +
+         o.arm_reach_catch_m - o.arm_reach_finish_m;
 }
 
 template <typename T>
-Eigen::Matrix<double, 3, 1> StrokeCycleT<T>::HandleTravelExtension(double xi) const {
+double StrokeCycleT<T>::handle_travel_m() const {
+  return ValueOf(HandleTravel_m());
+}
+
+template <typename T>
+Eigen::Matrix<T, 3, 1> StrokeCycleT<T>::HandleTravelExtension(const T& xi) const {
+  using std::asin;
+  using std::sin;
   using stroke_cycle_internal::SmoothStep5Integral;
   const StrokeCycleOptionsT<T>& o = options_;
   const double deg = M_PI / 180.0;
-  const double a_c = ValueOf(o.trunk_angle_catch_deg) * deg, a_f = ValueOf(o.trunk_angle_finish_deg) * deg;
-  const double total = handle_travel_m();
-  const double legs = ValueOf(o.seat_travel_m) / total;
-  const double arms = (ValueOf(o.arm_reach_catch_m) - ValueOf(o.arm_reach_finish_m)) / total;
-  const double l1 = ValueOf(o.drive_legs_end), l0 = 2 * legs - l1;
-  const double a0 = ValueOf(o.drive_arms_start), a1 = 2 * (1 - arms) - a0;
-  if (!(legs > 1e-3 && arms > 1e-3 && 1 - legs - arms > 1e-3 && l0 >= 0 && l0 <= l1 && a1 >= a0 &&
-        a1 <= 1))
+  const T a_c = o.trunk_angle_catch_deg * deg, a_f = o.trunk_angle_finish_deg * deg;
+  const T total = HandleTravel_m();
+  const T legs = o.seat_travel_m / total;
+  const T arms = (o.arm_reach_catch_m - o.arm_reach_finish_m) / total;
+  const T l1 = o.drive_legs_end, l0 = 2.0 * legs - l1;
+  const T a0 = o.drive_arms_start, a1 = 2.0 * (1.0 - arms) - a0;
+  if (!(legs > 1e-3 && arms > 1e-3 && 1.0 - legs - arms > 1e-3 && l0 >= 0.0 && l0 <= l1 &&
+        a1 >= a0 && a1 <= 1.0))
     throw std::invalid_argument(fmt::format(
         "the body cannot follow the handle: legs, trunk and arms move the hands {:.3f}, {:.3f} "
         "and {:.3f} of their travel, which needs stroke.drive_legs_end = {} in [{:.3f}, {:.3f}] "
         "and stroke.drive_arms_start = {} in [{:.3f}, {:.3f}] (dynamic oars: fractions of the "
         "handle travel)",
-        legs, 1 - legs - arms, arms, l1, legs, 2 * legs, a0, 1 - 2 * arms, 1 - arms));
-  const double x = std::clamp(xi, 0.0, 1.0);
-  const double r_legs = x - (l1 - l0) * SmoothStep5Integral((x - l0) / std::max(l1 - l0, 1e-12));
-  const double r_arms = (a1 - a0) * SmoothStep5Integral((x - a0) / std::max(a1 - a0, 1e-12));
-  const double r_trunk = x - r_legs - r_arms;
-  const double s = std::clamp(std::sin(a_c) + total * r_trunk / trunk_m_, -1.0, 1.0);
-  return {r_legs / legs, (std::asin(s) - a_c) / (a_f - a_c), r_arms / arms};
+        ValueOf(legs), ValueOf(1.0 - legs - arms), ValueOf(arms), ValueOf(l1), ValueOf(legs),
+        ValueOf(2.0 * legs), ValueOf(a0), ValueOf(1.0 - 2.0 * arms), ValueOf(1.0 - arms)));
+  const T x = xi <= 0.0 ? T(0.0) : xi >= 1.0 ? T(1.0) : xi;
+  const T dl = l1 - l0 > 1e-12 ? T(l1 - l0) : T(1e-12);
+  const T da = a1 - a0 > 1e-12 ? T(a1 - a0) : T(1e-12);
+  const T r_legs = x - (l1 - l0) * SmoothStep5Integral(T((x - l0) / dl));
+  const T r_arms = (a1 - a0) * SmoothStep5Integral(T((x - a0) / da));
+  const T r_trunk = x - r_legs - r_arms;
+  T s = sin(a_c) + total * r_trunk / trunk_m_;
+  if (s < -1.0) s = T(-1.0);
+  if (s > 1.0) s = T(1.0);
+  return {r_legs / legs, (asin(s) - a_c) / (a_f - a_c), r_arms / arms};
 }
 
 }  // namespace rowflow

@@ -301,8 +301,8 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
   r->power_to_water_W = -power(hull);
 }
 
-void ScullModel::FinishCrewDriveStep(const CrewDriveState& before, CrewDriveStep* step,
-                                     CrewState* crew, ScullStepRecord* r,
+void ScullModel::FinishCrewDriveStep(const CrewDriveState& before, double t_n_s,
+                                     CrewDriveStep* step, CrewState* crew, ScullStepRecord* r,
                                      CrewDriveState* next) const {
   double prop = 0;
   for (size_t i = 0; i < before.rowers.size(); ++i) {
@@ -320,40 +320,14 @@ void ScullModel::FinishCrewDriveStep(const CrewDriveState& before, CrewDriveStep
     crew->oars.push_back(os);
     prop += mean.propulsive_force_N;
     r->drive_fraction += step->loads[i].drive_fraction / before.rowers.size();
-    RowerDriveState& after = step->rowers[i];
-    after.half_old = step->loads[i];
-    after.stroke_work_J += step->loads[i].handle_power_W * dt_s();
-    after.stroke_time_s += dt_s();
+    crew_drive_->Settle(before.rowers[i], step->loads[i], t_n_s, dt_s(),
+                        config_.scull->crew.oars.target_power_W, &step->rowers[i]);
   }
   crew->oar_wrench_body.force_N.x() = prop;
   crew->oar_wrench_body.moment_Nm = -config_.scull->crew.mounting.handle_height_m * prop;
-  UpdateForceScales(before, &step->rowers);
   next->rowers = std::move(step->rowers);
   next->masses_old = before.masses;
   next->masses = step->masses;
-}
-
-void ScullModel::UpdateForceScales(const CrewDriveState& before,
-                                   std::vector<RowerDriveState>* after) const {
-  // Fixed power: at each rower's catch its force scale moves so that the
-  // stroke just ended would have had the target mean handle power. Within a
-  // stroke the oar turns at about the water's speed whatever the force, so
-  // P ~ F and the step is the full target / P: a fixed-length run from a
-  // stored state holds the target to 0.02-0.5 % from its second stroke
-  // (the quads moved from 450 to 380 or 520 W, and from 500 to 400 or
-  // 600 W; with the damped step (target / P)^(1/2) they were 4-7 % off);
-  // the boat's slower response is what the next catch removes.
-  const double target = config_.scull->crew.oars.target_power_W;
-  for (size_t i = 0; i < after->size(); ++i) {
-    RowerDriveState& r = (*after)[i];
-    if (!(r.in_drive && !before.rowers[i].in_drive)) continue;
-    if (target > 0 && r.stroke_time_s > 0.5 * crew_.period_s() && r.stroke_work_J > 0) {
-      const double power = r.stroke_work_J / r.stroke_time_s;
-      r.force_scale_N *= target / power;
-    }
-    r.stroke_work_J = 0;
-    r.stroke_time_s = 0;
-  }
 }
 
 ScullState RetimeScullState(const ScullState& s, double period_from_s, double dt_to_s,
@@ -636,7 +610,7 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   if (crew_drive_) {
     crew_drive_->Advance(drive, t, dt, PinSpeed(st->q, q_new), &drive_step);
     crew_new = drive_step.masses;
-    FinishCrewDriveStep(drive, &drive_step, &crew, &r, &st->crew_drive);
+    FinishCrewDriveStep(drive, t, &drive_step, &crew, &r, &st->crew_drive);
   }
   if (trace)
     trace->explicit_wrench << in.explicit_wrench.force_N.x(), in.explicit_wrench.force_N.y(),

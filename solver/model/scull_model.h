@@ -197,6 +197,12 @@ class ScullModel {
   const Eigen::Matrix2d& surge_only_stiffness() const { return stiffness_; }
   // Air drag -c u |u| on the crew and boat: c = 1/2 rho_air A n_rowers, kg/m.
   double air_drag_coefficient_kg_m() const;
+  // Dynamic oars: the pins' speed along x_b over the step q -> q_new (they
+  // sit at the handle height above the reference point), what the blades
+  // move through the water with, m/s.
+  double PinSpeed(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
+  // d PinSpeed / d q_new.
+  Eigen::Vector3d PinSpeedGradient(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
   double heave_damping_N_s_m() const { return heave_damping_N_s_m_; }
   // The initial pose q^0 (the static equilibrium, or the case's initial
   // heave and pitch), also the held DOFs' values.
@@ -208,21 +214,13 @@ class ScullModel {
   // Dynamic oars: the wrench of a net propulsive force along x_b acting at
   // the handle height (moment about the reference point), pitch at t^n.
   Wrench OarForceWrench(double propulsive_force_N, double pitch_rad) const;
-  // Dynamic oars: the pins' speed along x_b over the step q -> q_new (they
-  // sit at the handle height above the reference point), what the blades
-  // move through the water with, m/s.
-  double PinSpeed(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
-  // d PinSpeed / d q_new.
-  Eigen::Vector3d PinSpeedGradient(const Eigen::Vector3d& q, const Eigen::Vector3d& q_new) const;
   Wrench AirDrag(double speed_m_s) const;
   // Dynamic oars after the step's solve: the oar state at t^n into `crew`
   // (the mean of the loads of the step before and of this one), the
   // record's drive fraction, and the drive state at t^{n+1} into `next`.
-  void FinishCrewDriveStep(const CrewDriveState& before, CrewDriveStep* step, CrewState* crew,
+  void FinishCrewDriveStep(const CrewDriveState& before, double t_n_s, CrewDriveStep* step,
+                           CrewState* crew,
                            ScullStepRecord* r, CrewDriveState* next) const;
-  // Fixed-power mode of the dynamic oars (oars.target_power_W): renews the
-  // force scale of each rower whose catch fell in the step.
-  void UpdateForceScales(const CrewDriveState& before, std::vector<RowerDriveState>* after) const;
   double FrictionDragN(double wetted_area_m2, double speed_m_s) const;
   // Flow wrench and wetted area from hull samples and head at pose q.
   void FlowLoads(const HullSamples& hull, const FlowState& flow, const Eigen::Vector3d& q,
