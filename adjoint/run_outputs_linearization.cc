@@ -71,6 +71,7 @@ RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
       first_(first_step),
       num_rowers_(model.crew().num_rowers()),
       crew_(crew) {
+  dynamic_ = model.crew_drive() != nullptr;
   for (const std::string& o : outputs) {
     OutputSpec s;
     const bool known = Spec(o, num_rowers_, &s);
@@ -202,6 +203,16 @@ double RunOutputsLinearization::OutputGradient(int i, int k, int quantity) const
   return 0.0;
 }
 
+double RunOutputsLinearization::DriveLoad(const ScullStateVector& before,
+                                          const ScullStateVector& after, int rower,
+                                          int value) const {
+  const int k = rower * CrewDriveLinearization::kRowerValues + value;
+  double d = 0;
+  if (before.crew_drive.size()) d += 0.5 * before.crew_drive[k];
+  if (after.crew_drive.size()) d += 0.5 * after.crew_drive[k];
+  return d;
+}
+
 void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
                                             const ScullStateVector& a,
                                             const ScullParameterVector& dp) {
@@ -219,8 +230,21 @@ void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
   const double c_air = model_.air_drag_coefficient_kg_m();
   dq_(k, kAir) = 2 * c_air * std::abs(s.u_half) * (b.q[0] - b.q_old[0]) / dt;
   dq_(k, kArea) = a.wetted_area_m2;
-  for (int j = kPropulsive; j < q_.cols(); ++j)
-    if (j == kPropulsive || j >= kPower) dq_(k, j) = q_(k, j) * dp.oar_force_scale;
+  if (dynamic_) {
+    // The mean of the drive's loads before and after the step
+    // (ScullModel::FinishCrewDriveStep).
+    dq_(k, kPropulsive) = 0;
+    dq_(k, kPower) = 0;
+    for (int j = 0; j < num_rowers_; ++j) {
+      const double dp_j = DriveLoad(b, a, j, CrewDriveLinearization::kHalfOldPower);
+      dq_(k, kRowerPower + j) = dp_j;
+      dq_(k, kPower) += dp_j;
+      dq_(k, kPropulsive) += DriveLoad(b, a, j, CrewDriveLinearization::kHalfOldPropulsive);
+    }
+  } else {
+    for (int j = kPropulsive; j < q_.cols(); ++j)
+      if (j == kPropulsive || j >= kPower) dq_(k, j) = q_(k, j) * dp.oar_force_scale;
+  }
   if (crew_ && dp.crew.size() > 0) dq_.row(k) += (crew_dq_[k] * dp.crew).transpose();
 }
 
@@ -262,8 +286,18 @@ void RunOutputsLinearization::AddAdjointSeeds(int n, const std::vector<double>& 
   b->q[0] += ga;
   b->q_old[0] -= ga;
   a->wetted_area_m2 += g[kArea];
-  for (int j = kPropulsive; j < q_.cols(); ++j)
-    if (j == kPropulsive || j >= kPower) p->oar_force_scale += g[j] * q_(k, j);
+  if (dynamic_) {
+    for (int j = 0; j < num_rowers_; ++j) {
+      const double power_bar = g[kRowerPower + j] + g[kPower];
+      for (ScullStateVector* level : {b, a}) {
+        level->crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kHalfOldPower] += 0.5 * power_bar;
+        level->crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kHalfOldPropulsive] += 0.5 * g[kPropulsive];
+      }
+    }
+  } else {
+    for (int j = kPropulsive; j < q_.cols(); ++j)
+      if (j == kPropulsive || j >= kPower) p->oar_force_scale += g[j] * q_(k, j);
+  }
   if (crew_) {
     if (p->crew.size() == 0) p->crew = Eigen::VectorXd::Zero(crew_->num_parameters());
     p->crew += crew_dq_[k].transpose() * g;

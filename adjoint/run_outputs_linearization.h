@@ -10,7 +10,8 @@
 // t^{n+1}, wave drag -F_x^{n+1}, viscous drag on the central velocity and
 // the wetted area of t^n (friction line, body/friction_drag_law.h), air
 // drag on v^{n-1/2}, the handle powers and propulsive force (prescribed
-// oars: proportional to the oar force scale).
+// oars: proportional to the oar force scale; dynamic oars: the mean of the
+// drive's loads in the states before and after the step).
 // Extremes (speed_min_m_s, pitch_peak_to_peak_deg) and the energy outputs
 // are not differentiable this way and are refused, naming what is.
 #pragma once
@@ -19,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "adjoint/crew_drive_linearization.h"
 #include "adjoint/crew_linearization.h"
 #include "adjoint/scull_step_linearization.h"
 
@@ -57,6 +59,12 @@ class RunOutputsLinearization {
  private:
   // d(output_i) / dQ_nk for output i (rows n - first, columns k).
   double OutputGradient(int i, int n, int k) const;
+  // Dynamic oars: the tangent of a rower's loads over step n (the mean of
+  // the drive's half_old at its two levels), entry `value` of its block
+  // (adjoint/crew_drive_linearization.h).
+  double DriveLoad(const ScullStateVector& before, const ScullStateVector& after, int rower,
+                   int value) const;
+  bool dynamic_ = false;  // oars.model = "dynamic"
 
   const ScullModel& model_;
   std::vector<std::string> outputs_;

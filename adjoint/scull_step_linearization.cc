@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "adjoint/body_step_linearization.h"
+#include "adjoint/crew_drive_linearization.h"
 #include "adjoint/crew_linearization.h"
 #include "adjoint/hull_coupling_linearization.h"
 #include "solver/body/friction_drag_law.h"
@@ -24,6 +25,7 @@ double ScullStateVector::Dot(const ScullStateVector& o) const {
   if (u_m_s.size()) s += (u_m_s.array() * o.u_m_s.array()).sum();
   if (head_m.size()) s += head_m.dot(o.head_m) + eta_m.dot(o.eta_m);
   if (w_m_s.size()) s += (w_m_s.array() * o.w_m_s.array()).sum();
+  if (crew_drive.size() && o.crew_drive.size()) s += crew_drive.dot(o.crew_drive);
   return s;
 }
 
@@ -104,14 +106,13 @@ std::vector<PointMassT<T>> AsScalar(const std::vector<PointMass>& masses) {
   return out;
 }
 
-BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const ScullStepTrace& tr,
+// a0, a1, a2: all masses at the three levels (PlanarBody::Gather).
+BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model,
+                                               const std::vector<PointMass>& a0,
+                                               const std::vector<PointMass>& a1,
+                                               const std::vector<PointMass>& a2,
                                                const Vec3& q_old, const Vec3& q, const Vec3& q_new,
-                                               const Vec3& wrench, double area,
-                                               bool surge_only = false) {
-  std::vector<PointMass> a0, a1, a2;
-  model.body().Gather(tr.crew_old, &a0);
-  model.body().Gather(tr.crew.masses, &a1);
-  model.body().Gather(tr.crew_new, &a2);
+                                               const Vec3& wrench, double area, bool surge_only) {
   using Jet = ceres::Jet<double, 16>;
   const FrictionDragOptions& drag = model.scull().drag;
   Eigen::Matrix<Jet, 3, 1> jn, jq, jo, jw,
@@ -136,6 +137,147 @@ BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const Sc
     p.friction.row(row) = r[row].v.segment<3>(13).transpose();
   }
   return p;
+}
+
+BodyResidualPartials DifferentiateBodyResidual(const ScullModel& model, const ScullStepTrace& tr,
+                                               const Vec3& q_old, const Vec3& q, const Vec3& q_new,
+                                               const Vec3& wrench, double area,
+                                               bool surge_only = false) {
+  std::vector<PointMass> a0, a1, a2;
+  model.body().Gather(tr.crew_old, &a0);
+  model.body().Gather(tr.crew.masses, &a1);
+  model.body().Gather(tr.crew_new, &a2);
+  return DifferentiateBodyResidual(model, a0, a1, a2, q_old, q, q_new, wrench, area, surge_only);
+}
+
+// d(residual)/d(positions) of the crew's segments at the three levels
+// (3 x 2 n each, columns (x, y) per segment), at the same point.
+void DifferentiateSegmentPositions(const ScullModel& model, const std::vector<PointMass>& a0,
+                                   const std::vector<PointMass>& a1,
+                                   const std::vector<PointMass>& a2, int crew_offset,
+                                   const Vec3& q_old, const Vec3& q, const Vec3& q_new,
+                                   const Vec3& wrench, double area, bool surge_only,
+                                   Eigen::MatrixXd* level0, Eigen::MatrixXd* level1,
+                                   Eigen::MatrixXd* level2) {
+  using J = ceres::Jet<double, 6>;
+  const int n = static_cast<int>(a1.size()) - crew_offset;
+  level0->setZero(3, 2 * n);
+  level1->setZero(3, 2 * n);
+  level2->setZero(3, 2 * n);
+  std::vector<PointMassT<J>> j0 = AsScalar<J>(a0), j1 = AsScalar<J>(a1), j2 = AsScalar<J>(a2);
+  auto constant = [](const Vec3& v) { return Eigen::Matrix<J, 3, 1>(J(v[0]), J(v[1]), J(v[2])); };
+  const FrictionDragOptions& drag = model.scull().drag;
+  const Eigen::Matrix<J, 3, 1> jf(J(drag.ittc_a), J(drag.ittc_b), J(drag.form_factor_k));
+  const EquilibriumConstantsT<J> k = ModelConstants<J>(model);
+  for (int s = 0; s < n; ++s) {
+    const int g = crew_offset + s;
+    std::vector<PointMassT<J>>* levels[3] = {&j0, &j1, &j2};
+    for (int l = 0; l < 3; ++l)
+      for (int c = 0; c < 2; ++c) (*levels[l])[g].position_m[c].v[2 * l + c] = 1.0;
+    const Eigen::Matrix<J, 3, 1> r =
+        BodyResidual<J>(model, k, j0, j1, j2, constant(q_old), constant(q), constant(q_new),
+                        constant(wrench), J(area), jf, surge_only);
+    for (int row = 0; row < 3; ++row)
+      for (int c = 0; c < 2; ++c) {
+        (*level0)(row, 2 * s + c) = r[row].v[c];
+        (*level1)(row, 2 * s + c) = r[row].v[2 + c];
+        (*level2)(row, 2 * s + c) = r[row].v[4 + c];
+      }
+    for (int l = 0; l < 3; ++l)
+      for (int c = 0; c < 2; ++c) (*levels[l])[g].position_m[c].v[2 * l + c] = 0.0;
+  }
+}
+
+// Dynamic oars: the body's residual R at one candidate q^{n+1} (the
+// predictor's or the converged one) with the drive's response there. The
+// segments at t^{n+1} and this step's oar force follow the pins' speed
+// U(q^n, q^{n+1}); z the drive's state (adjoint/crew_drive_linearization.h).
+struct DriveResponse {
+  BodyResidualPartials body;  // at fixed segments and oar force
+  // dR/dz^n (the segments at t^{n-1}, t^n, the step before's oar force)
+  // and dR/dz^{n+1} (the segments at t^{n+1}, this step's oar force).
+  Eigen::MatrixXd rz, rzn;
+  // The drive's step: dz^{n+1} = a dz^n + b dU + c d(ln P).
+  Eigen::MatrixXd a;
+  Eigen::VectorXd b, c;
+  Vec3 g_new = Vec3::Zero(), g_q = Vec3::Zero();  // dU/dq^{n+1}, dU/dq^n
+  Vec3 phi = Vec3::Zero();       // dR/dphi^n through this step's oar force's turn
+  Vec3 response = Vec3::Zero();  // rzn b = dR/dU
+  Mat3 jacobian = Mat3::Zero();  // dR/dq^{n+1} with the response
+  Eigen::PartialPivLU<Mat3> lu;  // of jacobian
+  // R's change at fixed q^{n+1} from the drive's state, q^n through U and
+  // the turn, and the target power.
+  Vec3 Rhs(const Vec3& dq, const Eigen::VectorXd& dz, double dlnp) const {
+    return rz * dz + rzn * (a * dz + c * dlnp) + response * g_q.dot(dq) + phi * dq[2];
+  }
+  // Rhs transposed: adds to *dq_bar and *dz_bar, returns d(ln P)'s part.
+  double AddRhsAdjoint(const Vec3& r_bar, Vec3* dq_bar, Eigen::VectorXd* dz_bar) const {
+    const Eigen::VectorXd zr = rzn.transpose() * r_bar;
+    *dz_bar += rz.transpose() * r_bar + a.transpose() * zr;
+    *dq_bar += g_q * response.dot(r_bar);
+    (*dq_bar)[2] += phi.dot(r_bar);
+    return c.dot(zr);
+  }
+  // The drive's state at t^{n+1} given dq^{n+1}.
+  Eigen::VectorXd Next(const Vec3& dq, const Vec3& dq_new, const Eigen::VectorXd& dz,
+                       double dlnp) const {
+    return a * dz + c * dlnp + b * (g_new.dot(dq_new) + g_q.dot(dq));
+  }
+};
+
+// wrench_base: the applied wrench without this step's oar force (the
+// explicit part, and for the predictor the guessed flow part).
+DriveResponse DifferentiateDriveResponse(const ScullModel& model, CrewDriveLinearization* drive,
+                                         const ScullState& before, const Vec3& q_at,
+                                         const Vec3& wrench_base, double dt, bool surge_only) {
+  DriveResponse r;
+  const CrewDriveState& zn = before.crew_drive;
+  const double u = model.PinSpeed(before.q, q_at);
+  CrewDriveStep step;
+  model.crew_drive()->Advance(zn, before.time_s, dt, u, &step);
+  double now = 0;
+  for (const OarLoads& l : step.loads) now += l.propulsive_force_N;
+  const double phi = before.q[2], h = model.scull().crew.mounting.handle_height_m;
+  const Vec3 along(std::cos(phi), std::sin(phi), -h);  // dW / d(oar force along x_b)
+  const Vec3 wrench = wrench_base + 0.5 * now * along;
+  std::vector<PointMass> a0, a1, a2;
+  model.body().Gather(zn.masses_old, &a0);
+  model.body().Gather(zn.masses, &a1);
+  model.body().Gather(step.masses, &a2);
+  r.body = DifferentiateBodyResidual(model, a0, a1, a2, before.q_old, before.q, q_at, wrench,
+                                     before.wetted_area_m2, surge_only);
+  Eigen::MatrixXd g0, g1, g2;
+  const int offset = static_cast<int>(a1.size() - zn.masses.size());
+  DifferentiateSegmentPositions(model, a0, a1, a2, offset, before.q_old, before.q, q_at, wrench,
+                                before.wetted_area_m2, surge_only, &g0, &g1, &g2);
+  const int nz = drive->size(), ns = drive->num_segments();
+  r.rz.setZero(3, nz);
+  r.rzn.setZero(3, nz);
+  r.rz.middleCols(drive->masses_old_offset(), 2 * ns) = g0;
+  r.rz.middleCols(drive->masses_offset(), 2 * ns) = g1;
+  r.rzn.middleCols(drive->masses_offset(), 2 * ns) = g2;
+  const Vec3 force_column = 0.5 * r.body.wrench * along;
+  for (int i = 0; i < drive->num_rowers(); ++i) {
+    const int col = i * CrewDriveLinearization::kRowerValues +
+                    CrewDriveLinearization::kHalfOldPropulsive;
+    r.rz.col(col) += force_column;
+    r.rzn.col(col) += force_column;
+  }
+  r.phi = r.body.wrench * Vec3(-std::sin(phi), std::cos(phi), 0.0) * (0.5 * now);
+  // U^{n+1/2} = (cos phi' dx + sin phi' dz - h dphi) / dt, phi' the step's
+  // mean pitch (ScullModel::PinSpeed).
+  r.g_new = model.PinSpeedGradient(before.q, q_at);
+  const double pm = 0.5 * (before.q[2] + q_at[2]);
+  const double dx = q_at[0] - before.q[0], dzz = q_at[1] - before.q[1];
+  r.g_q = Vec3(-std::cos(pm), -std::sin(pm), 0.5 * (-std::sin(pm) * dx + std::cos(pm) * dzz) + h) / dt;
+  drive->Linearize(zn, before.time_s, dt, u);
+  r.a = drive->state_jacobian();
+  r.b = drive->speed_jacobian();
+  r.c = drive->power_jacobian();
+  r.response = r.rzn * r.b;
+  r.jacobian = r.body.q_new + r.response * r.g_new.transpose();
+  r.lu.compute(r.jacobian);
+  return r;
 }
 
 // d(residual)/d(crew parameters) (3 x CrewParameterNames) at the same
@@ -195,10 +337,11 @@ Vec3 AsVector(const Wrench& w) { return {w.force_N.x(), w.force_N.y(), w.moment_
 
 // The adjoint of the oars' and air drag's wrench at t^n (turned by the pitch
 // phi^n, air drag on v^{n-1/2}), added to out->q and out->q_old.
-void ExplicitWrenchAdjoint(const ScullState& b, const ScullStepTrace& tr, double air_coefficient,
-                           double dt, const Vec3& w_bar, ScullStateVector* out) {
+// fx: the oars' force along x_b at t^n (N).
+void ExplicitWrenchAdjoint(const ScullState& b, double fx, double air_coefficient, double dt,
+                           const Vec3& w_bar, ScullStateVector* out) {
   const double u = (b.q[0] - b.q_old[0]) / dt;
-  const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = b.q[2];
+  const double phi = b.q[2];
   out->q[2] += -std::sin(phi) * fx * w_bar[0] + std::cos(phi) * fx * w_bar[1];
   const double du_bar = -2 * air_coefficient * std::abs(u) * w_bar[0];
   out->q[0] += du_bar / dt;
@@ -240,6 +383,15 @@ struct ScullStepLinearization::Impl {
   std::vector<Wet> wet;
   double air_coefficient = 0.0;  // air drag -c u |u|, kg/m
   Vec3 oar_wrench = Vec3::Zero();  // the oars' world wrench at t^n (about O)
+  double oar_fx = 0.0;             // its force along x_b (N)
+  // Dynamic oars (null otherwise): the drive's step and the residuals'
+  // response to it.
+  std::unique_ptr<CrewDriveLinearization> drive;
+  DriveResponse dyn, dyn_pred;  // at q^{n+1} and (flow mode) at the predictor's q0
+  // z's tangent, or zero when the vector carries none.
+  Eigen::VectorXd DriveOf(const ScullStateVector& v) const {
+    return v.crew_drive.size() ? v.crew_drive : Eigen::VectorXd::Zero(drive->size());
+  }
 
   int m() const { return static_cast<int>(dofs.size()); }
   // d(pose)/d(q) applied to dq: S_x moves the hull only in the inertial frame.
@@ -251,11 +403,17 @@ ScullStepLinearization::ScullStepLinearization(const ScullModel& model,
   if (model.has_flow() && model.scull().coupling != "implicit")
     throw std::invalid_argument(
         "the scull step's linearization needs dynamics.coupling = \"implicit\" in the flow mode");
-  if (model.scull().crew.oars.model != "prescribed")
+  const std::string& oars = model.scull().crew.oars.model;
+  const bool dynamic = oars == "dynamic" && model.crew_drive();
+  if (oars != "prescribed" && !dynamic)
     throw std::invalid_argument(fmt::format(
-        "{} oars.model = \"{}\" yet: gradients need \"prescribed\"",
-        "the scull step's linearization does not differentiate", model.scull().crew.oars.model));
+        "{} oars.model = \"{}\" yet: gradients need \"prescribed\" or \"dynamic\"",
+        "the scull step's linearization does not differentiate", oars));
+  if (dynamic && crew)
+    throw std::invalid_argument(
+        "the crew's parameters are not differentiated with oars.model = \"dynamic\" yet");
   impl_ = std::make_unique<Impl>(model, crew);
+  if (dynamic) impl_->drive = std::make_unique<CrewDriveLinearization>(model);
 }
 
 ScullStepLinearization::~ScullStepLinearization() = default;
@@ -279,6 +437,24 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   {
     const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = before.q[2];
     m.oar_wrench = {std::cos(phi) * fx, std::sin(phi) * fx, tr.crew.oar_wrench_body.moment_Nm};
+    m.oar_fx = fx;
+  }
+  if (m.drive) {
+    // The oars' force along x_b at t^n in the explicit wrench: half the
+    // step before's (the other half, this step's, is the response).
+    double old_sum = 0;
+    for (const RowerDriveState& r : before.crew_drive.rowers) old_sum += r.half_old.propulsive_force_N;
+    m.oar_fx = 0.5 * old_sum;
+    m.oar_wrench.setZero();  // unused: no oar force scale
+  }
+  if (!m.flow && m.drive) {
+    m.dyn = DifferentiateDriveResponse(model, m.drive.get(), before, after.q, tr.explicit_wrench,
+                                       m.dt, true);
+    m.predictor = m.dyn.body;
+    m.predictor_lu = m.dyn.lu;
+    FlowLinearizationSummary fs;
+    fs.ok = true;
+    return fs;
   }
   if (!m.flow) {
     // Surge-only: the body's solve is the step (restoring and damping in
@@ -296,12 +472,22 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   }
   const Vec3 w_n = AsVector(before.flow_wrench);
   // The predictor's wrench adds theta_b W^n to the explicit one.
-  m.predictor = DifferentiateBodyResidual(model, tr, before.q_old, before.q, tr.q_predicted,
-                                          tr.explicit_wrench + m.theta_b * w_n,
-                                          before.wetted_area_m2);
-  m.predictor_lu.compute(m.predictor.q_new);
-  m.coupled = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
-                                        tr.explicit_wrench, before.wetted_area_m2);
+  if (m.drive) {
+    m.dyn_pred = DifferentiateDriveResponse(model, m.drive.get(), before, tr.q_predicted,
+                                            tr.explicit_wrench + m.theta_b * w_n, m.dt, false);
+    m.dyn = DifferentiateDriveResponse(model, m.drive.get(), before, after.q, tr.explicit_wrench,
+                                       m.dt, false);
+    m.predictor = m.dyn_pred.body;
+    m.predictor_lu = m.dyn_pred.lu;
+    m.coupled = m.dyn.body;
+  } else {
+    m.predictor = DifferentiateBodyResidual(model, tr, before.q_old, before.q, tr.q_predicted,
+                                            tr.explicit_wrench + m.theta_b * w_n,
+                                            before.wetted_area_m2);
+    m.predictor_lu.compute(m.predictor.q_new);
+    m.coupled = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
+                                          tr.explicit_wrench, before.wetted_area_m2);
+  }
   if (m.crew) {
     // The crew evaluated once for both residuals.
     const std::vector<CrewLevels> levels = CrewLevelsOf(*m.crew, before.time_s, m.dt);
@@ -347,7 +533,9 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   m.block.force_arm_derivative = g.force_arm_derivative;
   m.block.residual_jacobian.resize(nm, nm);
   for (int a = 0; a < nm; ++a)
-    for (int b = 0; b < nm; ++b) m.block.residual_jacobian(a, b) = m.coupled.q_new(m.dofs[a], m.dofs[b]);
+    for (int b = 0; b < nm; ++b)
+      m.block.residual_jacobian(a, b) =
+          (m.drive ? m.dyn.jacobian : m.coupled.q_new)(m.dofs[a], m.dofs[b]);
   const double rho = model.config().flow.density_kg_m3, grav = model.config().flow.gravity_m_s2;
   m.block.pressure_scale = rho * grav * m.theta_b * m.dt * m.dt;
   const Eigen::VectorXd& area = model.flow_case()->step().cell_area_m2();
@@ -389,6 +577,7 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
 
 ScullStateVector ScullStepLinearization::Zero() const {
   ScullStateVector v;
+  if (impl_->drive) v.crew_drive = Eigen::VectorXd::Zero(impl_->drive->size());
   if (!impl_->flow) return v;
   const FlowStepInputs z = impl_->flow->ZeroInputs();
   v.u_m_s = z.u_m_s;
@@ -406,7 +595,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   const double dt = m.dt, tb = m.theta_b;
   // 1. Explicit wrench: oars (turned by phi^n), air drag, known flow part.
   const double u = (b.q[0] - b.q_old[0]) / dt, du = (d.q[0] - d.q_old[0]) / dt;
-  const double fx = tr.crew.oar_wrench_body.force_N.x(), phi = b.q[2];
+  const double fx = m.oar_fx, phi = b.q[2];
   Vec3 dw_fixed(-std::sin(phi) * fx * d.q[2] - 2 * m.air_coefficient * std::abs(u) * du,
                 std::cos(phi) * fx * d.q[2], 0.0);
   if (m.flow) {
@@ -418,13 +607,21 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
     dw_fixed.head<2>() += tb * df_old;
     dw_fixed[2] += tb * (d.flow_wrench_old[2] + Cross2(darm, f_old) + Cross2(arm, df_old));
   }
-  dw_fixed += dp.oar_force_scale * m.oar_wrench;
+  // Prescribed oars: every oar force scales with it; dynamic oars: the
+  // target power moves the force scales at the catches (the drive's c).
+  if (!m.drive) dw_fixed += dp.oar_force_scale * m.oar_wrench;
   const Vec3 dfriction(dp.ittc_a, dp.ittc_b, dp.form_factor_k);
   // The crew parameters' part of each residual.
   const bool with_crew = m.crew && dp.crew.size() > 0;
-  const Vec3 crew_pred = with_crew ? Vec3(m.predictor_crew * dp.crew) : Vec3::Zero();
-  const Vec3 crew_coupled =
-      with_crew && m.flow ? Vec3(m.coupled_crew * dp.crew) : Vec3::Zero();
+  Vec3 crew_pred = with_crew ? Vec3(m.predictor_crew * dp.crew) : Vec3::Zero();
+  Vec3 crew_coupled = with_crew && m.flow ? Vec3(m.coupled_crew * dp.crew) : Vec3::Zero();
+  // Dynamic oars: the drive's state and its response through the pins'
+  // speed (surge-only: the predictor's residual is the step's).
+  const Eigen::VectorXd dz = m.drive ? m.DriveOf(d) : Eigen::VectorXd();
+  if (m.drive) {
+    crew_pred += (m.flow ? m.dyn_pred : m.dyn).Rhs(d.q, dz, dp.oar_force_scale);
+    if (m.flow) crew_coupled += m.dyn.Rhs(d.q, dz, dp.oar_force_scale);
+  }
   if (!m.flow) {
     // Surge-only: the body's solve is the step; no flow, no wrench carried.
     const BodyResidualPartials& p = m.predictor;
@@ -432,6 +629,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
     out->q_old = d.q;
     out->q = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old + p.wrench * dw_fixed +
                                    p.area * d.wetted_area_m2 + p.friction * dfriction + crew_pred);
+    if (m.drive) out->crew_drive = m.dyn.Next(d.q, out->q, dz, dp.oar_force_scale);
     out->wetted_area_m2 = d.wetted_area_m2;
     out->frame_velocity_m_s = d.frame_velocity_m_s;
     return;
@@ -489,6 +687,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   }
   out->q_old = d.q;
   out->q = dq_new;
+  if (m.drive) out->crew_drive = m.dyn.Next(d.q, dq_new, dz, dp.oar_force_scale);
   out->flow_wrench_old = d.flow_wrench;
   out->flow_wrench = dw_new;
   out->wetted_area_m2 = darea;
@@ -514,11 +713,27 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   const ScullStepTrace& tr = *m.trace;
   const double dt = m.dt, tb = m.theta_b;
   *out = Zero();
+  // Dynamic oars: z^{n+1}'s adjoint through the pins' speed and the drive's
+  // step (DriveResponse::Next transposed).
+  Eigen::VectorXd z_bar, dz_bar;
+  double u_bar = 0;
+  if (m.drive) {
+    z_bar = m.DriveOf(bar);
+    u_bar = m.dyn.b.dot(z_bar);
+    dz_bar = m.dyn.a.transpose() * z_bar;
+    pbar->oar_force_scale += m.dyn.c.dot(z_bar);
+  }
   if (!m.flow) {
     // Surge-only: the body's solve is the step.
     const BodyResidualPartials& p = m.predictor;
-    const Vec3 mu = m.predictor_lu.transpose().solve(bar.q);
+    const Vec3 mu = m.predictor_lu.transpose().solve(m.drive ? Vec3(bar.q + m.dyn.g_new * u_bar)
+                                                             : bar.q);
     out->q = bar.q_old - p.q.transpose() * mu;
+    if (m.drive) {
+      out->q += m.dyn.g_q * u_bar;
+      pbar->oar_force_scale += m.dyn.AddRhsAdjoint(-mu, &out->q, &dz_bar);
+      out->crew_drive = dz_bar;
+    }
     out->q_old = -p.q_old.transpose() * mu;
     out->wetted_area_m2 = bar.wetted_area_m2 - p.area.dot(mu);
     out->frame_velocity_m_s = bar.frame_velocity_m_s;
@@ -528,8 +743,8 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
     pbar->ittc_b += friction_bar[1];
     pbar->form_factor_k += friction_bar[2];
     const Vec3 w_bar = -p.wrench.transpose() * mu;
-    pbar->oar_force_scale += m.oar_wrench.dot(w_bar);
-    ExplicitWrenchAdjoint(b, tr, m.air_coefficient, dt, w_bar, out);
+    if (!m.drive) pbar->oar_force_scale += m.oar_wrench.dot(w_bar);
+    ExplicitWrenchAdjoint(b, m.oar_fx, m.air_coefficient, dt, w_bar, out);
     return;
   }
   // 4. Flow wrench and wetted area at t^{n+1}.
@@ -568,6 +783,10 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   if (!m.boat_fixed) dq_new_bar[0] += dpose_bar[0] + dref_bar.x();
   dq_new_bar[1] += dpose_bar[1] + dref_bar.y();
   dq_new_bar[2] += dpose_bar[2];
+  if (m.drive) {
+    dq_new_bar += m.dyn.g_new * u_bar;
+    out->q += m.dyn.g_q * u_bar;
+  }
   // 3. The coupled solve.
   fo_bar.body_dofs = Eigen::VectorXd::Zero(m.m());
   for (int a = 0; a < m.m(); ++a) fo_bar.body_dofs[a] = dq_new_bar[m.dofs[a]];
@@ -594,6 +813,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   out->wetted_area_m2 += c.area.dot(r_in_bar);
   Vec3 friction_bar = c.friction.transpose() * r_in_bar;
   AddCrewAdjoint(m.crew, m.coupled_crew, r_in_bar, pbar);
+  if (m.drive) pbar->oar_force_scale += m.dyn.AddRhsAdjoint(r_in_bar, &out->q, &dz_bar);
   // 2. Predictor and the frame's velocity.
   Vec3 dq0_bar = Vec3::Zero();
   dq0_bar[0] = dv_new_bar / dt;
@@ -606,14 +826,18 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   out->wetted_area_m2 -= p.area.dot(mu);
   friction_bar -= p.friction.transpose() * mu;
   AddCrewAdjoint(m.crew, m.predictor_crew, -mu, pbar);
+  if (m.drive) {
+    pbar->oar_force_scale += m.dyn_pred.AddRhsAdjoint(-mu, &out->q, &dz_bar);
+    out->crew_drive = dz_bar;
+  }
   pbar->ittc_a += friction_bar[0];
   pbar->ittc_b += friction_bar[1];
   pbar->form_factor_k += friction_bar[2];
   dw_fixed_bar += dwp_bar;
-  pbar->oar_force_scale += m.oar_wrench.dot(dw_fixed_bar);
+  if (!m.drive) pbar->oar_force_scale += m.oar_wrench.dot(dw_fixed_bar);
   out->flow_wrench += tb * dwp_bar;
   // 1. Explicit wrench.
-  ExplicitWrenchAdjoint(b, tr, m.air_coefficient, dt, dw_fixed_bar, out);
+  ExplicitWrenchAdjoint(b, m.oar_fx, m.air_coefficient, dt, dw_fixed_bar, out);
   out->flow_wrench += (1 - 2 * tb) * dw_fixed_bar;
   const Eigen::Vector2d f_old = b.flow_wrench_old.force_N;
   const Eigen::Vector2d arm = b.q_old.head<2>() - b.q.head<2>();

@@ -21,6 +21,15 @@
 // equilibrium enter through the same residuals: their parameter
 // derivatives (adjoint/crew_linearization.h) when a CrewLinearization is
 // given (prescribed oar model).
+// Dynamic oars (oars.model = "dynamic"): the crew's drive
+// state joins the state (ScullStateVector::crew_drive). The segments at
+// t^{n+1} and the oars' force of the step respond to q^{n+1} through the
+// pins' speed U^{n+1/2}, so the body's Jacobian takes the response
+// (adjoint/crew_drive_linearization.h) and the drive's state at t^{n+1}
+// follows from z^n and U. Of their parameters the target power is
+// differentiated (oar_force_scale below); the crew's and the stroke rate
+// are not yet. In the flow mode the predictor's residual takes the drive's
+// response at the predicted pose, the coupled solve's at q^{n+1}.
 //
 // Ownership: keeps references to the model and to what Linearize is given.
 #pragma once
@@ -45,6 +54,10 @@ struct ScullStateVector {
   // flow.pressure = "nonhydrostatic" only (prognostic there): w on the
   // layer tops, num_layers x num_cells; empty otherwise.
   Eigen::MatrixXd w_m_s;
+  // oars.model = "dynamic" only: the crew's drive state
+  // (adjoint/crew_drive_linearization.h's z); empty otherwise, and empty
+  // counts as zero.
+  Eigen::VectorXd crew_drive;
   double Dot(const ScullStateVector& o) const;
 };
 
@@ -52,7 +65,9 @@ struct ScullStateVector {
 // constants: the Chezy coefficient, the friction line's constants, and a
 // relative scale of the oar forces (prescribed oars: every oar force is
 // proportional to the peak handle force, itself to oars.target_power_W when
-// that is set, so d(oar forces) = oar_force_scale (oar forces)).
+// that is set, so d(oar forces) = oar_force_scale (oar forces); dynamic
+// oars: the relative change of oars.target_power_W, which sets the force
+// scales at the catches).
 // crew: the crew parameters (adjoint/crew_linearization.h), indexed as
 // CrewParameterNames(model); empty means zero.
 struct ScullParameterVector {

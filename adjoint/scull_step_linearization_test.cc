@@ -14,42 +14,11 @@
 #include <functional>
 #include <random>
 
+#include "adjoint/scull_state_vector_testing.h"
 #include "tests/test_support.h"
 
 namespace rowflow::adjoint {
 namespace {
-
-ScullStateVector FromState(const ScullState& s) {
-  ScullStateVector v;
-  v.q_old = s.q_old;
-  v.q = s.q;
-  v.flow_wrench << s.flow_wrench.force_N, s.flow_wrench.moment_Nm;
-  v.flow_wrench_old << s.flow_wrench_old.force_N, s.flow_wrench_old.moment_Nm;
-  v.wetted_area_m2 = s.wetted_area_m2;
-  v.frame_velocity_m_s = s.frame_velocity_m_s;
-  v.u_m_s = s.flow.u_m_s;
-  v.head_m = s.flow.head_m;
-  v.eta_m = s.flow.eta_m;
-  if (s.flow.q_m2_s2.size()) v.w_m_s = s.flow.w_m_s;  // prognostic with the correction only
-  return v;
-}
-
-ScullState Moved(const ScullState& s, const ScullStateVector& d, double e) {
-  ScullState r = s;
-  r.q_old += e * d.q_old;
-  r.q += e * d.q;
-  r.flow_wrench.force_N += e * d.flow_wrench.head<2>();
-  r.flow_wrench.moment_Nm += e * d.flow_wrench[2];
-  r.flow_wrench_old.force_N += e * d.flow_wrench_old.head<2>();
-  r.flow_wrench_old.moment_Nm += e * d.flow_wrench_old[2];
-  r.wetted_area_m2 += e * d.wetted_area_m2;
-  r.frame_velocity_m_s += e * d.frame_velocity_m_s;
-  r.flow.u_m_s += e * d.u_m_s;
-  r.flow.head_m += e * d.head_m;
-  r.flow.eta_m += e * d.eta_m;
-  if (d.w_m_s.size()) r.flow.w_m_s += e * d.w_m_s;
-  return r;
-}
 
 ScullStateVector Combine(double a, const ScullStateVector& x, double b, const ScullStateVector& y) {
   ScullStateVector r;
@@ -131,31 +100,15 @@ average_strokes = 1
   ASSERT_GT(pressed, 20);
 
   std::mt19937 rng(3);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  auto fill = [&](auto& x, double scale) {
-    for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = scale * uni(rng);
-  };
-  ScullStateVector d = lin.Zero();
-  fill(d.q_old, 1e-3);
-  fill(d.q, 1e-3);
-  d.q_old[2] *= 0.1;
-  d.q[2] *= 0.1;
-  fill(d.flow_wrench, 20.0);
-  fill(d.flow_wrench_old, 20.0);
-  d.wetted_area_m2 = 0.05;
-  d.frame_velocity_m_s = 0.02;
-  fill(d.u_m_s, 0.01);
-  fill(d.head_m, 1e-3);
-  fill(d.eta_m, 1e-3);
-  fill(d.w_m_s, 1e-3);
+  const ScullStateVector d = RandomStateDirection(lin.Zero(), &rng);
 
   auto step = [&](const ScullStateVector& dir, double e) {
-    ScullState s = Moved(before, dir, e);
+    ScullState s = MovedAlong(before, dir, e);
     ScullStepRecord r;
     std::string msg;
     model.RestoreSolverState(after);  // the same kept factor for every run
     EXPECT_TRUE(model.Step(&s, &r, &msg)) << msg;
-    return FromState(s);
+    return StateVectorOf(s);
   };
   const double eps = 1e-3;
   for (const std::string group : {"q_old", "q", "flow_wrench", "flow_wrench_old", "wetted_area",
@@ -220,7 +173,7 @@ average_strokes = 1
     ScullStepRecord r;
     std::string msg;
     EXPECT_TRUE(moved.Step(&s, &r, &msg)) << msg;
-    return FromState(s);
+    return StateVectorOf(s);
   };
   auto step_at = [&](const ScullParameterVector& dir, double e) {
     CaseConfig c = config;
@@ -282,18 +235,9 @@ average_strokes = 1
     EXPECT_LT(er, 1e-6) << name;
   }
 
-  ScullStateVector tangent, w = lin.Zero(), adj;
+  ScullStateVector tangent, adj;
   lin.Tangent(d, dp, &tangent);
-  fill(w.q_old, 1.0);
-  fill(w.q, 1.0);
-  fill(w.flow_wrench, 1e-3);
-  fill(w.flow_wrench_old, 1e-3);
-  w.wetted_area_m2 = 0.3;
-  w.frame_velocity_m_s = 0.7;
-  fill(w.u_m_s, 1e-2);
-  fill(w.head_m, 1e-2);
-  fill(w.eta_m, 1e-2);
-  fill(w.w_m_s, 1e-2);
+  const ScullStateVector w = RandomAdjointSeed(lin.Zero(), &rng);
   ScullParameterVector pbar;
   lin.Adjoint(w, &adj, &pbar);
   const double lhs = tangent.Dot(w),

@@ -188,6 +188,7 @@ SweepResult AdjointSweep(ScullModel& model, const ScullState& start, const Objec
     lambda.q_old += seed_before.q_old;
     lambda.q += seed_before.q;
     lambda.wetted_area_m2 += seed_before.wetted_area_m2;
+    if (seed_before.crew_drive.size()) lambda.crew_drive += seed_before.crew_drive;
   };
   if (store_all) {
     res.checkpoints.steps = shape.steps;

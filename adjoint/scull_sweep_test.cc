@@ -314,17 +314,25 @@ TEST(ScullSweep, NonHydrostaticAdjointMatchesTangentDifferencesAndTaylor) {
 
 // The surge-only mode (linear hydrostatic restoring and damping, no flow):
 // the same dot-product, difference and Taylor checks, over three strokes
-// averaged with the Hann^2 window.
-TEST(ScullSweep, SurgeOnlyAdjointMatchesTangentAndDifferences) {
-  CaseConfig config = testing::CaseFromToml(testing::QuadCrewTables("surge_only", 5.8) + R"(
-[run]
-steps_per_stroke = 60
-fixed_strokes = 3
-average_strokes = 3
-average_window = "hann2"
-)");
-  const ScullState start = WarmStart(config, 3);
-  const Objective objective = MixedObjective();
+
+// The dot-product test of a sweep pair: the tangent's dJ along a direction
+// against the adjoint's gradient dotted with it, to 1e-10.
+void ExpectAdjointMatchesTangent(const std::string& label, const SweepResult& tan,
+                                 double via_adjoint) {
+  fmt::print("{}: dot product: tangent {:.15e}, adjoint {:.15e}, rel {:.2e}\n", label,
+             tan.d_objective, via_adjoint,
+             std::abs(tan.d_objective - via_adjoint) / std::abs(tan.d_objective));
+  EXPECT_LT(std::abs(tan.d_objective - via_adjoint), 1e-10 * std::abs(tan.d_objective));
+}
+
+// The surge-only checks of a case from `start` (180 steps, recomputed
+// between 10 checkpoints): the adjoint's reductions are the forward
+// model's; adjoint against tangent along (ds, constants); against
+// differences of whole runs in the friction line and the oar force scale;
+// Taylor rates over four halvings from 0.8 of the constants' direction.
+void CheckSurgeOnlySweeps(const CaseConfig& config, const ScullState& start,
+                          const Objective& objective, const ScullStateVector& ds,
+                          const std::string& label) {
   ScullModel model(config);
   CheckpointOptions budget;
   budget.budget_states = 10;  // 180 steps: recomputation between checkpoints
@@ -338,17 +346,10 @@ average_window = "hann2"
   dp.ittc_b = -0.05;
   dp.form_factor_k = 0.02;
   dp.oar_force_scale = 0.07;
-  ScullStateVector ds;
-  ds.q = {1e-3, -2e-4, 3e-5};
-  ds.q_old = {-1e-3, 1e-4, -2e-5};
   const SweepResult tan = TangentSweep(model, start, ds, dp, objective);
   ASSERT_TRUE(tan.ok) << tan.message;
-  const double via_adjoint = Dot(g, dp) + adj.start_gradient.Dot(ds);
-  fmt::print("surge-only: recompute factor {:.2f}; dot product: tangent {:.15e}, adjoint "
-             "{:.15e}, rel {:.2e}\n",
-             adj.checkpoints.recompute_factor, tan.d_objective, via_adjoint,
-             std::abs(tan.d_objective - via_adjoint) / std::abs(tan.d_objective));
-  EXPECT_LT(std::abs(tan.d_objective - via_adjoint), 1e-10 * std::abs(tan.d_objective));
+  fmt::print("{}: recompute factor {:.2f}\n", label, adj.checkpoints.recompute_factor);
+  ExpectAdjointMatchesTangent(label, tan, Dot(g, dp) + adj.start_gradient.Dot(ds));
   for (const std::string name : {"ittc_a", "ittc_b", "form_factor_k", "oar_force_scale"})
     EXPECT_LT(CheckByDifferences(config, start, objective, g, name, 2.5e-3).rel, 1e-6) << name;
   double previous = 0;
@@ -362,7 +363,90 @@ average_window = "hann2"
     }
     previous = r;
   }
-  fmt::print("surge-only Taylor rates:{}\n", rates);
+  fmt::print("{} Taylor rates:{}\n", label, rates);
+}
+
+// averaged with the Hann^2 window.
+TEST(ScullSweep, SurgeOnlyAdjointMatchesTangentAndDifferences) {
+  CaseConfig config = testing::CaseFromToml(testing::QuadCrewTables("surge_only", 5.8) + R"(
+[run]
+steps_per_stroke = 60
+fixed_strokes = 3
+average_strokes = 3
+average_window = "hann2"
+)");
+  ScullStateVector ds;
+  ds.q = {1e-3, -2e-4, 3e-5};
+  ds.q_old = {-1e-3, 1e-4, -2e-5};
+  CheckSurgeOnlySweeps(config, WarmStart(config, 3), MixedObjective(), ds, "surge-only");
+}
+
+// Dynamic oars (the water sets each oar's speed, the force scales follow
+// the target power at the catches), surge-only: the sweeps carry the
+// crew's drive state; the powers join the objective. Adjoint against the
+// tangent, against differences of whole runs in the friction constants
+// and the target power, and Taylor rates.
+TEST(ScullSweep, DynamicOarsAdjointMatchesTangentAndDifferences) {
+  std::string toml = testing::QuadCrewTables("surge_only", 5.8) + R"(
+[run]
+steps_per_stroke = 60
+fixed_strokes = 3
+average_strokes = 3
+average_window = "hann2"
+)";
+  toml.replace(toml.find("target_power_W = 500.0"), 22,
+               "model = \"dynamic\"\ntarget_power_W = 500.0");
+  const CaseConfig config = testing::CaseFromToml(toml);
+  ScullStateVector ds;
+  ds.q = {1e-3, -2e-4, 3e-5};
+  ds.q_old = {-1e-3, 1e-4, -2e-5};
+  ds.crew_drive = ScullStepLinearization(ScullModel(config)).Zero().crew_drive;
+  ASSERT_GT(ds.crew_drive.size(), 0);
+  ds.crew_drive[0] = 1e-3;  // bow rower's oar angle
+  ds.crew_drive[14] = 2.0;  // its force scale, N
+  CheckSurgeOnlySweeps(config, WarmStart(config, 3),
+                       Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + "
+                                        "20*heave_rms_m + 0.001*mean_power_W"),
+                       ds, "dynamic oars");
+}
+
+// Dynamic oars in the flow mode (the CI quad, one stroke of 30 steps, hull
+// pressing): adjoint against tangent and against whole-run differences in
+// the friction line's a and the target power.
+TEST(ScullSweep, DynamicOarsFlowAdjointMatchesTangentAndDifferences) {
+  CaseConfig config = SweepCase();
+  config.scull->crew.oars.model = "dynamic";
+  const ScullState start = WarmStart(config, 2);
+  const Objective objective = Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + "
+                                               "0.5*pitch_rms_deg + 0.001*mean_power_W");
+  ScullModel model(config);
+  CheckpointOptions budget;
+  budget.budget_states = 6;
+  const SweepResult adj = AdjointSweep(model, start, objective, budget);
+  ASSERT_TRUE(adj.ok) << adj.message;
+  EXPECT_NEAR(adj.reduced_objective, ObjectiveAt(config, start, objective, {}, 0.0),
+              1e-12 * std::abs(adj.objective));
+  const ScullParameterVector& g = adj.parameter_gradient;
+  std::mt19937 rng(9);
+  const ScullParameterVector dp = RandomConstants(rng);
+  ScullStepLinearization shape(model);
+  ScullStateVector ds = shape.Zero();
+  ds.q[1] = 1e-3;
+  ds.q_old[0] = -1e-3;
+  ds.crew_drive[0] = 1e-3;   // bow rower's oar angle
+  ds.crew_drive[14] = 2.0;   // its force scale, N
+  for (Eigen::Index i = 0; i < ds.head_m.size(); ++i) ds.head_m[i] = 1e-4 * std::sin(0.1 * i);
+  const SweepResult tan = TangentSweep(model, start, ds, dp, objective);
+  ASSERT_TRUE(tan.ok) << tan.message;
+  ExpectAdjointMatchesTangent("dynamic oars, flow", tan, Dot(g, dp) + adj.start_gradient.Dot(ds));
+  // Steps of 5e-5 of each constant: from 1e-3 up, a Psi sample or a
+  // characteristic's cell changes inside the differences (ittc_a resolves
+  // only to 3.8e-5 at 1e-3, to 1.6e-7 at 5e-5; the target power 1.2e-6 and
+  // 1.9e-9).
+  for (const std::string name : {"ittc_a", "oar_force_scale"}) {
+    const DifferenceCheck c = CheckByDifferences(config, start, objective, g, name, 5e-5);
+    EXPECT_LT(c.rel, std::max(1e-6, 2 * c.resolution)) << name;
+  }
 }
 
 // A step's discrete choices, hashed: which Psi samples are under water at

@@ -1,5 +1,6 @@
 #include "adjoint/sweep_gradient.h"
 
+#include "adjoint/crew_drive_linearization.h"
 #include "adjoint/crew_linearization.h"
 
 #include <fmt/format.h>
@@ -18,10 +19,22 @@ namespace rowflow::adjoint {
 bool SweepDirection(const ParameterInfo& info, const CaseConfig& config, ScullParameterVector* dir) {
   *dir = ScullParameterVector();
   const std::string& n = info.name;
-  // The sweeps differentiate the prescribed oars only (the step's
-  // linearization refuses the others).
-  if (config.scull && !config.scull->crew.rowers.empty() && config.scull->crew.oars.model != "prescribed")
-    return false;
+  // The sweeps differentiate the prescribed oars, and the dynamic ones
+  // without their crew parameters (the step's linearization refuses the
+  // rest).
+  const bool crew = config.scull && !config.scull->crew.rowers.empty();
+  const std::string oar_model = crew ? config.scull->crew.oars.model : "prescribed";
+  if (oar_model == "dynamic") {
+    if (n == "flow.chezy_m05_s") dir->chezy_m05_s = 1.0;
+    else if (n == "drag.ittc_a") dir->ittc_a = 1.0;
+    else if (n == "drag.ittc_b") dir->ittc_b = 1.0;
+    else if (n == "drag.form_factor_k") dir->form_factor_k = 1.0;
+    else if (n == "oars.target_power_W" && config.scull->crew.oars.target_power_W > 0)
+      dir->oar_force_scale = 1.0 / config.scull->crew.oars.target_power_W;  // relative change
+    else return false;
+    return true;
+  }
+  if (oar_model != "prescribed") return false;
   if (n == "flow.chezy_m05_s") dir->chezy_m05_s = 1.0;
   else if (n == "drag.ittc_a") dir->ittc_a = 1.0;
   else if (n == "drag.ittc_b") dir->ittc_b = 1.0;
@@ -85,6 +98,18 @@ std::map<int, ScullStateVector> KeptVelocityStartDirections(const ScullModel& mo
     }
   }
   return out;
+}
+
+// Dynamic oars from the case's initial state: each rower's first force
+// scale is the crew's peak force, proportional to the target power, so
+// d(start) / d(ln target) moves the force scales by their values.
+ScullStateVector DynamicOarsStartDirection(const ScullStepLinearization& shape,
+                                           const ScullState& start, double d_ln_target) {
+  ScullStateVector d = shape.Zero();
+  for (size_t i = 0; i < start.crew_drive.rowers.size(); ++i)
+    d.crew_drive[i * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kForceScale] =
+        start.crew_drive.rowers[i].force_scale_N * d_ln_target;
+  return d;
 }
 
 }  // namespace
@@ -207,6 +232,9 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
         if (!options.start) derivative[k] += out.sweep.start_gradient.Dot(CrewStartDirection(model, shape, i));
         if (keep_velocity) derivative[k] += out.sweep.start_gradient.Dot(kept.at(i));
       }
+      if (model.crew_drive() && !options.start && d.oar_force_scale != 0)
+        derivative[k] += out.sweep.start_gradient.Dot(
+            DynamicOarsStartDirection(shape, start, d.oar_force_scale));
     }
   } else {
     ScullStepLinearization shape(model);
@@ -218,6 +246,8 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
         if (!options.start) d_start = CrewStartDirection(model, shape, i);
         if (keep_velocity) d_start = kept.at(i);
       }
+      if (model.crew_drive() && !options.start && directions[k].oar_force_scale != 0)
+        d_start = DynamicOarsStartDirection(shape, start, directions[k].oar_force_scale);
       out.sweep = TangentSweep(model, start, d_start, directions[k], objective);
       ++g.evaluations;
       if (!out.sweep.ok) {

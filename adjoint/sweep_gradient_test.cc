@@ -114,5 +114,48 @@ TEST(KeptVelocityStart, AdjointAndTangentMatchDifferences) {
   EXPECT_LT(as_stored, 2e-6);
 }
 
+// Dynamic oars from the case's initial state (surge-only quad): the first
+// force scales follow the target power, and the sweeps' gradient in it and
+// in the friction line against extrapolated central differences.
+TEST(SweepGradient, DynamicOarsFromTheInitialStateMatchDifferences) {
+  std::string toml = testing::QuadCrewTables("surge_only", 5.8) +
+                     "[run]\nsteps_per_stroke = 60\nfixed_strokes = 3\naverage_strokes = 2\n";
+  toml.replace(toml.find("target_power_W = 500.0"), 22,
+               "model = \"dynamic\"\ntarget_power_W = 500.0");
+  const ForwardModel fm(testing::CaseFromToml(toml));
+  const Objective objective = Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N");
+  std::vector<int> indices;
+  for (const char* n : {"oars.target_power_W", "drag.ittc_a", "drag.form_factor_k"})
+    indices.push_back(fm.parameters().IndexOf(n));
+  SweepGradientOptions so;
+  const SweepGradientResult adj = SweepGradient(fm, objective, indices, so);
+  ASSERT_TRUE(adj.gradient.ok) << adj.gradient.message;
+  so.method = "tangent";
+  const SweepGradientResult tan = SweepGradient(fm, objective, indices, so);
+  ASSERT_TRUE(tan.gradient.ok) << tan.gradient.message;
+  FiniteDifferenceOptions fo;
+  fo.relative_step = 1e-4;
+  fo.richardson = true;
+  const GradientResult fd = FiniteDifferenceGradient(fm, objective, indices, fo);
+  ASSERT_TRUE(fd.ok) << fd.message;
+  auto of = [](const GradientResult& g, const std::string& name) {
+    for (const auto& e : g.entries)
+      if (e.name == name) return e.derivative;
+    ADD_FAILURE() << name << " missing";
+    return 0.0;
+  };
+  ASSERT_EQ(adj.gradient.entries.size(), indices.size());
+  for (size_t k = 0; k < indices.size(); ++k) {
+    const std::string& name = adj.gradient.entries[k].name;
+    const double a = adj.gradient.entries[k].derivative, t = of(tan.gradient, name),
+                 f = of(fd, name);
+    fmt::print("dynamic oars {:<22} adjoint {:+.10e} tangent rel {:.1e} differences rel {:.1e}\n",
+               adj.gradient.entries[k].name, a, std::abs(t - a) / std::abs(a),
+               std::abs(f - a) / std::abs(a));
+    EXPECT_LT(std::abs(t - a), 1e-10 * std::abs(a)) << adj.gradient.entries[k].name;
+    EXPECT_LT(std::abs(f - a), 1e-6 * std::abs(a)) << adj.gradient.entries[k].name;
+  }
+}
+
 }  // namespace
 }  // namespace rowflow::adjoint
