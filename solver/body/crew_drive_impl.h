@@ -274,7 +274,14 @@ void CrewDriveT<T>::AdvanceRower(int ri, const RowerDriveStateT<T>& at_n, const 
     r.finish_hands_speed_m_s =
         o.inboard_m * cos(theta_fin) * omega_at(theta_fin, u, r.force_scale_N, theta_f, beta);
     r.finish_extension = crew_.cycle(ri).HandleTravelExtension(Progress(ri, theta_fin));
-    r.catch_time_s += period_s_;
+    // The next catch on this rower's schedule (k + phase_offset) T, the one
+    // nearest a period after this stroke's: a state stored with other
+    // offsets (a study's start) follows the case's from its next stroke.
+    {
+      const T offset = crew_.options().rowers[ri].phase_offset;
+      const double k = std::floor(ValueOf(T((r.catch_time_s + period_s_) / period_s_ - offset)) + 0.5);
+      r.catch_time_s = (k + offset) * period_s_;
+    }
     pose = RecoveryPose(ri, r, t_b, &r.theta_rad);
   } else {
     *loads = oar_.Loads(theta_m, omega, u, immersion).Scaled(T(h / dt));

@@ -92,6 +92,35 @@ TEST(CrewDrive, DriveEndsAtTheFinishAngleWithoutJumps) {
               0.05 * d.max_segment_speed_m_s);
 }
 
+// A state made with one phase offset, continued by a crew with another (a
+// study's stored start): the rower's catches follow the new schedule from
+// its next stroke on.
+TEST(CrewDrive, CatchesFollowTheCrewsPhaseOffsetFromTheNextStroke) {
+  CrewOptions o = Single();
+  const Crew before(o);
+  o.rowers[0].phase_offset = 0.2;
+  const Crew after(o);
+  const double period = before.period_s(), dt = period / 300;
+  const CrewDrive first(before), second(after);
+  CrewDriveState s = first.Initial(dt);
+  std::vector<double> catches;
+  for (int k = 0; k < 1500; ++k) {
+    const CrewDrive& cd = k < 330 ? first : second;  // switch in the second stroke's drive
+    CrewDriveStep step;
+    cd.Advance(s, k * dt, dt, 4.7, &step);
+    if (step.rowers[0].in_drive && !s.rowers[0].in_drive) catches.push_back(step.rowers[0].catch_time_s);
+    s.rowers = step.rowers;
+    s.masses_old = s.masses;
+    s.masses = step.masses;
+  }
+  ASSERT_GE(catches.size(), 4u);
+  EXPECT_NEAR(catches[0], 0.0, 1e-12);
+  EXPECT_NEAR(catches[1], period, 1e-12);
+  // The stroke in progress at the switch keeps its catch; the next ones
+  // fall at (k + 0.2) T.
+  for (size_t k = 2; k < catches.size(); ++k) EXPECT_NEAR(catches[k], (k + 0.2) * period, 1e-12) << k;
+}
+
 TEST(CrewDrive, StatePacksAndUnpacks) {
   const CrewOptions o = Single();
   const Crew crew(o);
