@@ -31,6 +31,23 @@ void ValuesToRower(const T* v, RowerDriveStateT<T>* r) {
   for (int k = 0; k < CrewDriveLinearization::kRowerValues; ++k) *fields[k] = v[k];
 }
 
+// One rower's step and the scull step's bookkeeping (CrewDrive::Settle) in
+// scalar J from its block of z^n (carrying J's seeds): its block of z^{n+1}
+// and its segments at t^{n+1}.
+template <typename J>
+void StepRower(const CrewDriveT<J>& drive, int i, bool in_drive, const J* values, const J& t_n,
+               const J& dt, const J& u, const J& target, J* out,
+               std::vector<PointMassT<J>>* masses) {
+  RowerDriveStateT<J> r;
+  r.in_drive = in_drive;
+  ValuesToRower(values, &r);
+  RowerDriveStateT<J> after;
+  OarLoadsT<J> loads;
+  drive.AdvanceRower(i, r, t_n, dt, u, &after, &loads, masses);
+  drive.Settle(r, loads, t_n, dt, target, &after);
+  RowerToValues(after, out);
+}
+
 }  // namespace
 
 struct CrewDriveLinearization::JetCrew {
@@ -85,18 +102,11 @@ void CrewDriveLinearization::Linearize(const CrewDriveState& before, double t_n,
   for (int i = 0; i < rowers_; ++i) {
     double values[kRowerValues];
     RowerToValues(before.rowers[i], values);
-    Jet seeded[kRowerValues];
+    Jet seeded[kRowerValues], out[kRowerValues];
     for (int k = 0; k < kRowerValues; ++k) seeded[k] = Jet(values[k], k);
-    RowerDriveStateT<Jet> r;
-    r.in_drive = before.rowers[i].in_drive;
-    ValuesToRower(seeded, &r);
-    RowerDriveStateT<Jet> after;
-    OarLoadsT<Jet> loads;
     std::vector<PointMassT<Jet>> masses;
-    jet_->drive.AdvanceRower(i, r, Jet(t_n), Jet(dt), Jet(u, speed), &after, &loads, &masses);
-    jet_->drive.Settle(r, loads, Jet(t_n), Jet(dt), target, &after);
-    Jet out[kRowerValues];
-    RowerToValues(after, out);
+    StepRower(jet_->drive, i, before.rowers[i].in_drive, seeded, Jet(t_n), Jet(dt), Jet(u, speed),
+              target, out, &masses);
     const int row = i * kRowerValues;
     for (int k = 0; k < kRowerValues; ++k) {
       a_.block(row + k, row, 1, kRowerValues) = out[k].v.head<kRowerValues>().transpose();
@@ -111,6 +121,59 @@ void CrewDriveLinearization::Linearize(const CrewDriveState& before, double t_n,
         b_[at] = x.v[speed];
       }
   }
+}
+
+namespace {
+
+// Adds chunk c's derivatives of x into row `row` of *jac.
+void AddRow(const CrewLinearization& crew, int c, const CrewJet& x, int row,
+            Eigen::MatrixXd* jac) {
+  const std::vector<int>& p = crew.chunk(c);
+  for (size_t k = 0; k < p.size(); ++k) (*jac)(row, p[k]) += x.v[k];
+}
+
+}  // namespace
+
+void CrewDriveLinearization::LinearizeParameters(const CrewLinearization& crew,
+                                                 const CrewDriveState& before, double t_n,
+                                                 double dt, double u) {
+  p_.setZero(size_, crew.num_parameters());
+  for (int c = 0; c < crew.num_chunks(); ++c) {
+    const CrewDriveT<CrewJet>& drive = crew.drive(c);
+    for (int i = 0; i < rowers_; ++i) {
+      double values[kRowerValues];
+      RowerToValues(before.rowers[i], values);
+      CrewJet fixed[kRowerValues], out[kRowerValues];
+      for (int k = 0; k < kRowerValues; ++k) fixed[k] = CrewJet(values[k]);
+      std::vector<PointMassT<CrewJet>> masses;
+      StepRower(drive, i, before.rowers[i].in_drive, fixed, CrewJet(t_n), CrewJet(dt), CrewJet(u),
+                CrewJet(target_power_W_), out, &masses);
+      for (int k = 0; k < kRowerValues; ++k) AddRow(crew, c, out[k], i * kRowerValues + k, &p_);
+      for (int s = 0; s < kNumSegments; ++s)
+        for (int xy = 0; xy < 2; ++xy)
+          AddRow(crew, c, masses[s].position_m[xy],
+                 masses_offset() + 2 * (i * kNumSegments + s) + xy, &p_);
+    }
+  }
+}
+
+Eigen::MatrixXd CrewDriveLinearization::InitialParameterJacobian(const CrewLinearization& crew,
+                                                                 double dt) const {
+  Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(size_, crew.num_parameters());
+  for (int c = 0; c < crew.num_chunks(); ++c) {
+    const CrewDriveStateT<CrewJet> st = crew.drive(c).Initial(dt);
+    for (int i = 0; i < rowers_; ++i) {
+      CrewJet out[kRowerValues];
+      RowerToValues(st.rowers[i], out);
+      for (int k = 0; k < kRowerValues; ++k) AddRow(crew, c, out[k], i * kRowerValues + k, &jac);
+    }
+    for (int k = 0; k < num_segments(); ++k)
+      for (int xy = 0; xy < 2; ++xy) {
+        AddRow(crew, c, st.masses_old[k].position_m[xy], masses_old_offset() + 2 * k + xy, &jac);
+        AddRow(crew, c, st.masses[k].position_m[xy], masses_offset() + 2 * k + xy, &jac);
+      }
+  }
+  return jac;
 }
 
 }  // namespace rowflow::adjoint

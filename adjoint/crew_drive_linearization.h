@@ -1,9 +1,9 @@
 // The dynamic oars' step (oars.model = "dynamic", body/crew_drive.h, with
 // the scull step's bookkeeping CrewDrive::Settle) linearized with respect
 // to the crew's drive state and the pins' speed U^{n+1/2}:
-//   z^{n+1} = Z(z^n, U, P),  dz^{n+1} = A dz^n + b dU + c d(ln P),
+//   z^{n+1} = Z(z^n, U, P; p),  dz^{n+1} = A dz^n + b dU + c d(ln P) + P_p dp,
 // P the target power (oars.target_power_W; c = 0 without one), which moves
-// the force scale at each catch.
+// the force scale at each catch, p the crew parameters (optional).
 // z is the differentiable part of CrewDriveState, laid out as
 //  - per rower (bow to stern) kRowerValues values: theta (rad); the catch
 //    time, the last finish's time (s), the hands' speed then (m/s), the
@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 #include <memory>
 
+#include "adjoint/crew_linearization.h"
 #include "solver/model/scull_model.h"
 
 namespace rowflow::adjoint {
@@ -58,13 +59,22 @@ class CrewDriveLinearization {
   const Eigen::VectorXd& speed_jacobian() const { return b_; }  // b, size
   const Eigen::VectorXd& power_jacobian() const { return c_; }  // c, size
 
+  // The same step's derivative in the crew parameters (crew_linearization.h)
+  // at fixed z^n and U: dz^{n+1}/dp, size x crew.num_parameters() (zero in
+  // the parameters crew does not carry).
+  void LinearizeParameters(const CrewLinearization& crew, const CrewDriveState& before,
+                           double t_n_s, double dt_s, double pin_speed_m_s);
+  const Eigen::MatrixXd& parameter_jacobian() const { return p_; }
+  // The case's initial drive state's derivative in them, dz^0/dp.
+  Eigen::MatrixXd InitialParameterJacobian(const CrewLinearization& crew, double dt_s) const;
+
  private:
   using Jet = ceres::Jet<double, kRowerValues + 2>;  // a rower's block, U, ln P
   struct JetCrew;
   std::unique_ptr<JetCrew> jet_;
   double target_power_W_ = 0.0;
   int rowers_ = 0, size_ = 0;
-  Eigen::MatrixXd a_;
+  Eigen::MatrixXd a_, p_;
   Eigen::VectorXd b_, c_;
 };
 

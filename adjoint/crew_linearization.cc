@@ -37,7 +37,9 @@ Eigen::Matrix<double, 8, 1> PoseFunctions(const HullHydrostatics& hydro, double 
 
 std::vector<std::string> CrewParameterNames(const CaseConfig& config) {
   std::vector<std::string> names;
-  if (!config.scull || config.scull->crew.oars.model != "prescribed") return names;
+  if (!config.scull) return names;
+  const std::string& oars = config.scull->crew.oars.model;
+  if (oars != "prescribed" && oars != "dynamic") return names;
   const ParameterRegistry reg(config);
   for (const ParameterInfo& p : reg.entries())
     if (IsCrewName(p.name)) names.push_back(p.name);
@@ -46,10 +48,11 @@ std::vector<std::string> CrewParameterNames(const CaseConfig& config) {
 
 CrewLinearization::CrewLinearization(const ScullModel& model, const std::vector<int>& active_in)
     : model_(model), names_(CrewParameterNames(model.config())) {
-  if (model.scull().crew.oars.model != "prescribed")
+  const std::string& oars = model.scull().crew.oars.model;
+  if (oars != "prescribed" && oars != "dynamic")
     throw std::invalid_argument(fmt::format(
-        "{} oars.model = \"{}\" yet: gradients need \"prescribed\"",
-        "the crew's derivatives do not cover", model.scull().crew.oars.model));
+        "{} oars.model = \"{}\" yet: gradients need \"prescribed\" or \"dynamic\"",
+        "the crew's derivatives do not cover", oars));
   std::vector<int> active = active_in;
   if (active.empty())
     for (int i = 0; i < num_parameters(); ++i) active.push_back(i);
@@ -70,6 +73,7 @@ CrewLinearization::CrewLinearization(const ScullModel& model, const std::vector<
     for (size_t k = 0; k < c.parameters.size(); ++k)
       Seed(names_[c.parameters[k]], static_cast<int>(k), &c);
     c.crew = std::make_unique<CrewT<CrewJet>>(c.options);
+    if (model.crew_drive()) c.drive = std::make_unique<CrewDriveT<CrewJet>>(*c.crew);
     chunks_.push_back(std::move(c));
   }
   // The pose's functions' derivatives at the equilibrium (d/dZ, d/dphi),
@@ -186,6 +190,26 @@ std::vector<PointMassT<CrewJet>> CrewLinearization::GatheredMassesAt(int c, doub
   const std::vector<PointMassT<CrewJet>> crew = chunks_[c].crew->MassesAt(t);
   all.insert(all.end(), crew.begin(), crew.end());
   return all;
+}
+
+std::vector<PointMassT<CrewJet>> CrewLinearization::GatheredWithPositions(
+    int c, const std::vector<PointMass>& segments) const {
+  std::vector<PointMassT<CrewJet>> all = chunks_[c].fixed;
+  const CrewT<CrewJet>& crew = *chunks_[c].crew;
+  for (int i = 0; i < crew.num_rowers(); ++i) {
+    const auto& kg = crew.cycle(i).segment_masses_kg();
+    for (int k = 0; k < kNumSegments; ++k) {
+      const Eigen::Vector2d& x = segments.at(i * kNumSegments + k).position_m;
+      all.push_back({kg[k], {CrewJet(x.x()), CrewJet(x.y())}});
+    }
+  }
+  return all;
+}
+
+const CrewDriveT<CrewJet>& CrewLinearization::drive(int c) const {
+  if (!chunks_[c].drive)
+    throw std::logic_error("CrewLinearization::drive: the model has no dynamic oars");
+  return *chunks_[c].drive;
 }
 
 CrewStateT<CrewJet> CrewLinearization::StateAt(int c, double t) const {

@@ -19,6 +19,11 @@
 //    stiffness) by Richardson-extrapolated central differences of their
 //    column sums, the one place these gradients are not analytic (error
 //    about 1e-10 relative, far below the objective's).
+// With dynamic oars (oars.model = "dynamic") the segments' positions and
+// the oars' loads are the drive's state instead (crew_drive_linearization.h
+// differentiates its step in these parameters); the parameters then reach
+// the body's residual directly only through the masses' kg and the
+// equilibrium's constants.
 // Directions are carried in chunks of CrewJet's width; only the parameters
 // a sweep needs are carried.
 #pragma once
@@ -69,6 +74,12 @@ class CrewLinearization {
   std::vector<PointMassT<CrewJet>> GatheredMassesAt(int c, double t_s) const;
   // The crew (segments and oars) at t_s, with chunk c's derivatives.
   CrewStateT<CrewJet> StateAt(int c, double t_s) const;
+  // Dynamic oars: all masses in the body's order with the crew's segments
+  // at the given positions (a drive state's, rower by rower) and chunk c's
+  // derivatives in their kg; and the dynamic oars' drive of chunk c's crew.
+  std::vector<PointMassT<CrewJet>> GatheredWithPositions(
+      int c, const std::vector<PointMass>& segments) const;
+  const CrewDriveT<CrewJet>& drive(int c) const;
   const EquilibriumConstantsT<CrewJet>& constants(int c) const { return chunks_[c].constants; }
   // The derivatives of x (chunk c) as a row over names(): adds
   // scale * dx/dp into *row.
@@ -79,6 +90,7 @@ class CrewLinearization {
     std::vector<int> parameters;
     CrewOptionsT<CrewJet> options;
     std::unique_ptr<CrewT<CrewJet>> crew;
+    std::unique_ptr<CrewDriveT<CrewJet>> drive;  // dynamic oars only
     std::vector<PointMassT<CrewJet>> fixed;  // boat centre of mass, then ballast
     EquilibriumConstantsT<CrewJet> constants;
   };

@@ -130,8 +130,8 @@ void RunOutputsLinearization::Record(int n, const ScullState& before, const Scul
     s.d_viscous_dk = d.d_form_factor_k_N;
   }
   if (crew_) {
-    // Powers and propulsive force at t^n; the viscous drag through the
-    // friction line's length.
+    // Powers and propulsive force at t^n (prescribed oars); the viscous
+    // drag through the friction line's length.
     Eigen::MatrixXd& dq = crew_dq_[k];
     dq = Eigen::MatrixXd::Zero(q_.cols(), crew_->num_parameters());
     double dviscous_dlength = 0.0;
@@ -145,9 +145,12 @@ void RunOutputsLinearization::Record(int n, const ScullState& before, const Scul
       dviscous_dlength = drag.v[0];
     }
     for (int c = 0; c < crew_->num_chunks(); ++c) {
-      const CrewStateT<CrewJet> st = crew_->StateAt(c, before.time_s);
       Eigen::VectorXd row = Eigen::VectorXd::Zero(crew_->num_parameters());
-      for (int j = 0; j < num_rowers_; ++j) {
+      // Dynamic oars: the powers and propulsive force are the drive's
+      // state's (RecordTangent), not the kinematics'.
+      const CrewStateT<CrewJet> st =
+          dynamic_ ? CrewStateT<CrewJet>() : crew_->StateAt(c, before.time_s);
+      for (int j = 0; j < (dynamic_ ? 0 : num_rowers_); ++j) {
         row.setZero();
         crew_->AddDerivatives(c, st.oars[j].power_W, 1.0, &row);
         dq.row(kRowerPower + j) += row.transpose();

@@ -47,14 +47,18 @@ inline ScullState MovedAlong(const ScullState& s, const ScullStateVector& d, dou
   return r;
 }
 
+// Each coefficient of x uniform in +-scale.
+template <typename V>
+void FillUniform(double scale, std::mt19937* rng, V* x) {
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (Eigen::Index i = 0; i < x->size(); ++i) x->data()[i] = scale * uni(*rng);
+}
+
 // A state direction for difference tests, shaped like `zero`: positions
 // +-1 mm (pitch +-0.1 mrad), wrenches +-20 N, velocities +-1 cm/s, levels
 // +-1 mm (the crew's drive state left zero).
 inline ScullStateVector RandomStateDirection(const ScullStateVector& zero, std::mt19937* rng) {
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  auto fill = [&](auto& x, double scale) {
-    for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = scale * uni(*rng);
-  };
+  auto fill = [&](auto& x, double scale) { FillUniform(scale, rng, &x); };
   ScullStateVector d = zero;
   fill(d.q_old, 1e-3);
   fill(d.q, 1e-3);
@@ -74,10 +78,7 @@ inline ScullStateVector RandomStateDirection(const ScullStateVector& zero, std::
 // An adjoint seed for dot-product tests, shaped like `zero` (lin.Zero()):
 // each group uniform in +-its scale (the crew's drive state left zero).
 inline ScullStateVector RandomAdjointSeed(const ScullStateVector& zero, std::mt19937* rng) {
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  auto fill = [&](auto& x, double scale) {
-    for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = scale * uni(*rng);
-  };
+  auto fill = [&](auto& x, double scale) { FillUniform(scale, rng, &x); };
   ScullStateVector w = zero;
   fill(w.q_old, 1.0);
   fill(w.q, 1.0);

@@ -29,6 +29,20 @@ double ScullStateVector::Dot(const ScullStateVector& o) const {
   return s;
 }
 
+void ScullStateVector::Axpy(double a, const ScullStateVector& x) {
+  q_old += a * x.q_old;
+  q += a * x.q;
+  flow_wrench += a * x.flow_wrench;
+  flow_wrench_old += a * x.flow_wrench_old;
+  wetted_area_m2 += a * x.wetted_area_m2;
+  frame_velocity_m_s += a * x.frame_velocity_m_s;
+  if (x.u_m_s.size()) u_m_s += a * x.u_m_s;
+  if (x.head_m.size()) head_m += a * x.head_m;
+  if (x.eta_m.size()) eta_m += a * x.eta_m;
+  if (x.w_m_s.size()) w_m_s += a * x.w_m_s;
+  if (x.crew_drive.size()) crew_drive += a * x.crew_drive;
+}
+
 namespace {
 
 using Vec3 = Eigen::Vector3d;
@@ -188,6 +202,36 @@ void DifferentiateSegmentPositions(const ScullModel& model, const std::vector<Po
   }
 }
 
+// Dynamic oars: d(residual)/d(crew parameters) (3 x CrewParameterNames) at
+// fixed segment positions (the three levels' segments, rower by rower):
+// the masses' kg and the equilibrium's constants, each chunk in turn.
+// `wrench`: the whole applied wrench, oars included (their loads are the
+// drive's state, not the parameters').
+Eigen::MatrixXd DifferentiateCrewAtPositions(const ScullModel& model, const CrewLinearization& crew,
+                                             const std::vector<PointMass>& s0,
+                                             const std::vector<PointMass>& s1,
+                                             const std::vector<PointMass>& s2, const Vec3& q_old,
+                                             const Vec3& q, const Vec3& q_new, const Vec3& wrench,
+                                             double area, bool surge_only) {
+  using J = CrewJet;
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(3, crew.num_parameters());
+  const FrictionDragOptions& drag = model.scull().drag;
+  auto constant = [](const Vec3& v) { return Eigen::Matrix<J, 3, 1>(J(v[0]), J(v[1]), J(v[2])); };
+  const Eigen::Matrix<J, 3, 1> jf(J(drag.ittc_a), J(drag.ittc_b), J(drag.form_factor_k));
+  for (int c = 0; c < crew.num_chunks(); ++c) {
+    const Eigen::Matrix<J, 3, 1> r = BodyResidual<J>(
+        model, crew.constants(c), crew.GatheredWithPositions(c, s0),
+        crew.GatheredWithPositions(c, s1), crew.GatheredWithPositions(c, s2), constant(q_old),
+        constant(q), constant(q_new), constant(wrench), J(area), jf, surge_only);
+    for (int row = 0; row < 3; ++row) {
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(crew.num_parameters());
+      crew.AddDerivatives(c, r[row], 1.0, &d);
+      out.row(row) += d.transpose();
+    }
+  }
+  return out;
+}
+
 // Dynamic oars: the body's residual R at one candidate q^{n+1} (the
 // predictor's or the converged one) with the drive's response there. The
 // segments at t^{n+1} and this step's oar force follow the pins' speed
@@ -205,6 +249,12 @@ struct DriveResponse {
   Vec3 response = Vec3::Zero();  // rzn b = dR/dU
   Mat3 jacobian = Mat3::Zero();  // dR/dq^{n+1} with the response
   Eigen::PartialPivLU<Mat3> lu;  // of jacobian
+  // With crew parameters p: dz^{n+1}/dp at fixed z^n and U, and dR/dp at
+  // fixed segment positions (the masses' kg and the equilibrium's
+  // constants), empty without.
+  Eigen::MatrixXd p, rp;
+  // dR/dp at fixed q^{n+1} and drive state, through both.
+  Eigen::MatrixXd CrewColumns() const { return rp + rzn * p; }
   // R's change at fixed q^{n+1} from the drive's state, q^n through U and
   // the turn, and the target power.
   Vec3 Rhs(const Vec3& dq, const Eigen::VectorXd& dz, double dlnp) const {
@@ -228,8 +278,9 @@ struct DriveResponse {
 // wrench_base: the applied wrench without this step's oar force (the
 // explicit part, and for the predictor the guessed flow part).
 DriveResponse DifferentiateDriveResponse(const ScullModel& model, CrewDriveLinearization* drive,
-                                         const ScullState& before, const Vec3& q_at,
-                                         const Vec3& wrench_base, double dt, bool surge_only) {
+                                         const CrewLinearization* crew, const ScullState& before,
+                                         const Vec3& q_at, const Vec3& wrench_base, double dt,
+                                         bool surge_only) {
   DriveResponse r;
   const CrewDriveState& zn = before.crew_drive;
   const double u = model.PinSpeed(before.q, q_at);
@@ -240,9 +291,10 @@ DriveResponse DifferentiateDriveResponse(const ScullModel& model, CrewDriveLinea
   const double phi = before.q[2], h = model.scull().crew.mounting.handle_height_m;
   const Vec3 along(std::cos(phi), std::sin(phi), -h);  // dW / d(oar force along x_b)
   const Vec3 wrench = wrench_base + 0.5 * now * along;
-  std::vector<PointMass> a0, a1, a2;
-  model.body().Gather(zn.masses_old, &a0);
-  model.body().Gather(zn.masses, &a1);
+  std::vector<PointMass> crew_old, crew_now, a0, a1, a2;
+  model.CrewMassesOf(before, &crew_old, &crew_now);  // the crew's kg (ScullModel::Step)
+  model.body().Gather(crew_old, &a0);
+  model.body().Gather(crew_now, &a1);
   model.body().Gather(step.masses, &a2);
   r.body = DifferentiateBodyResidual(model, a0, a1, a2, before.q_old, before.q, q_at, wrench,
                                      before.wetted_area_m2, surge_only);
@@ -277,6 +329,13 @@ DriveResponse DifferentiateDriveResponse(const ScullModel& model, CrewDriveLinea
   r.response = r.rzn * r.b;
   r.jacobian = r.body.q_new + r.response * r.g_new.transpose();
   r.lu.compute(r.jacobian);
+  if (crew) {
+    drive->LinearizeParameters(*crew, zn, before.time_s, dt, u);
+    r.p = drive->parameter_jacobian();
+    r.rp = DifferentiateCrewAtPositions(model, *crew, crew_old, crew_now, step.masses,
+                                        before.q_old, before.q, q_at, wrench,
+                                        before.wetted_area_m2, surge_only);
+  }
   return r;
 }
 
@@ -394,9 +453,78 @@ struct ScullStepLinearization::Impl {
   }
 
   int m() const { return static_cast<int>(dofs.size()); }
+  // The flow wrench and wetted area at t^{n+1} (the samples `wet`): their
+  // tangent from the head's (fo.head_m) and the pose's (dq_new), and its
+  // transpose, which adds to fo_bar->head_m and *dq_new_bar.
+  void WetTangent(const FlowStepOutputs& fo, const Vec3& dq_new, Vec3* dw_new,
+                  double* darea) const;
+  void WetAdjoint(const Vec3& wrench_bar, double area_bar, FlowStepOutputs* fo_bar,
+                  Vec3* dq_new_bar) const;
   // d(pose)/d(q) applied to dq: S_x moves the hull only in the inertial frame.
   Vec3 PoseOf(const Vec3& dq) const { return {boat_fixed ? 0.0 : dq[0], dq[1], dq[2]}; }
 };
+
+void ScullStepLinearization::Impl::WetTangent(const FlowStepOutputs& fo, const Vec3& dq_new,
+                                              Vec3* dw_new, double* darea) const {
+  const Vec3 dpose = PoseOf(dq_new);
+  const ScullState& af = *after;
+  const Eigen::Vector2d ref(model.PoseOf(af.q).x_m, af.q[1]);
+  const Eigen::Vector2d dref(boat_fixed ? 0.0 : dq_new[0], dq_new[1]);
+  const double rg = model.config().flow.density_kg_m3 * model.config().flow.gravity_m_s2;
+  const double dw_scale = model.config().hull.waterline_depth_scale_m;
+  *dw_new = Vec3::Zero();
+  *darea = 0.0;
+  for (const Wet& s : wet) {
+    const double dpsi = s.dpsi.dot(dpose), dpx = s.dgrad.row(0).dot(dpose),
+                 dpy = s.dgrad.row(1).dot(dpose);
+    const double ddepth = fo.head_m[s.cell] - dpsi;
+    const double lever = (s.x - ref.x()) + (s.psi - ref.y()) * s.psi_x;
+    (*dw_new)[0] += -s.w * rg * (ddepth * s.psi_x + s.depth * dpx);
+    (*dw_new)[1] += s.w * rg * ddepth;
+    (*dw_new)[2] += s.w * rg *
+                    (ddepth * lever + s.depth * (-dref.x() + (dpsi - dref.y()) * s.psi_x +
+                                                 (s.psi - ref.y()) * dpx));
+    const double slope = std::sqrt(1 + s.psi_x * s.psi_x + s.psi_y * s.psi_y);
+    const double x = dw_scale > 0 ? s.depth / dw_scale : 1.0;
+    const double wetted = dw_scale > 0 ? SmoothStep5(x) : 1.0;
+    const double dwet = dw_scale > 0 && x < 1 ? 30 * x * x * (1 - x) * (1 - x) / dw_scale : 0.0;
+    *darea += s.w * ((s.psi_x * dpx + s.psi_y * dpy) / slope * wetted + slope * dwet * ddepth);
+  }
+}
+
+void ScullStepLinearization::Impl::WetAdjoint(const Vec3& wrench_bar, double area_bar,
+                                              FlowStepOutputs* fo_bar, Vec3* dq_new_bar) const {
+  Vec3 dpose_bar = Vec3::Zero();
+  Eigen::Vector2d dref_bar = Eigen::Vector2d::Zero();
+  const ScullState& af = *after;
+  const Eigen::Vector2d ref(model.PoseOf(af.q).x_m, af.q[1]);
+  const double rg = model.config().flow.density_kg_m3 * model.config().flow.gravity_m_s2;
+  const double dw_scale = model.config().hull.waterline_depth_scale_m;
+  const Vec3& wb = wrench_bar;
+  for (const Wet& s : wet) {
+    const double lever = (s.x - ref.x()) + (s.psi - ref.y()) * s.psi_x;
+    const double slope = std::sqrt(1 + s.psi_x * s.psi_x + s.psi_y * s.psi_y);
+    const double x = dw_scale > 0 ? s.depth / dw_scale : 1.0;
+    const double wetted = dw_scale > 0 ? SmoothStep5(x) : 1.0;
+    const double dwet = dw_scale > 0 && x < 1 ? 30 * x * x * (1 - x) * (1 - x) / dw_scale : 0.0;
+    const double a_bar = area_bar;
+    double ddepth_bar = -s.w * rg * s.psi_x * wb[0] + s.w * rg * wb[1] + s.w * rg * lever * wb[2] +
+                        a_bar * s.w * slope * dwet;
+    double dpx_bar = -s.w * rg * s.depth * wb[0] + s.w * rg * s.depth * (s.psi - ref.y()) * wb[2] +
+                     a_bar * s.w * s.psi_x / slope * wetted;
+    const double dpy_bar = a_bar * s.w * s.psi_y / slope * wetted;
+    double dpsi_bar = s.w * rg * s.depth * s.psi_x * wb[2];
+    dref_bar.x() -= s.w * rg * s.depth * wb[2];
+    dref_bar.y() -= s.w * rg * s.depth * s.psi_x * wb[2];
+    fo_bar->head_m[s.cell] += ddepth_bar;
+    dpsi_bar -= ddepth_bar;
+    dpose_bar += dpsi_bar * s.dpsi + dpx_bar * s.dgrad.row(0).transpose() +
+                 dpy_bar * s.dgrad.row(1).transpose();
+  }
+  if (!boat_fixed) (*dq_new_bar)[0] += dpose_bar[0] + dref_bar.x();
+  (*dq_new_bar)[1] += dpose_bar[1] + dref_bar.y();
+  (*dq_new_bar)[2] += dpose_bar[2];
+}
 
 ScullStepLinearization::ScullStepLinearization(const ScullModel& model,
                                                const CrewLinearization* crew) {
@@ -409,9 +537,6 @@ ScullStepLinearization::ScullStepLinearization(const ScullModel& model,
     throw std::invalid_argument(fmt::format(
         "{} oars.model = \"{}\" yet: gradients need \"prescribed\" or \"dynamic\"",
         "the scull step's linearization does not differentiate", oars));
-  if (dynamic && crew)
-    throw std::invalid_argument(
-        "the crew's parameters are not differentiated with oars.model = \"dynamic\" yet");
   impl_ = std::make_unique<Impl>(model, crew);
   if (dynamic) impl_->drive = std::make_unique<CrewDriveLinearization>(model);
 }
@@ -445,13 +570,14 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
     double old_sum = 0;
     for (const RowerDriveState& r : before.crew_drive.rowers) old_sum += r.half_old.propulsive_force_N;
     m.oar_fx = 0.5 * old_sum;
-    m.oar_wrench.setZero();  // unused: no oar force scale
+    m.oar_wrench.setZero();  // the target power acts through the drive's c instead
   }
   if (!m.flow && m.drive) {
-    m.dyn = DifferentiateDriveResponse(model, m.drive.get(), before, after.q, tr.explicit_wrench,
-                                       m.dt, true);
+    m.dyn = DifferentiateDriveResponse(model, m.drive.get(), m.crew, before, after.q,
+                                       tr.explicit_wrench, m.dt, true);
     m.predictor = m.dyn.body;
     m.predictor_lu = m.dyn.lu;
+    if (m.crew) m.predictor_crew = m.dyn.CrewColumns();
     FlowLinearizationSummary fs;
     fs.ok = true;
     return fs;
@@ -473,13 +599,17 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
   const Vec3 w_n = AsVector(before.flow_wrench);
   // The predictor's wrench adds theta_b W^n to the explicit one.
   if (m.drive) {
-    m.dyn_pred = DifferentiateDriveResponse(model, m.drive.get(), before, tr.q_predicted,
+    m.dyn_pred = DifferentiateDriveResponse(model, m.drive.get(), m.crew, before, tr.q_predicted,
                                             tr.explicit_wrench + m.theta_b * w_n, m.dt, false);
-    m.dyn = DifferentiateDriveResponse(model, m.drive.get(), before, after.q, tr.explicit_wrench,
-                                       m.dt, false);
+    m.dyn = DifferentiateDriveResponse(model, m.drive.get(), m.crew, before, after.q,
+                                       tr.explicit_wrench, m.dt, false);
     m.predictor = m.dyn_pred.body;
     m.predictor_lu = m.dyn_pred.lu;
     m.coupled = m.dyn.body;
+    if (m.crew) {
+      m.predictor_crew = m.dyn_pred.CrewColumns();
+      m.coupled_crew = m.dyn.CrewColumns();
+    }
   } else {
     m.predictor = DifferentiateBodyResidual(model, tr, before.q_old, before.q, tr.q_predicted,
                                             tr.explicit_wrench + m.theta_b * w_n,
@@ -488,7 +618,7 @@ FlowLinearizationSummary ScullStepLinearization::Linearize(const ScullState& bef
     m.coupled = DifferentiateBodyResidual(model, tr, before.q_old, before.q, after.q,
                                           tr.explicit_wrench, before.wetted_area_m2);
   }
-  if (m.crew) {
+  if (m.crew && !m.drive) {
     // The crew evaluated once for both residuals.
     const std::vector<CrewLevels> levels = CrewLevelsOf(*m.crew, before.time_s, m.dt);
     m.predictor_crew = DifferentiateCrew(model, *m.crew, levels, before.q_old, before.q,
@@ -591,7 +721,6 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
                                      ScullStateVector* out) const {
   const Impl& m = *impl_;
   const ScullState& b = *m.before;
-  const ScullStepTrace& tr = *m.trace;
   const double dt = m.dt, tb = m.theta_b;
   // 1. Explicit wrench: oars (turned by phi^n), air drag, known flow part.
   const double u = (b.q[0] - b.q_old[0]) / dt, du = (d.q[0] - d.q_old[0]) / dt;
@@ -608,8 +737,9 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
     dw_fixed[2] += tb * (d.flow_wrench_old[2] + Cross2(darm, f_old) + Cross2(arm, df_old));
   }
   // Prescribed oars: every oar force scales with it; dynamic oars: the
-  // target power moves the force scales at the catches (the drive's c).
-  if (!m.drive) dw_fixed += dp.oar_force_scale * m.oar_wrench;
+  // target power moves the force scales at the catches (the drive's c)
+  // and m.oar_wrench is zero.
+  dw_fixed += dp.oar_force_scale * m.oar_wrench;
   const Vec3 dfriction(dp.ittc_a, dp.ittc_b, dp.form_factor_k);
   // The crew parameters' part of each residual.
   const bool with_crew = m.crew && dp.crew.size() > 0;
@@ -630,6 +760,7 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
     out->q = -m.predictor_lu.solve(p.q * d.q + p.q_old * d.q_old + p.wrench * dw_fixed +
                                    p.area * d.wetted_area_m2 + p.friction * dfriction + crew_pred);
     if (m.drive) out->crew_drive = m.dyn.Next(d.q, out->q, dz, dp.oar_force_scale);
+    if (m.drive && with_crew) out->crew_drive += m.dyn.p * dp.crew;
     out->wetted_area_m2 = d.wetted_area_m2;
     out->frame_velocity_m_s = d.frame_velocity_m_s;
     return;
@@ -661,33 +792,13 @@ void ScullStepLinearization::Tangent(const ScullStateVector& d, const ScullParam
   Vec3 dq_new = Vec3::Zero();
   for (int a = 0; a < m.m(); ++a) dq_new[m.dofs[a]] = fo.body_dofs[a];
   // 4. Flow wrench and wetted area at t^{n+1}.
-  const Vec3 dpose = m.PoseOf(dq_new);
-  const ScullState& af = *m.after;
-  const Eigen::Vector2d ref(m.model.PoseOf(af.q).x_m, af.q[1]);
-  const Eigen::Vector2d dref(m.boat_fixed ? 0.0 : dq_new[0], dq_new[1]);
-  const double rg = m.model.config().flow.density_kg_m3 * m.model.config().flow.gravity_m_s2;
-  const double dw_scale = m.model.config().hull.waterline_depth_scale_m;
-  Vec3 dw_new = Vec3::Zero();
+  Vec3 dw_new;
   double darea = 0.0;
-  for (const Impl::Wet& s : m.wet) {
-    const double dpsi = s.dpsi.dot(dpose), dpx = s.dgrad.row(0).dot(dpose),
-                 dpy = s.dgrad.row(1).dot(dpose);
-    const double ddepth = fo.head_m[s.cell] - dpsi;
-    const double lever = (s.x - ref.x()) + (s.psi - ref.y()) * s.psi_x;
-    dw_new[0] += -s.w * rg * (ddepth * s.psi_x + s.depth * dpx);
-    dw_new[1] += s.w * rg * ddepth;
-    dw_new[2] += s.w * rg *
-                 (ddepth * lever + s.depth * (-dref.x() + (dpsi - dref.y()) * s.psi_x +
-                                               (s.psi - ref.y()) * dpx));
-    const double slope = std::sqrt(1 + s.psi_x * s.psi_x + s.psi_y * s.psi_y);
-    const double x = dw_scale > 0 ? s.depth / dw_scale : 1.0;
-    const double wet = dw_scale > 0 ? SmoothStep5(x) : 1.0;
-    const double dwet = dw_scale > 0 && x < 1 ? 30 * x * x * (1 - x) * (1 - x) / dw_scale : 0.0;
-    darea += s.w * ((s.psi_x * dpx + s.psi_y * dpy) / slope * wet + slope * dwet * ddepth);
-  }
+  m.WetTangent(fo, dq_new, &dw_new, &darea);
   out->q_old = d.q;
   out->q = dq_new;
   if (m.drive) out->crew_drive = m.dyn.Next(d.q, dq_new, dz, dp.oar_force_scale);
+  if (m.drive && with_crew) out->crew_drive += m.dyn.p * dp.crew;
   out->flow_wrench_old = d.flow_wrench;
   out->flow_wrench = dw_new;
   out->wetted_area_m2 = darea;
@@ -710,7 +821,6 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
                                      ScullParameterVector* pbar) const {
   const Impl& m = *impl_;
   const ScullState& b = *m.before;
-  const ScullStepTrace& tr = *m.trace;
   const double dt = m.dt, tb = m.theta_b;
   *out = Zero();
   // Dynamic oars: z^{n+1}'s adjoint through the pins' speed and the drive's
@@ -722,6 +832,10 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
     u_bar = m.dyn.b.dot(z_bar);
     dz_bar = m.dyn.a.transpose() * z_bar;
     pbar->oar_force_scale += m.dyn.c.dot(z_bar);
+    if (m.crew) {
+      if (pbar->crew.size() == 0) pbar->crew = Eigen::VectorXd::Zero(m.crew->num_parameters());
+      pbar->crew += m.dyn.p.transpose() * z_bar;
+    }
   }
   if (!m.flow) {
     // Surge-only: the body's solve is the step.
@@ -743,7 +857,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
     pbar->ittc_b += friction_bar[1];
     pbar->form_factor_k += friction_bar[2];
     const Vec3 w_bar = -p.wrench.transpose() * mu;
-    if (!m.drive) pbar->oar_force_scale += m.oar_wrench.dot(w_bar);
+    pbar->oar_force_scale += m.oar_wrench.dot(w_bar);
     ExplicitWrenchAdjoint(b, m.oar_fx, m.air_coefficient, dt, w_bar, out);
     return;
   }
@@ -753,36 +867,8 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   fo_bar.head_m = bar.head_m;
   fo_bar.eta_m = bar.eta_m;
   if (fo_bar.w_m_s.size() && bar.w_m_s.size()) fo_bar.w_m_s = bar.w_m_s;
-  Vec3 dq_new_bar = bar.q, dpose_bar = Vec3::Zero();
-  Eigen::Vector2d dref_bar = Eigen::Vector2d::Zero();
-  const ScullState& af = *m.after;
-  const Eigen::Vector2d ref(m.model.PoseOf(af.q).x_m, af.q[1]);
-  const double rg = m.model.config().flow.density_kg_m3 * m.model.config().flow.gravity_m_s2;
-  const double dw_scale = m.model.config().hull.waterline_depth_scale_m;
-  const Vec3& wb = bar.flow_wrench;
-  for (const Impl::Wet& s : m.wet) {
-    const double lever = (s.x - ref.x()) + (s.psi - ref.y()) * s.psi_x;
-    const double slope = std::sqrt(1 + s.psi_x * s.psi_x + s.psi_y * s.psi_y);
-    const double x = dw_scale > 0 ? s.depth / dw_scale : 1.0;
-    const double wet = dw_scale > 0 ? SmoothStep5(x) : 1.0;
-    const double dwet = dw_scale > 0 && x < 1 ? 30 * x * x * (1 - x) * (1 - x) / dw_scale : 0.0;
-    const double a_bar = bar.wetted_area_m2;
-    double ddepth_bar = -s.w * rg * s.psi_x * wb[0] + s.w * rg * wb[1] + s.w * rg * lever * wb[2] +
-                        a_bar * s.w * slope * dwet;
-    double dpx_bar = -s.w * rg * s.depth * wb[0] + s.w * rg * s.depth * (s.psi - ref.y()) * wb[2] +
-                     a_bar * s.w * s.psi_x / slope * wet;
-    const double dpy_bar = a_bar * s.w * s.psi_y / slope * wet;
-    double dpsi_bar = s.w * rg * s.depth * s.psi_x * wb[2];
-    dref_bar.x() -= s.w * rg * s.depth * wb[2];
-    dref_bar.y() -= s.w * rg * s.depth * s.psi_x * wb[2];
-    fo_bar.head_m[s.cell] += ddepth_bar;
-    dpsi_bar -= ddepth_bar;
-    dpose_bar += dpsi_bar * s.dpsi + dpx_bar * s.dgrad.row(0).transpose() +
-                 dpy_bar * s.dgrad.row(1).transpose();
-  }
-  if (!m.boat_fixed) dq_new_bar[0] += dpose_bar[0] + dref_bar.x();
-  dq_new_bar[1] += dpose_bar[1] + dref_bar.y();
-  dq_new_bar[2] += dpose_bar[2];
+  Vec3 dq_new_bar = bar.q;
+  m.WetAdjoint(bar.flow_wrench, bar.wetted_area_m2, &fo_bar, &dq_new_bar);
   if (m.drive) {
     dq_new_bar += m.dyn.g_new * u_bar;
     out->q += m.dyn.g_q * u_bar;
@@ -834,7 +920,7 @@ void ScullStepLinearization::Adjoint(const ScullStateVector& bar, ScullStateVect
   pbar->ittc_b += friction_bar[1];
   pbar->form_factor_k += friction_bar[2];
   dw_fixed_bar += dwp_bar;
-  if (!m.drive) pbar->oar_force_scale += m.oar_wrench.dot(dw_fixed_bar);
+  pbar->oar_force_scale += m.oar_wrench.dot(dw_fixed_bar);
   out->flow_wrench += tb * dwp_bar;
   // 1. Explicit wrench.
   ExplicitWrenchAdjoint(b, m.oar_fx, m.air_coefficient, dt, dw_fixed_bar, out);

@@ -59,6 +59,8 @@ struct ScullStateVector {
   // counts as zero.
   Eigen::VectorXd crew_drive;
   double Dot(const ScullStateVector& o) const;
+  // *this += a x, for x shaped like *this (x's empty parts count as zero).
+  void Axpy(double a, const ScullStateVector& x);
 };
 
 // Perturbations (tangent) or adjoints of the step's differentiable

@@ -411,8 +411,9 @@ average_window = "hann2"
 }
 
 // Dynamic oars in the flow mode (the CI quad, one stroke of 30 steps, hull
-// pressing): adjoint against tangent and against whole-run differences in
-// the friction line's a and the target power.
+// pressing): adjoint against tangent along the constants, every crew
+// parameter and the start, and against whole-run differences in the
+// friction line's a, the target power and crew parameters of each kind.
 TEST(ScullSweep, DynamicOarsFlowAdjointMatchesTangentAndDifferences) {
   CaseConfig config = SweepCase();
   config.scull->crew.oars.model = "dynamic";
@@ -428,7 +429,18 @@ TEST(ScullSweep, DynamicOarsFlowAdjointMatchesTangentAndDifferences) {
               1e-12 * std::abs(adj.objective));
   const ScullParameterVector& g = adj.parameter_gradient;
   std::mt19937 rng(9);
-  const ScullParameterVector dp = RandomConstants(rng);
+  ScullParameterVector dp = RandomConstants(rng);
+  {  // every crew parameter, a few ten-thousandths of its range
+    std::uniform_real_distribution<double> uni(-1.0, 1.0);
+    const std::vector<std::string> crew = CrewParameterNames(config);
+    const ParameterRegistry registry(config);
+    ASSERT_GE(crew.size(), 20u);
+    dp.crew.resize(crew.size());
+    for (size_t i = 0; i < crew.size(); ++i) {
+      const ParameterInfo& info = registry[registry.IndexOf(crew[i])];
+      dp.crew[i] = 3e-4 * (info.upper - info.lower) * uni(rng);
+    }
+  }
   ScullStepLinearization shape(model);
   ScullStateVector ds = shape.Zero();
   ds.q[1] = 1e-3;
@@ -446,6 +458,17 @@ TEST(ScullSweep, DynamicOarsFlowAdjointMatchesTangentAndDifferences) {
   for (const std::string name : {"ittc_a", "oar_force_scale"}) {
     const DifferenceCheck c = CheckByDifferences(config, start, objective, g, name, 5e-5);
     EXPECT_LT(c.rel, std::max(1e-6, 2 * c.resolution)) << name;
+  }
+  // The crew's parameters, from the stored start: steps of 2.5e-5 of
+  // their range, as for the prescribed oars.
+  for (const std::string name :
+       {"crew.rower_2.mass_kg", "crew.rower_3.phase_offset", "stroke.seat_travel_m",
+        "stroke.drive_legs_end", "boat.center_of_mass_x_m"}) {
+    const DifferenceCheck c = CheckByDifferences(config, start, objective, g, name, 2.5e-4);
+    if (c.rel >= 1e-6) {
+      EXPECT_LT(c.rel, 2 * c.resolution) << name << ": worse than the differences resolve";
+      EXPECT_LT(c.rel, 1e-5) << name;
+    }
   }
 }
 

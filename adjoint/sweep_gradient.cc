@@ -19,27 +19,21 @@ namespace rowflow::adjoint {
 bool SweepDirection(const ParameterInfo& info, const CaseConfig& config, ScullParameterVector* dir) {
   *dir = ScullParameterVector();
   const std::string& n = info.name;
-  // The sweeps differentiate the prescribed oars, and the dynamic ones
-  // without their crew parameters (the step's linearization refuses the
-  // rest).
+  // The sweeps differentiate the prescribed and the dynamic oars (the
+  // step's linearization refuses the blade's).
   const bool crew = config.scull && !config.scull->crew.rowers.empty();
   const std::string oar_model = crew ? config.scull->crew.oars.model : "prescribed";
-  if (oar_model == "dynamic") {
-    if (n == "flow.chezy_m05_s") dir->chezy_m05_s = 1.0;
-    else if (n == "drag.ittc_a") dir->ittc_a = 1.0;
-    else if (n == "drag.ittc_b") dir->ittc_b = 1.0;
-    else if (n == "drag.form_factor_k") dir->form_factor_k = 1.0;
-    else if (n == "oars.target_power_W" && config.scull->crew.oars.target_power_W > 0)
-      dir->oar_force_scale = 1.0 / config.scull->crew.oars.target_power_W;  // relative change
-    else return false;
-    return true;
-  }
-  if (oar_model != "prescribed") return false;
+  if (oar_model != "prescribed" && oar_model != "dynamic") return false;
   if (n == "flow.chezy_m05_s") dir->chezy_m05_s = 1.0;
   else if (n == "drag.ittc_a") dir->ittc_a = 1.0;
   else if (n == "drag.ittc_b") dir->ittc_b = 1.0;
   else if (n == "drag.form_factor_k") dir->form_factor_k = 1.0;
-  else if (n == "oars.target_power_W" || n == "oars.peak_handle_force_N") {
+  else if (oar_model == "dynamic" && n == "oars.target_power_W") {
+    if (!(config.scull->crew.oars.target_power_W > 0)) return false;
+    dir->oar_force_scale = 1.0 / config.scull->crew.oars.target_power_W;  // relative change
+  } else if (oar_model == "dynamic" && n == "oars.peak_handle_force_N") {
+    return false;
+  } else if (n == "oars.target_power_W" || n == "oars.peak_handle_force_N") {
     const OarOptions& oars = config.scull->crew.oars;
     if (oars.model != "prescribed") return false;
     const bool by_power = oars.target_power_W > 0;
@@ -73,6 +67,8 @@ ScullStateVector CrewStartDirection(const ScullModel& model, const ScullStepLine
   for (int a = 0; a < 3; ++a) d.q[a] = k.q_initial[a].v[0];
   d.q_old = d.q;
   d.wetted_area_m2 = k.wetted_area_m2.v[0];
+  if (model.crew_drive())  // and the dynamic oars' first drive state
+    d.crew_drive = CrewDriveLinearization(model).InitialParameterJacobian(crew, model.dt_s()).col(i);
   return d;
 }
 
@@ -87,10 +83,15 @@ std::map<int, ScullStateVector> KeptVelocityStartDirections(const ScullModel& mo
   if (indices.empty()) return out;
   const CrewLinearization crew(model, indices);
   const Eigen::Matrix<CrewJet, 3, 1> q_old = start.q_old.cast<CrewJet>(), q = start.q.cast<CrewJet>();
+  // Dynamic oars: the segments' positions are the stored drive state's.
+  const bool dynamic = model.crew_drive() != nullptr;
   for (int c = 0; c < crew.num_chunks(); ++c) {
     const CrewJet x = SurgeOldForVelocity<CrewJet, CrewJet>(
-        crew.GatheredMassesAt(c, start.time_s - start.dt_s), crew.GatheredMassesAt(c, start.time_s), q_old,
-        q, start.dt_s, velocity_m_s);
+        dynamic ? crew.GatheredWithPositions(c, start.crew_drive.masses_old)
+                : crew.GatheredMassesAt(c, start.time_s - start.dt_s),
+        dynamic ? crew.GatheredWithPositions(c, start.crew_drive.masses)
+                : crew.GatheredMassesAt(c, start.time_s),
+        q_old, q, start.dt_s, velocity_m_s);
     for (size_t k = 0; k < crew.chunk(c).size(); ++k) {
       ScullStateVector d = shape.Zero();
       d.q_old[0] = x.v[k];
@@ -110,6 +111,27 @@ ScullStateVector DynamicOarsStartDirection(const ScullStepLinearization& shape,
     d.crew_drive[i * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kForceScale] =
         start.crew_drive.rowers[i].force_scale_N * d_ln_target;
   return d;
+}
+
+// The start state's derivative along the parameter direction d: from the
+// case's initial state (from_initial) the crew's parameters move the static
+// equilibrium and the target power the dynamic oars' first force scales; a
+// stored start that keeps the centre of mass's velocity moves by `kept`
+// (crew index -> derivative); any other stored start does not move.
+ScullStateVector StartDirection(const ScullModel& model, const ScullStepLinearization& shape,
+                                const ScullState& start, bool from_initial,
+                                const std::map<int, ScullStateVector>& kept,
+                                const ScullParameterVector& d) {
+  ScullStateVector out = shape.Zero();
+  if (d.crew.size() > 0) {
+    int i = 0;
+    d.crew.maxCoeff(&i);
+    if (from_initial) out.Axpy(1.0, CrewStartDirection(model, shape, i));
+    if (const auto it = kept.find(i); it != kept.end()) out.Axpy(1.0, it->second);
+  }
+  if (model.crew_drive() && from_initial && d.oar_force_scale != 0)
+    out.Axpy(1.0, DynamicOarsStartDirection(shape, start, d.oar_force_scale));
+  return out;
 }
 
 }  // namespace
@@ -165,8 +187,8 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
           dir.crew.size() > 0 ? " from the flow mode's still-water start (start from a stored "
                                 "state: --start CHECKPOINT)"
                               : " (they cover the Chezy coefficient, the friction line, the "
-                                "prescribed oars' force and the crew's kinematics and masses "
-                                "except the stroke rate)"));
+                                "oars' force or target power and the crew's kinematics and "
+                                "masses except the stroke rate)"));
     } else {
       out.skipped.push_back(reg[i].name);
     }
@@ -225,29 +247,15 @@ SweepGradientResult SweepGradient(const ForwardModel& fm, const Objective& objec
       const ScullParameterVector& d = directions[k];
       derivative[k] = p.chezy_m05_s * d.chezy_m05_s + p.ittc_a * d.ittc_a + p.ittc_b * d.ittc_b +
                       p.form_factor_k * d.form_factor_k + p.oar_force_scale * d.oar_force_scale;
-      if (d.crew.size() > 0) {
-        if (p.crew.size() > 0) derivative[k] += p.crew.dot(d.crew);
-        int i = 0;
-        d.crew.maxCoeff(&i);
-        if (!options.start) derivative[k] += out.sweep.start_gradient.Dot(CrewStartDirection(model, shape, i));
-        if (keep_velocity) derivative[k] += out.sweep.start_gradient.Dot(kept.at(i));
-      }
-      if (model.crew_drive() && !options.start && d.oar_force_scale != 0)
-        derivative[k] += out.sweep.start_gradient.Dot(
-            DynamicOarsStartDirection(shape, start, d.oar_force_scale));
+      if (d.crew.size() > 0 && p.crew.size() > 0) derivative[k] += p.crew.dot(d.crew);
+      derivative[k] += out.sweep.start_gradient.Dot(
+          StartDirection(model, shape, start, !options.start, kept, d));
     }
   } else {
     ScullStepLinearization shape(model);
     for (size_t k = 0; k < parameters.size(); ++k) {
-      ScullStateVector d_start = shape.Zero();
-      if (directions[k].crew.size() > 0) {
-        int i = 0;
-        directions[k].crew.maxCoeff(&i);
-        if (!options.start) d_start = CrewStartDirection(model, shape, i);
-        if (keep_velocity) d_start = kept.at(i);
-      }
-      if (model.crew_drive() && !options.start && directions[k].oar_force_scale != 0)
-        d_start = DynamicOarsStartDirection(shape, start, directions[k].oar_force_scale);
+      const ScullStateVector d_start =
+          StartDirection(model, shape, start, !options.start, kept, directions[k]);
       out.sweep = TangentSweep(model, start, d_start, directions[k], objective);
       ++g.evaluations;
       if (!out.sweep.ok) {

@@ -19,6 +19,14 @@
 namespace rowflow::adjoint {
 namespace {
 
+// The derivative a gradient result lists for `name`.
+double DerivativeOf(const GradientResult& g, const std::string& name) {
+  for (const auto& e : g.entries)
+    if (e.name == name) return e.derivative;
+  ADD_FAILURE() << name << " missing";
+  return 0.0;
+}
+
 CaseConfig Case() { return testing::CiQuadDerivativeCase(false); }
 
 TEST(KeptVelocityStart, IsTheIdentityForTheSameCrewAndKeepsVForAnother) {
@@ -138,22 +146,72 @@ TEST(SweepGradient, DynamicOarsFromTheInitialStateMatchDifferences) {
   fo.richardson = true;
   const GradientResult fd = FiniteDifferenceGradient(fm, objective, indices, fo);
   ASSERT_TRUE(fd.ok) << fd.message;
-  auto of = [](const GradientResult& g, const std::string& name) {
-    for (const auto& e : g.entries)
-      if (e.name == name) return e.derivative;
-    ADD_FAILURE() << name << " missing";
-    return 0.0;
-  };
   ASSERT_EQ(adj.gradient.entries.size(), indices.size());
   for (size_t k = 0; k < indices.size(); ++k) {
     const std::string& name = adj.gradient.entries[k].name;
-    const double a = adj.gradient.entries[k].derivative, t = of(tan.gradient, name),
-                 f = of(fd, name);
+    const double a = adj.gradient.entries[k].derivative, t = DerivativeOf(tan.gradient, name),
+                 f = DerivativeOf(fd, name);
     fmt::print("dynamic oars {:<22} adjoint {:+.10e} tangent rel {:.1e} differences rel {:.1e}\n",
                adj.gradient.entries[k].name, a, std::abs(t - a) / std::abs(a),
                std::abs(f - a) / std::abs(a));
     EXPECT_LT(std::abs(t - a), 1e-10 * std::abs(a)) << adj.gradient.entries[k].name;
     EXPECT_LT(std::abs(f - a), 1e-6 * std::abs(a)) << adj.gradient.entries[k].name;
+  }
+}
+
+// The crew's parameters with dynamic oars from the case's initial state
+// (surge-only quad): the first drive state and the equilibrium move with
+// them, then every step's drive and masses.
+TEST(SweepGradient, DynamicOarsCrewParametersMatchDifferences) {
+  std::string toml = testing::QuadCrewTables("surge_only", 5.8) +
+                     "[run]\nsteps_per_stroke = 60\nfixed_strokes = 3\naverage_strokes = 2\n";
+  toml.replace(toml.find("target_power_W = 500.0"), 22,
+               "model = \"dynamic\"\ntarget_power_W = 500.0");
+  CaseConfig config = testing::CaseFromToml(toml);
+  // No catch on a step's end (where the whole run's differences would
+  // straddle the two one-sided derivatives).
+  const double offsets[4] = {0.004, 0.034, 0.012, -0.016};
+  for (int i = 0; i < 4; ++i) config.scull->crew.rowers[i].phase_offset = offsets[i];
+  const ForwardModel fm(config);
+  const Objective objective = Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N");
+  std::vector<int> indices;
+  for (const char* n : {"crew.rower_2.phase_offset", "crew.rower_4.phase_offset",
+                        "crew.rower_1.mass_kg", "crew.rower_3.seat_x_m", "stroke.drive_legs_end",
+                        "stroke.recovery_legs_start", "stroke.seat_travel_m",
+                        "boat.center_of_mass_x_m"})
+    indices.push_back(fm.parameters().IndexOf(n));
+  SweepGradientOptions so;
+  const SweepGradientResult adj = SweepGradient(fm, objective, indices, so);
+  ASSERT_TRUE(adj.gradient.ok) << adj.gradient.message;
+  so.method = "tangent";
+  const SweepGradientResult tan = SweepGradient(fm, objective, indices, so);
+  ASSERT_TRUE(tan.gradient.ok) << tan.gradient.message;
+  // Differences at 1e-4 of each value, the seat's at 1e-3: its derivative
+  // is ~30x smaller, so the drive's solves' noise (~1e-12 of the
+  // objective) would be ~1e-6 of it at 1e-4 (3e-5: 4.6e-6; 1e-3: 8.8e-8),
+  // and the masses' truncation ~5e-6 at 1e-3.
+  const int seat = fm.parameters().IndexOf("crew.rower_3.seat_x_m");
+  std::vector<int> rest;
+  for (int i : indices)
+    if (i != seat) rest.push_back(i);
+  FiniteDifferenceOptions fo;
+  fo.relative_step = 1e-4;
+  fo.richardson = true;
+  GradientResult fd = FiniteDifferenceGradient(fm, objective, rest, fo);
+  ASSERT_TRUE(fd.ok) << fd.message;
+  fo.relative_step = 1e-3;
+  const GradientResult fd_seat = FiniteDifferenceGradient(fm, objective, {seat}, fo);
+  ASSERT_TRUE(fd_seat.ok) << fd_seat.message;
+  fd.entries.insert(fd.entries.end(), fd_seat.entries.begin(), fd_seat.entries.end());
+  ASSERT_EQ(adj.gradient.entries.size(), indices.size());
+  for (size_t k = 0; k < indices.size(); ++k) {
+    const std::string& name = adj.gradient.entries[k].name;
+    const double a = adj.gradient.entries[k].derivative, t = DerivativeOf(tan.gradient, name),
+                 f = DerivativeOf(fd, name);
+    fmt::print("dynamic oars {:<28} adjoint {:+.10e} tangent rel {:.1e} differences rel {:.1e}\n",
+               name, a, std::abs(t - a) / std::abs(a), std::abs(f - a) / std::abs(a));
+    EXPECT_LT(std::abs(t - a), 1e-10 * std::abs(a)) << name;
+    EXPECT_LT(std::abs(f - a), 1e-6 * std::abs(a)) << name;
   }
 }
 

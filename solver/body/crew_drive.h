@@ -123,6 +123,10 @@ class CrewDriveT {
   // negative phase offset, in the drive at the kinematic cycle's angle), at
   // rest relative to the boat.
   CrewDriveStateT<T> Initial(double dt_s) const;
+  // The crew's segment masses (kg) put into segments laid out as a state's
+  // (rower by rower, kNumSegments each), positions kept: a stored state's
+  // segments then weigh what this crew's do.
+  void ApplyMasses(std::vector<PointMassT<T>>* masses) const;
   // Step t^n -> t^n + dt_s at boat speed U^{n+1/2} (m/s).
   void Advance(const CrewDriveStateT<T>& at_n, const T& t_n_s, const T& dt_s,
                const T& boat_speed_m_s, CrewDriveStepT<T>* out) const;
@@ -153,6 +157,28 @@ class CrewDriveT {
   T SweepProgress(int rower, const T& theta_rad) const;
 
  private:
+  // One drive step's stage [t_a, t_a + h] (t_a the catch or t^n): the
+  // angles (rad) at its start, midpoint and end, the midpoint's oar speed
+  // omega (rad/s), the catch's ramp beta of the balance and the blade's
+  // immersion (both 0..1).
+  struct DriveStage {
+    T t_a{0.0}, h{0.0}, theta_a{0.0}, beta{0.0}, immersion{0.0};
+    T theta_m{0.0}, omega{0.0}, theta_b{0.0};
+  };
+  // The oar's speed (rad/s) at which the blade balances the handle force
+  // scale * shape(sweep) at angle theta_m and boat speed u, times the
+  // catch's ramp; any scalar S (the solve's one-direction Jet).
+  template <typename S>
+  S BalancedOmega(const S& theta_m, const S& u, const S& scale, const S& finish,
+                  const S& factor) const;
+  // The implicit midpoint rule theta_b = theta_a + h omega((theta_a +
+  // theta_b) / 2) for st's theta_m, omega and theta_b.
+  void SolveMidpoint(int rower, const T& u, const T& scale, DriveStage* st) const;
+  // The step in which the drive ends (the finish angle or the drive's time
+  // limit): the loads of its part in the drive, the finish's time, hands'
+  // speed and extension, and the next catch.
+  void FinishDrive(int rower, const DriveStage& st, const T& dt_s, const T& u,
+                   RowerDriveStateT<T>* after, OarLoadsT<T>* loads) const;
   RowerPoseT<T> DrivePose(int rower, const T& theta_rad) const;
   RowerPoseT<T> RecoveryPose(int rower, const RowerDriveStateT<T>& s, const T& t_s,
                              T* theta_rad) const;

@@ -30,11 +30,6 @@ T Clamp(const T& x, double lo, double hi) {
   return x;
 }
 
-// The first catch time (k + offset) T at or after t.
-inline double FirstCatchFrom(double t, double period, double offset) {
-  return (std::ceil(t / period - offset - 1e-12) + offset) * period;
-}
-
 }  // namespace crew_drive_internal
 
 template <typename T>
@@ -133,24 +128,26 @@ template <typename T>
 CrewDriveStateT<T> CrewDriveT<T>::Initial(double dt) const {
   using std::asin;
   CrewDriveStateT<T> st;
-  const double period = ValueOf(period_s_);
-  const double d = ValueOf(crew_.options().stroke.drive_fraction);
+  const T& period = period_s_;
+  const T d = T(crew_.options().stroke.drive_fraction);
   for (int i = 0; i < crew_.num_rowers(); ++i) {
-    const double offset = ValueOf(crew_.options().rowers[i].phase_offset);
-    double phase = -offset;
-    phase -= std::floor(phase);
+    // The cycle's phase at t = 0, -offset mod 1 (its whole part decided on
+    // the value, so that the times carry the offset's derivatives).
+    const T offset = T(crew_.options().rowers[i].phase_offset);
+    const T phase = -offset - std::floor(-ValueOf(offset));
     RowerDriveStateT<T> r;
     r.force_scale_N = crew_.peak_handle_force_N();
     RowerPoseT<T> pose, pose_old;
     if (phase > 1e-12 && phase < d) {
       r.in_drive = true;
-      r.catch_time_s = T(-phase * period);
+      r.catch_time_s = -phase * period;
       const RowerPoseT<T> kin = crew_.cycle(i).PoseAt(0.0);
       r.theta_rad = asin((kin.hands_m.x() - crew_.pin_x_m()[i]) / crew_.options().oars.inboard_m);
       pose = pose_old = DrivePose(i, r.theta_rad);
     } else {
-      r.catch_time_s = T(crew_drive_internal::FirstCatchFrom(0.0, period, offset));
-      r.finish_time_s = r.catch_time_s - (1 - d) * period;
+      // The first catch (k + offset) T at or after t = 0.
+      r.catch_time_s = (std::ceil(-ValueOf(offset) - 1e-12) + offset) * period;
+      r.finish_time_s = r.catch_time_s - (1.0 - d) * period;
       T theta_old;
       pose = RecoveryPose(i, r, T(0.0), &r.theta_rad);
       pose_old = RecoveryPose(i, r, T(-dt), &theta_old);
@@ -160,6 +157,14 @@ CrewDriveStateT<T> CrewDriveT<T>::Initial(double dt) const {
     st.rowers.push_back(r);
   }
   return st;
+}
+
+template <typename T>
+void CrewDriveT<T>::ApplyMasses(std::vector<PointMassT<T>>* masses) const {
+  for (int i = 0; i < crew_.num_rowers(); ++i) {
+    const auto& m = crew_.cycle(i).segment_masses_kg();
+    for (int k = 0; k < kNumSegments; ++k) (*masses)[i * kNumSegments + k].mass_kg = m[k];
+  }
 }
 
 template <typename T>
@@ -174,46 +179,28 @@ void CrewDriveT<T>::Advance(const CrewDriveStateT<T>& at_n, const T& t_n, const 
 }
 
 template <typename T>
-void CrewDriveT<T>::AdvanceRower(int ri, const RowerDriveStateT<T>& at_n, const T& t_n,
-                                 const T& dt, const T& u, RowerDriveStateT<T>* after,
-                                 OarLoadsT<T>* loads, std::vector<PointMassT<T>>* masses) const {
-  using std::cos;
-  const OarOptions& o = crew_.options().oars;
-  const T t_b = t_n + dt;
-  RowerDriveStateT<T>& r = *after;
-  r = at_n;
-  *loads = OarLoadsT<T>();
-  T t_a = t_n, theta_a = r.theta_rad;
-  if (!r.in_drive && t_b > r.catch_time_s) {  // the catch falls in this step
-    t_a = r.catch_time_s;
-    theta_a = T(theta_catch_);
-    r.in_drive = true;
-  }
-  RowerPoseT<T> pose;
-  if (!r.in_drive) {
-    pose = RecoveryPose(ri, r, t_b, &r.theta_rad);
-    AppendMasses(ri, pose, masses);
-    return;
-  }
-  const T h = t_b - t_a;
-  const T since_catch = (0.5 * (t_a + t_b) - r.catch_time_s) / o.catch_time_s;
-  const T beta = SmoothStep5(since_catch), immersion = SmoothStep5(T(since_catch - 1.0));
+template <typename S>
+S CrewDriveT<T>::BalancedOmega(const S& theta_m, const S& u, const S& scale,
+                               const S& finish, const S& factor) const {
+  const S sweep =
+      crew_drive_internal::Clamp(S((theta_m - theta_catch_) / (finish - theta_catch_)), 0.0, 1.0);
+  const S force = scale * curve_.Shape(sweep);
+  return S(factor * oar_.BalancedSpeed(theta_m, u, force));
+}
+
+template <typename T>
+void CrewDriveT<T>::SolveMidpoint(int ri, const T& u, const T& scale,
+                                  DriveStage* st) const {
   // theta_b = F(theta_b) = theta_a + h omega((theta_a + theta_b) / 2), a
   // contraction by about h |d omega / d theta| / 2 ~ 1e-2: secant steps on
   // F(x) - x from the first two fixed-point iterates, on the values.
   const T theta_f = theta_finish_[ri];
-  auto omega_at = [&](const auto& theta_m, const auto& speed, const auto& scale,
-                      const auto& finish, const auto& factor) {
-    using S = std::decay_t<decltype(theta_m)>;
-    const S sweep =
-        crew_drive_internal::Clamp(S((theta_m - theta_catch_) / (finish - theta_catch_)), 0.0, 1.0);
-    const S force = scale * curve_.Shape(sweep);
-    return S(factor * oar_.BalancedSpeed(theta_m, speed, force));
-  };
-  const double theta_a0 = ValueOf(theta_a), h0 = ValueOf(h), u0 = ValueOf(u);
-  const double scale0 = ValueOf(r.force_scale_N), finish0 = ValueOf(theta_f), beta0 = ValueOf(beta);
+  const double theta_a0 = ValueOf(st->theta_a), h0 = ValueOf(st->h), u0 = ValueOf(u);
+  const double scale0 = ValueOf(scale), finish0 = ValueOf(theta_f), beta0 = ValueOf(st->beta);
+  double omega_last = 0.0;
   auto fixed_point = [&](double x) {
-    return theta_a0 + h0 * omega_at(0.5 * (theta_a0 + x), u0, scale0, finish0, beta0);
+    omega_last = BalancedOmega(0.5 * (theta_a0 + x), u0, scale0, finish0, beta0);
+    return theta_a0 + h0 * omega_last;
   };
   double x0 = theta_a0, r0 = fixed_point(x0) - x0;
   double x1 = x0 + r0, r1 = fixed_point(x1) - x1;
@@ -224,71 +211,107 @@ void CrewDriveT<T>::AdvanceRower(int ri, const RowerDriveStateT<T>& at_n, const 
     x1 = x2;
     r1 = fixed_point(x1) - x1;
   }
-  T theta_m, omega, theta_b;
   if constexpr (std::is_same_v<T, double>) {
-    // omega and theta_m of the last evaluation, at x1.
-    theta_m = 0.5 * (theta_a + x1);
-    omega = omega_at(theta_m, u, r.force_scale_N, theta_f, beta);
-    theta_b = x1 + r1;
+    // The last evaluation's, at x1.
+    st->theta_m = 0.5 * (st->theta_a + x1);
+    st->omega = omega_last;
+    st->theta_b = x1 + r1;
   } else {
     // The implicit function theorem at x1: one Newton step in T on
     // F(x) - x, with F's exact slope in x (a one-direction Jet).
     using J1 = ceres::Jet<double, 1>;
-    const J1 f1 = J1(theta_a0) + h0 * omega_at(J1(0.5 * theta_a0) + 0.5 * J1(x1, 0), J1(u0),
-                                              J1(scale0), J1(finish0), J1(beta0));
-    const T f = theta_a + h * omega_at(T(0.5 * (theta_a + x1)), u, r.force_scale_N, theta_f, beta);
+    const J1 f1 = J1(theta_a0) + h0 * BalancedOmega(J1(0.5 * theta_a0) + 0.5 * J1(x1, 0),
+                                                    J1(u0), J1(scale0), J1(finish0), J1(beta0));
+    const T f = st->theta_a +
+                st->h * BalancedOmega(T(0.5 * (st->theta_a + x1)), u, scale, theta_f, st->beta);
     const T x = x1 + (f - x1) / (1.0 - f1.v[0]);
-    theta_m = 0.5 * (theta_a + x);
-    omega = omega_at(theta_m, u, r.force_scale_N, theta_f, beta);
-    theta_b = theta_a + h * omega;
+    st->theta_m = 0.5 * (st->theta_a + x);
+    st->omega = BalancedOmega(st->theta_m, u, scale, theta_f, st->beta);
+    st->theta_b = st->theta_a + st->h * st->omega;
   }
+}
+
+template <typename T>
+void CrewDriveT<T>::FinishDrive(int ri, const DriveStage& st, const T& dt, const T& u,
+                                RowerDriveStateT<T>* after, OarLoadsT<T>* loads) const {
+  using std::cos;
+  const OarOptions& o = crew_.options().oars;
+  RowerDriveStateT<T>& r = *after;
+  const T theta_f = theta_finish_[ri];
   const T limit = r.catch_time_s + o.max_drive_fraction * period_s_;
-  if (theta_b >= theta_f || t_b >= limit) {
-    // The part [t_a, t_a + s h] of the step in the drive, by the same
-    // implicit midpoint rule: to the finish angle at the speed of the
-    // midpoint angle (theta_a + theta_f) / 2, explicit since that angle is
-    // known. (Interpolating the whole step's angle instead would load the
-    // blade at one angle with the speed of another: near the finish, where
-    // the lift holds the blade, that put up to ~100 W into the finish's
-    // step and made the loads jump as the finish crossed a step's end.)
-    T s(1.0), theta_fin = theta_b, theta_p = theta_m, omega_p = omega;
-    if (theta_b >= theta_f) {
-      theta_fin = theta_f;
-      theta_p = 0.5 * (theta_a + theta_f);
-      omega_p = omega_at(theta_p, u, r.force_scale_N, theta_f, beta);
-      s = h * omega_p > 0.0 ? T((theta_f - theta_a) / (h * omega_p)) : T(0.0);
-    }
-    if (h > 0.0 && (limit - t_a) / h < s) {  // the drive's time limit (a slow boat)
-      s = (limit - t_a) / h;
-      theta_fin = theta_a + s * (theta_b - theta_a);
-      theta_p = 0.5 * (theta_a + theta_fin);
-      omega_p = omega;
-    }
-    s = crew_drive_internal::Clamp(s, 0.0, 1.0);
-    *loads = oar_.Loads(theta_p, omega_p, u, immersion).Scaled(T(s * h / dt));
-    r.in_drive = false;
-    r.finish_time_s = t_a + s * h;
-    // The hands' speed at the finish angle itself (the blade there moves
-    // with the water), not at the step's midpoint: the carry into the
-    // recovery then does not jump as the finish crosses a step's end.
-    r.finish_hands_speed_m_s =
-        o.inboard_m * cos(theta_fin) * omega_at(theta_fin, u, r.force_scale_N, theta_f, beta);
-    r.finish_extension = crew_.cycle(ri).HandleTravelExtension(Progress(ri, theta_fin));
-    // The next catch on this rower's schedule (k + phase_offset) T, the one
-    // nearest a period after this stroke's: a state stored with other
-    // offsets (a study's start) follows the case's from its next stroke.
-    {
-      const T offset = crew_.options().rowers[ri].phase_offset;
-      const double k = std::floor(ValueOf(T((r.catch_time_s + period_s_) / period_s_ - offset)) + 0.5);
-      r.catch_time_s = (k + offset) * period_s_;
-    }
-    pose = RecoveryPose(ri, r, t_b, &r.theta_rad);
-  } else {
-    *loads = oar_.Loads(theta_m, omega, u, immersion).Scaled(T(h / dt));
-    r.theta_rad = theta_b;
-    pose = DrivePose(ri, theta_b);
+  // The part [t_a, t_a + s h] of the step in the drive, by the same
+  // implicit midpoint rule: to the finish angle at the speed of the
+  // midpoint angle (theta_a + theta_f) / 2, explicit since that angle is
+  // known. (Interpolating the whole step's angle instead would load the
+  // blade at one angle with the speed of another: near the finish, where
+  // the lift holds the blade, that put up to ~100 W into the finish's step
+  // and made the loads jump as the finish crossed a step's end.)
+  T s(1.0), theta_fin = st.theta_b, theta_p = st.theta_m, omega_p = st.omega;
+  if (st.theta_b >= theta_f) {
+    theta_fin = theta_f;
+    theta_p = 0.5 * (st.theta_a + theta_f);
+    omega_p = BalancedOmega(theta_p, u, r.force_scale_N, theta_f, st.beta);
+    s = st.h * omega_p > 0.0 ? T((theta_f - st.theta_a) / (st.h * omega_p)) : T(0.0);
   }
-  AppendMasses(ri, pose, masses);
+  if (st.h > 0.0 && (limit - st.t_a) / st.h < s) {  // the drive's time limit (a slow boat)
+    s = (limit - st.t_a) / st.h;
+    theta_fin = st.theta_a + s * (st.theta_b - st.theta_a);
+    theta_p = 0.5 * (st.theta_a + theta_fin);
+    omega_p = st.omega;
+  }
+  s = crew_drive_internal::Clamp(s, 0.0, 1.0);
+  *loads = oar_.Loads(theta_p, omega_p, u, st.immersion).Scaled(T(s * st.h / dt));
+  r.in_drive = false;
+  r.finish_time_s = st.t_a + s * st.h;
+  // The hands' speed at the finish angle itself (the blade there moves with
+  // the water), not at the step's midpoint: the carry into the recovery
+  // then does not jump as the finish crosses a step's end.
+  r.finish_hands_speed_m_s = o.inboard_m * cos(theta_fin) *
+                             BalancedOmega(theta_fin, u, r.force_scale_N, theta_f, st.beta);
+  r.finish_extension = crew_.cycle(ri).HandleTravelExtension(Progress(ri, theta_fin));
+  // The next catch on this rower's schedule (k + phase_offset) T, the one
+  // nearest a period after this stroke's: a state stored with other offsets
+  // (a study's start) follows the case's from its next stroke.
+  const T offset = crew_.options().rowers[ri].phase_offset;
+  const double k = std::floor(ValueOf(T((r.catch_time_s + period_s_) / period_s_ - offset)) + 0.5);
+  r.catch_time_s = (k + offset) * period_s_;
+}
+
+template <typename T>
+void CrewDriveT<T>::AdvanceRower(int ri, const RowerDriveStateT<T>& at_n, const T& t_n,
+                                 const T& dt, const T& u, RowerDriveStateT<T>* after,
+                                 OarLoadsT<T>* loads, std::vector<PointMassT<T>>* masses) const {
+  const OarOptions& o = crew_.options().oars;
+  const T t_b = t_n + dt;
+  RowerDriveStateT<T>& r = *after;
+  r = at_n;
+  *loads = OarLoadsT<T>();
+  DriveStage st;
+  st.t_a = t_n;
+  st.theta_a = r.theta_rad;
+  if (!r.in_drive && t_b > r.catch_time_s) {  // the catch falls in this step
+    st.t_a = r.catch_time_s;
+    st.theta_a = T(theta_catch_);
+    r.in_drive = true;
+  }
+  if (!r.in_drive) {
+    AppendMasses(ri, RecoveryPose(ri, r, t_b, &r.theta_rad), masses);
+    return;
+  }
+  st.h = t_b - st.t_a;
+  const T since_catch = (0.5 * (st.t_a + t_b) - r.catch_time_s) / o.catch_time_s;
+  st.beta = SmoothStep5(since_catch);
+  st.immersion = SmoothStep5(T(since_catch - 1.0));
+  SolveMidpoint(ri, u, r.force_scale_N, &st);
+  const T limit = r.catch_time_s + o.max_drive_fraction * period_s_;
+  if (st.theta_b >= theta_finish_[ri] || t_b >= limit) {
+    FinishDrive(ri, st, dt, u, &r, loads);
+    AppendMasses(ri, RecoveryPose(ri, r, t_b, &r.theta_rad), masses);
+  } else {
+    *loads = oar_.Loads(st.theta_m, st.omega, u, st.immersion).Scaled(T(st.h / dt));
+    r.theta_rad = st.theta_b;
+    AppendMasses(ri, DrivePose(ri, st.theta_b), masses);
+  }
 }
 
 template <typename T>

@@ -118,6 +118,8 @@ void ScullModel::CrewMassesOf(const ScullState& s, std::vector<PointMass>* old_m
   if (crew_drive_) {
     *old_masses = s.crew_drive.masses_old;
     *masses = s.crew_drive.masses;
+    crew_drive_->ApplyMasses(old_masses);
+    crew_drive_->ApplyMasses(masses);
     return;
   }
   *old_masses = crew_.MassesAt(s.time_s - s.dt_s);
@@ -395,7 +397,13 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
   // t^{n-1} and t^n from the state; the oar forces at t^n are the mean of
   // the loads of the step before and of this one, which, like the segments
   // at t^{n+1}, respond to q^{n+1} (crew_response below).
-  const CrewDriveState drive = st->crew_drive;  // at t^n; st's is renewed below
+  // At t^n; st's is renewed below. Its segments weigh what the crew's do
+  // (a stored state may come from other masses).
+  CrewDriveState drive = st->crew_drive;
+  if (crew_drive_) {
+    crew_drive_->ApplyMasses(&drive.masses);
+    crew_drive_->ApplyMasses(&drive.masses_old);
+  }
   CrewState crew;
   std::vector<PointMass> crew_old, crew_new;
   if (crew_drive_) {
