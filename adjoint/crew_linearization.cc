@@ -15,6 +15,7 @@ namespace {
 bool IsCrewName(const std::string& n) {
   if (n == "stroke.rate_spm") return false;  // sets the time step
   return n.rfind("stroke.", 0) == 0 || n.rfind("crew.rower_", 0) == 0 ||
+         n == "oars.force_peak_fraction" ||
          n == "boat.ballast_mass_kg" || n == "boat.ballast_x_m" || n == "boat.center_of_mass_x_m";
 }
 
@@ -113,6 +114,10 @@ void CrewLinearization::Seed(const std::string& n, int k, Chunk* c) const {
   else if (n == "stroke.trunk_angle_catch_deg") field = &st.trunk_angle_catch_deg;
   else if (n == "stroke.trunk_angle_finish_deg") field = &st.trunk_angle_finish_deg;
   else if (n == "boat.center_of_mass_x_m") field = &c->fixed[0].position_m.x();
+  else if (n == "oars.force_peak_fraction") {
+    c->options.force_peak_fraction = CrewJet(c->options.oars.force_peak_fraction);
+    field = &*c->options.force_peak_fraction;
+  }
   else if (n == "boat.ballast_mass_kg") field = &c->fixed.at(1).mass_kg;
   else if (n == "boat.ballast_x_m") field = &c->fixed.at(1).position_m.x();
   else if (n.rfind("crew.rower_", 0) == 0) {

@@ -3,7 +3,9 @@
 // stroke's shape (stroke.drive_fraction, the eight segment windows,
 // stroke.seat_travel_m, the trunk angles), each rower's phase_offset,
 // mass_kg and seat_x_m, boat.ballast_mass_kg, boat.ballast_x_m and
-// boat.center_of_mass_x_m. These "crew parameters" reach the step through
+// boat.center_of_mass_x_m, and the builtin handle-force curve's peak
+// (oars.force_peak_fraction, a registry parameter with the dynamic oars).
+// These "crew parameters" reach the step through
 //  - the point masses at t^{n-1}, t^n, t^{n+1} (body/crew.h evaluated with
 //    ceres::Jet scalars: exact derivatives of the discrete kinematics,
 //    including the central difference the oar angle's rate is taken by);

@@ -182,6 +182,7 @@ TEST(DynamicOarsLinearization, CrewParameterStepTangentMatchesDifferences) {
   const ParameterRegistry reg(config);
   const std::vector<std::string> names = CrewParameterNames(config);
   ASSERT_GE(names.size(), 20u);
+  ASSERT_NE(std::find(names.begin(), names.end(), "oars.force_peak_fraction"), names.end());
   ScullModel model(config);
   CrewDriveLinearization drive(model);
   CrewLinearization crew(model);
@@ -359,10 +360,11 @@ TEST(DynamicOarsLinearization, FlowCrewParameterStepTangentMatchesDifferences) {
   const ParameterRegistry reg(config);
   const std::vector<std::string> all = CrewParameterNames(config);
   const std::vector<std::string> names = {"crew.rower_3.phase_offset", "crew.rower_1.mass_kg",
-                                          "stroke.seat_travel_m", "boat.center_of_mass_x_m"};
+                                          "stroke.seat_travel_m", "boat.center_of_mass_x_m",
+                                          "oars.force_peak_fraction"};
   // Differences' steps, fractions of each range (small enough that no
   // hull sample changes contact).
-  const double fractions[4] = {1e-3, 1e-4, 2e-4, 1e-4};
+  const double fractions[5] = {1e-3, 1e-4, 2e-4, 1e-4, 1e-4};
   std::vector<int> active;
   for (const std::string& n : names)
     active.push_back(static_cast<int>(std::find(all.begin(), all.end(), n) - all.begin()));

@@ -178,7 +178,7 @@ TEST(SweepGradient, DynamicOarsCrewParametersMatchDifferences) {
   for (const char* n : {"crew.rower_2.phase_offset", "crew.rower_4.phase_offset",
                         "crew.rower_1.mass_kg", "crew.rower_3.seat_x_m", "stroke.drive_legs_end",
                         "stroke.recovery_legs_start", "stroke.seat_travel_m",
-                        "boat.center_of_mass_x_m"})
+                        "boat.center_of_mass_x_m", "oars.force_peak_fraction"})
     indices.push_back(fm.parameters().IndexOf(n));
   SweepGradientOptions so;
   const SweepGradientResult adj = SweepGradient(fm, objective, indices, so);

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "solver/body/oar.h"
@@ -23,6 +24,9 @@ struct CrewOptionsT {
   RowerMounting mounting;
   OarOptions oars;
   std::vector<RowerBodyT<T>> rowers;  // bow to stern, any number >= 0
+  // oars.force_peak_fraction in scalar T, to carry its derivatives (the
+  // crew's linearization sets it); empty: oars' value. Not cast.
+  std::optional<T> force_peak_fraction;
   bool IsValid(std::string* error) const;  // double only
   template <typename U>
   CrewOptionsT<U> Cast() const {
@@ -82,6 +86,9 @@ class CrewT {
   double period_s() const { return options_.stroke.period_s(); }
   // Peak handle force per oar (N) after any power scaling (prescribed mode).
   T peak_handle_force_N() const { return peak_force_N_; }
+  // The builtin handle-force curve's exponent (HandleForceCurve::ExponentFor
+  // of the force peak fraction).
+  const T& force_exponent() const { return force_exponent_; }
   const std::vector<T>& pin_x_m() const { return pin_x_m_; }
   const StrokeCycleT<T>& cycle(int rower) const { return cycles_[rower]; }
   const CrewOptionsT<T>& options() const { return options_; }
@@ -96,6 +103,7 @@ class CrewT {
   HandleForceCurve curve_;
   std::vector<T> pin_x_m_;  // body-frame pin x per rower
   T peak_force_N_{0.0};
+  T force_exponent_{0.0};
 };
 using Crew = CrewT<double>;
 

@@ -184,7 +184,12 @@ S CrewDriveT<T>::BalancedOmega(const S& theta_m, const S& u, const S& scale,
                                const S& finish, const S& factor) const {
   const S sweep =
       crew_drive_internal::Clamp(S((theta_m - theta_catch_) / (finish - theta_catch_)), 0.0, 1.0);
-  const S force = scale * curve_.Shape(sweep);
+  S exponent;
+  if constexpr (std::is_same_v<S, T>)
+    exponent = crew_.force_exponent();
+  else
+    exponent = S(ValueOf(crew_.force_exponent()));
+  const S force = scale * curve_.Shape(sweep, exponent);
   return S(factor * oar_.BalancedSpeed(theta_m, u, force));
 }
 

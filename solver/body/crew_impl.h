@@ -41,6 +41,8 @@ CrewT<T>::CrewT(const CrewOptionsT<T>& o) : options_(o), curve_(o.oars.force_cur
       }
     }
   }
+  force_exponent_ = HandleForceCurve::ExponentFor(
+      o.force_peak_fraction ? *o.force_peak_fraction : T(o.oars.force_peak_fraction));
   peak_force_N_ = T(o.oars.model == "blade" ? 0.0 : o.oars.peak_handle_force_N);
   // (The dynamic oars' power depends on the boat speed: this is their first
   // guess, model/scull_model.h refines it stroke by stroke.)
@@ -74,7 +76,7 @@ T CrewT<T>::PowerPerPeakNewton() const {
     const double t = period * k / n;
     const RowerPoseT<T> mid = cycles_[0].PoseAt(t - 0.5 * period / n);
     const T theta = OarAngle(0, cycles_[0].PoseAt(t));
-    work += options_.oars.oars_per_rower() * curve_.Shape(mid.drive_progress) * options_.oars.inboard_m * (theta - theta_prev);
+    work += options_.oars.oars_per_rower() * curve_.Shape(mid.drive_progress, force_exponent_) * options_.oars.inboard_m * (theta - theta_prev);
     theta_prev = theta;
   }
   return work / period;
@@ -136,7 +138,7 @@ CrewStateT<T> CrewT<T>::StateAt(double t, double boat_speed_m_s) const {
         throw std::logic_error("the crew's derivatives do not cover oars.model = \"blade\"");
       }
     } else {
-      os.handle_force_N = pose.drive ? T(peak_force_N_ * curve_.Shape(pose.drive_progress)) : T(0.0);
+      os.handle_force_N = pose.drive ? T(peak_force_N_ * curve_.Shape(pose.drive_progress, force_exponent_)) : T(0.0);
       blade_fx = os.handle_force_N * oar.inboard_m / oar.outboard_m * c;
     }
     os.power_W = oar.oars_per_rower() * os.handle_force_N * oar.inboard_m * theta_dot;

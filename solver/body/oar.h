@@ -97,7 +97,20 @@ class HandleForceCurve {
   explicit HandleForceCurve(const std::string& source, double peak_fraction = 0.4);
   // In [0, 1]; 0 outside the drive. Any scalar (double, ceres::Jet).
   template <typename T>
-  T Shape(const T& drive_progress) const;
+  T Shape(const T& drive_progress) const {
+    return Shape(drive_progress, T(exponent_));
+  }
+  // The same with the builtin curve's exponent g given (ExponentFor of a
+  // peak fraction carrying derivatives); a CSV curve ignores it.
+  template <typename T>
+  T Shape(const T& drive_progress, const T& exponent) const;
+  // The builtin curve's g for a peak at `peak_fraction` of the drive:
+  // peak^g = 1/2.
+  template <typename T>
+  static T ExponentFor(const T& peak_fraction) {
+    using std::log;
+    return std::log(0.5) / log(peak_fraction);
+  }
   const std::string& source() const { return source_; }
 
  private:
@@ -107,7 +120,7 @@ class HandleForceCurve {
 };
 
 template <typename T>
-T HandleForceCurve::Shape(const T& tau) const {
+T HandleForceCurve::Shape(const T& tau, const T& exponent) const {
   using std::log;
   using std::pow;
   using std::sin;
@@ -118,7 +131,7 @@ T HandleForceCurve::Shape(const T& tau) const {
     // by a quintic smooth step of s / 0.3 so that the curve is C2 at the
     // catch and the finish (the gradients' time sums need that; s^1.5 alone
     // is only C1 there).
-    const T s = sin(M_PI * pow(tau, exponent_));
+    const T s = sin(M_PI * pow(tau, exponent));
     return pow(s, 1.5) * SmoothStep5(T(s / 0.3));
   }
   if (tau <= progress_.front() || tau >= progress_.back()) return T(0.0);
