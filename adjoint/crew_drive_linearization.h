@@ -36,7 +36,8 @@ class CrewDriveLinearization {
  public:
   static constexpr int kRowerValues = 17;
   // Offsets inside a rower's block.
-  static constexpr int kTheta = 0, kHalfOldPower = 8, kHalfOldPropulsive = 10, kForceScale = 14;
+  static constexpr int kTheta = 0, kHalfOldPower = 8, kHalfOldPropulsive = 10,
+                       kHalfOldHands = 11, kForceScale = 14;
 
   // Throws std::invalid_argument when the model has no dynamic oars.
   explicit CrewDriveLinearization(const ScullModel& model);

@@ -7,16 +7,29 @@
 
 #include "solver/body/friction_drag.h"
 #include "solver/body/friction_drag_law.h"
+#include "solver/body/muscle_power.h"
 #include "solver/model/scull_run.h"
 
 namespace rowflow::adjoint {
 
 namespace {
 
-// Per-step quantities Q_nk, then one handle power per rower.
-enum Quantity { kSpeed, kPitchDeg, kHeave, kWave, kViscous, kAir, kArea, kPropulsive, kPower, kRowerPower };
+// Per-step quantities Q_nk, then one handle power per rower. kMuscle: the
+// crew's muscle power, kMusclePositive: its rowers' positive parts.
+enum Quantity {
+  kSpeed, kPitchDeg, kHeave, kWave, kViscous, kAir, kArea, kPropulsive, kPower, kMuscle,
+  kMusclePositive, kRowerPower
+};
 
-enum class Reduction { kMean, kRms, kDragSum, kEnergyPerDistance };
+// kPlainMean: the window's unweighted mean (the energy outputs' time sums
+// over its duration, model/scull_run.h).
+enum class Reduction { kMean, kRms, kDragSum, kEnergyPerDistance, kPlainMean };
+
+// A rower's muscle power's inputs (body/muscle_power.h), in one vector:
+// q^{n-1}, q^n, q^{n+1}; its segments' (x, y) at t^{n-1}, t^n, t^{n+1};
+// the step's hands' force along x_b and handle power.
+constexpr int kMuscleInputs = 9 + 6 * kNumSegments + 2;
+using MuscleJet = ceres::Jet<double, kMuscleInputs>;
 
 struct OutputSpec {
   Reduction reduction = Reduction::kMean;
@@ -36,6 +49,8 @@ bool Spec(const std::string& name, int num_rowers, OutputSpec* s) {
       {"pitch_rms_deg", {Reduction::kRms, kPitchDeg}},
       {"heave_rms_m", {Reduction::kRms, kHeave}},
       {"energy_per_distance_J_m", {Reduction::kEnergyPerDistance, 0}},
+      {"mean_muscle_power_W", {Reduction::kPlainMean, kMuscle}},
+      {"mean_positive_muscle_power_W", {Reduction::kPlainMean, kMusclePositive}},
   };
   if (const auto it = fixed.find(name); it != fixed.end()) {
     *s = it->second;
@@ -58,6 +73,10 @@ std::vector<std::string> RunOutputsLinearization::Differentiable(const ScullMode
                                     "heave_rms_m", "energy_per_distance_J_m"};
   for (int j = 0; j < model.crew().num_rowers(); ++j)
     names.push_back(fmt::format("mean_power_W_rower_{}", j + 1));
+  if (model.crew_drive()) {
+    names.push_back("mean_muscle_power_W");
+    names.push_back("mean_positive_muscle_power_W");
+  }
   return names;
 }
 
@@ -74,7 +93,8 @@ RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
   dynamic_ = model.crew_drive() != nullptr;
   for (const std::string& o : outputs) {
     OutputSpec s;
-    const bool known = Spec(o, num_rowers_, &s);
+    const bool known = Spec(o, num_rowers_, &s) &&
+                       (dynamic_ || (s.quantity != kMuscle && s.quantity != kMusclePositive));
     reduced_.push_back({static_cast<int>(s.reduction), s.quantity});
     if (!known) {
       std::string list;
@@ -114,8 +134,17 @@ void RunOutputsLinearization::Record(int n, const ScullState& before, const Scul
     total += r.power_W[j];
   }
   q_(k, kPower) = total;
+  q_(k, kMuscle) = r.power_rowers_W;
+  q_(k, kMusclePositive) = r.power_rowers_positive_W;
   const double dt = model_.dt_s();
   StepData& s = steps_[k];
+  // Dynamic oars: the segments at the three levels are the drive's state's
+  // (weighing the crew's kg, ScullModel::CrewMassesOf).
+  std::vector<PointMass> segments_old, segments;
+  if (dynamic_) {
+    model_.CrewMassesOf(before, &segments_old, &segments);
+    RecordMuscle(before, after, segments_old, segments, &s);
+  }
   s.u_half = (before.q[0] - before.q_old[0]) / dt;
   const ScullConfig& sc = model_.scull();
   if (sc.friction_drag) {
@@ -146,6 +175,7 @@ void RunOutputsLinearization::Record(int n, const ScullState& before, const Scul
     }
     for (int c = 0; c < crew_->num_chunks(); ++c) {
       Eigen::VectorXd row = Eigen::VectorXd::Zero(crew_->num_parameters());
+      if (dynamic_) AddMuscleCrewDerivatives(c, before, after, segments_old, segments, &dq);
       // Dynamic oars: the powers and propulsive force are the drive's
       // state's (RecordTangent), not the kinematics'.
       const CrewStateT<CrewJet> st =
@@ -183,6 +213,7 @@ void RunOutputsLinearization::Finish() {
       case Reduction::kRms: values_[o] = rms_[s.quantity]; break;
       case Reduction::kDragSum: values_[o] = mean_[kWave] + mean_[kViscous] + mean_[kAir]; break;
       case Reduction::kEnergyPerDistance: values_[o] = mean_[kPower] / mean_[kSpeed]; break;
+      case Reduction::kPlainMean: values_[o] = q_.col(s.quantity).mean(); break;
     }
   }
 }
@@ -198,6 +229,8 @@ double RunOutputsLinearization::OutputGradient(int i, int k, int quantity) const
                  : 0.0;
     case Reduction::kDragSum:
       return quantity == kWave || quantity == kViscous || quantity == kAir ? w : 0.0;
+    case Reduction::kPlainMean:
+      return quantity == s.quantity ? 1.0 / static_cast<double>(q_.rows()) : 0.0;
     case Reduction::kEnergyPerDistance:
       if (quantity == kPower) return w / mean_[kSpeed];
       if (quantity == kSpeed) return -w * mean_[kPower] / (mean_[kSpeed] * mean_[kSpeed]);
@@ -244,9 +277,17 @@ void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
       dq_(k, kPower) += dp_j;
       dq_(k, kPropulsive) += DriveLoad(b, a, j, CrewDriveLinearization::kHalfOldPropulsive);
     }
+    dq_(k, kMuscle) = 0;
+    dq_(k, kMusclePositive) = 0;
+    for (int j = 0; j < num_rowers_; ++j) {
+      const double d = s.muscle_gradient[j].dot(MuscleInputs(b, a, j));
+      dq_(k, kMuscle) += d;
+      if (s.muscle_positive[j]) dq_(k, kMusclePositive) += d;
+    }
   } else {
     for (int j = kPropulsive; j < q_.cols(); ++j)
-      if (j == kPropulsive || j >= kPower) dq_(k, j) = q_(k, j) * dp.oar_force_scale;
+      if (j == kPropulsive || j == kPower || j >= kRowerPower)
+        dq_(k, j) = q_(k, j) * dp.oar_force_scale;
   }
   if (crew_ && dp.crew.size() > 0) dq_.row(k) += (crew_dq_[k] * dp.crew).transpose();
 }
@@ -296,14 +337,115 @@ void RunOutputsLinearization::AddAdjointSeeds(int n, const std::vector<double>& 
         level->crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kHalfOldPower] += 0.5 * power_bar;
         level->crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kHalfOldPropulsive] += 0.5 * g[kPropulsive];
       }
+      const double muscle_bar = g[kMuscle] + (s.muscle_positive[j] ? g[kMusclePositive] : 0.0);
+      if (muscle_bar != 0.0) AddMuscleInputsAdjoint(j, muscle_bar * s.muscle_gradient[j], b, a);
     }
   } else {
     for (int j = kPropulsive; j < q_.cols(); ++j)
-      if (j == kPropulsive || j >= kPower) p->oar_force_scale += g[j] * q_(k, j);
+      if (j == kPropulsive || j == kPower || j >= kRowerPower) p->oar_force_scale += g[j] * q_(k, j);
   }
   if (crew_) {
     if (p->crew.size() == 0) p->crew = Eigen::VectorXd::Zero(crew_->num_parameters());
     p->crew += crew_dq_[k].transpose() * g;
+  }
+}
+
+void RunOutputsLinearization::RecordMuscle(const ScullState& before, const ScullState& after,
+                                           const std::vector<PointMass>& segments_old,
+                                           const std::vector<PointMass>& segments,
+                                           StepData* s) const {
+  const double dt = model_.dt_s(), g = model_.config().flow.gravity_m_s2;
+  s->muscle_gradient.assign(num_rowers_, Eigen::VectorXd());
+  s->muscle_positive.assign(num_rowers_, false);
+  Eigen::Matrix<MuscleJet, 3, 1> q_old, q, q_new;
+  for (int a = 0; a < 3; ++a) {
+    q_old[a] = MuscleJet(before.q_old[a], a);
+    q[a] = MuscleJet(before.q[a], 3 + a);
+    q_new[a] = MuscleJet(after.q[a], 6 + a);
+  }
+  const std::vector<PointMass>* levels[3] = {&segments_old, &segments, &after.crew_drive.masses};
+  for (int j = 0; j < num_rowers_; ++j) {
+    PointMassT<MuscleJet> seg[3][kNumSegments];
+    for (int l = 0; l < 3; ++l)
+      for (int k = 0; k < kNumSegments; ++k) {
+        const PointMass& m = (*levels[l])[j * kNumSegments + k];
+        const int at = 9 + 2 * (l * kNumSegments + k);
+        seg[l][k].mass_kg = MuscleJet(segments[j * kNumSegments + k].mass_kg);
+        seg[l][k].position_m = {MuscleJet(m.position_m.x(), at), MuscleJet(m.position_m.y(), at + 1)};
+      }
+    const OarLoads& lb = before.crew_drive.rowers[j].half_old;
+    const OarLoads& la = after.crew_drive.rowers[j].half_old;
+    const MuscleJet fx(0.5 * (lb.hands_force_x_N + la.hands_force_x_N), kMuscleInputs - 2);
+    const MuscleJet power(0.5 * (lb.handle_power_W + la.handle_power_W), kMuscleInputs - 1);
+    const MuscleJet p = RowerMusclePowerW<MuscleJet>(q_old, q, q_new, seg[0], seg[1], seg[2], fx,
+                                                     power, dt, g);
+    s->muscle_gradient[j] = p.v;
+    s->muscle_positive[j] = p.a > 0.0;
+  }
+}
+
+void RunOutputsLinearization::AddMuscleCrewDerivatives(int c, const ScullState& before,
+                                                       const ScullState& after,
+                                                       const std::vector<PointMass>& segments_old,
+                                                       const std::vector<PointMass>& segments,
+                                                       Eigen::MatrixXd* dq) const {
+  const double dt = model_.dt_s(), g = model_.config().flow.gravity_m_s2;
+  const std::vector<PointMassT<CrewJet>> l0 = crew_->GatheredWithPositions(c, segments_old),
+                                         l1 = crew_->GatheredWithPositions(c, segments),
+                                         l2 = crew_->GatheredWithPositions(c, after.crew_drive.masses);
+  const size_t offset = l1.size() - static_cast<size_t>(num_rowers_) * kNumSegments;
+  const Eigen::Matrix<CrewJet, 3, 1> q_old = before.q_old.cast<CrewJet>(), q = before.q.cast<CrewJet>(),
+                                     q_new = after.q.cast<CrewJet>();
+  Eigen::VectorXd row = Eigen::VectorXd::Zero(crew_->num_parameters());
+  for (int j = 0; j < num_rowers_; ++j) {
+    const OarLoads& lb = before.crew_drive.rowers[j].half_old;
+    const OarLoads& la = after.crew_drive.rowers[j].half_old;
+    const size_t at = offset + j * kNumSegments;
+    const CrewJet p = RowerMusclePowerW<CrewJet>(
+        q_old, q, q_new, &l0[at], &l1[at], &l2[at],
+        CrewJet(0.5 * (lb.hands_force_x_N + la.hands_force_x_N)),
+        CrewJet(0.5 * (lb.handle_power_W + la.handle_power_W)), dt, g);
+    row.setZero();
+    crew_->AddDerivatives(c, p, 1.0, &row);
+    dq->row(kMuscle) += row.transpose();
+    if (p.a > 0.0) dq->row(kMusclePositive) += row.transpose();
+  }
+}
+
+Eigen::VectorXd RunOutputsLinearization::MuscleInputs(const ScullStateVector& b,
+                                                      const ScullStateVector& a, int j) const {
+  Eigen::VectorXd in = Eigen::VectorXd::Zero(kMuscleInputs);
+  in << b.q_old, b.q, a.q, Eigen::VectorXd::Zero(kMuscleInputs - 9);
+  const int z_old = num_rowers_ * CrewDriveLinearization::kRowerValues;
+  const int z_now = z_old + 2 * num_rowers_ * kNumSegments;
+  const Eigen::VectorXd* levels[3] = {&b.crew_drive, &b.crew_drive, &a.crew_drive};
+  const int offsets[3] = {z_old, z_now, z_now};
+  for (int l = 0; l < 3; ++l) {
+    if (levels[l]->size() == 0) continue;
+    in.segment(9 + 2 * l * kNumSegments, 2 * kNumSegments) =
+        levels[l]->segment(offsets[l] + 2 * j * kNumSegments, 2 * kNumSegments);
+  }
+  in[kMuscleInputs - 2] = DriveLoad(b, a, j, CrewDriveLinearization::kHalfOldHands);
+  in[kMuscleInputs - 1] = DriveLoad(b, a, j, CrewDriveLinearization::kHalfOldPower);
+  return in;
+}
+
+void RunOutputsLinearization::AddMuscleInputsAdjoint(int j, const Eigen::VectorXd& bar,
+                                                     ScullStateVector* b, ScullStateVector* a) const {
+  b->q_old += bar.segment<3>(0);
+  b->q += bar.segment<3>(3);
+  a->q += bar.segment<3>(6);
+  const int z_old = num_rowers_ * CrewDriveLinearization::kRowerValues;
+  const int z_now = z_old + 2 * num_rowers_ * kNumSegments;
+  Eigen::VectorXd* levels[3] = {&b->crew_drive, &b->crew_drive, &a->crew_drive};
+  const int offsets[3] = {z_old, z_now, z_now};
+  for (int l = 0; l < 3; ++l)
+    levels[l]->segment(offsets[l] + 2 * j * kNumSegments, 2 * kNumSegments) +=
+        bar.segment(9 + 2 * l * kNumSegments, 2 * kNumSegments);
+  const int row = j * CrewDriveLinearization::kRowerValues;
+  for (ScullStateVector* level : {b, a}) {
+    level->crew_drive[row + CrewDriveLinearization::kHalfOldHands] += 0.5 * bar[kMuscleInputs - 2];
+    level->crew_drive[row + CrewDriveLinearization::kHalfOldPower] += 0.5 * bar[kMuscleInputs - 1];
   }
 }
 

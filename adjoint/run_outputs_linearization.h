@@ -11,9 +11,12 @@
 // the wetted area of t^n (friction line, body/friction_drag_law.h), air
 // drag on v^{n-1/2}, the handle powers and propulsive force (prescribed
 // oars: proportional to the oar force scale; dynamic oars: the mean of the
-// drive's loads in the states before and after the step).
-// Extremes (speed_min_m_s, pitch_peak_to_peak_deg) and the energy outputs
-// are not differentiable this way and are refused, naming what is.
+// drive's loads in the states before and after the step); with dynamic
+// oars also the crew's muscle power and its positive part
+// (body/muscle_power.h, the window's unweighted means as the run reports
+// them).
+// Extremes (speed_min_m_s, pitch_peak_to_peak_deg) and the other energy
+// outputs are not differentiable this way and are refused, naming what is.
 #pragma once
 
 #include <map>
@@ -65,6 +68,22 @@ class RunOutputsLinearization {
   double DriveLoad(const ScullStateVector& before, const ScullStateVector& after, int rower,
                    int value) const;
   bool dynamic_ = false;  // oars.model = "dynamic"
+  struct StepData;
+  // Dynamic oars: each rower's muscle power's gradient in its inputs
+  // (q at the three levels, its segments at the three levels, the step's
+  // hands' force and handle power) and sign, at step n; its crew
+  // parameters' derivatives (the segments' kg) into *dq; its inputs'
+  // tangent; and the adjoint of those inputs added into b and a.
+  void RecordMuscle(const ScullState& before, const ScullState& after,
+                    const std::vector<PointMass>& segments_old,
+                    const std::vector<PointMass>& segments, StepData* s) const;
+  void AddMuscleCrewDerivatives(int chunk, const ScullState& before, const ScullState& after,
+                                const std::vector<PointMass>& segments_old,
+                                const std::vector<PointMass>& segments, Eigen::MatrixXd* dq) const;
+  Eigen::VectorXd MuscleInputs(const ScullStateVector& before, const ScullStateVector& after,
+                               int rower) const;
+  void AddMuscleInputsAdjoint(int rower, const Eigen::VectorXd& bar, ScullStateVector* before,
+                              ScullStateVector* after) const;
 
   const ScullModel& model_;
   std::vector<std::string> outputs_;
@@ -84,6 +103,10 @@ class RunOutputsLinearization {
     double u_half = 0.0;  // v^{n-1/2} (air drag)
     double d_viscous_du = 0.0, d_viscous_darea = 0.0, d_viscous_da = 0.0, d_viscous_db = 0.0,
            d_viscous_dk = 0.0;
+    // Dynamic oars, per rower: RecordMuscle's gradient and whether the
+    // power is positive.
+    std::vector<Eigen::VectorXd> muscle_gradient;
+    std::vector<bool> muscle_positive;
   };
   std::vector<StepData> steps_;
   const CrewLinearization* crew_;

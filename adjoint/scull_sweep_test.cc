@@ -383,9 +383,14 @@ average_window = "hann2"
 
 // Dynamic oars (the water sets each oar's speed, the force scales follow
 // the target power at the catches), surge-only: the sweeps carry the
-// crew's drive state; the powers join the objective. Adjoint against the
-// tangent, against differences of whole runs in the friction constants
-// and the target power, and Taylor rates.
+// crew's drive state; the handle and muscle powers join the objective.
+// Adjoint against the tangent, against differences of whole runs in the
+// friction constants and the target power, and Taylor rates. (The
+// positive muscle power, a sum of max(P_j, 0) per step, is only piecewise
+// smooth: over the Taylor test's steps from 0.8 of the direction the
+// steps where a rower's power changes sign move, and the rates scatter,
+// 1.97 2.36 1.74 4.04; the flow test below and the gradient's tests hold
+// it to differences.)
 TEST(ScullSweep, DynamicOarsAdjointMatchesTangentAndDifferences) {
   std::string toml = testing::QuadCrewTables("surge_only", 5.8) + R"(
 [run]
@@ -406,7 +411,8 @@ average_window = "hann2"
   ds.crew_drive[14] = 2.0;  // its force scale, N
   CheckSurgeOnlySweeps(config, WarmStart(config, 3),
                        Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + "
-                                        "20*heave_rms_m + 0.001*mean_power_W"),
+                                        "20*heave_rms_m + 0.001*mean_power_W + "
+                                        "0.002*mean_muscle_power_W"),
                        ds, "dynamic oars");
 }
 
@@ -418,8 +424,9 @@ TEST(ScullSweep, DynamicOarsFlowAdjointMatchesTangentAndDifferences) {
   CaseConfig config = SweepCase();
   config.scull->crew.oars.model = "dynamic";
   const ScullState start = WarmStart(config, 2);
-  const Objective objective = Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + "
-                                               "0.5*pitch_rms_deg + 0.001*mean_power_W");
+  const Objective objective = Objective::Parse(
+      "mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + 0.001*mean_power_W + "
+      "0.002*mean_positive_muscle_power_W");
   ScullModel model(config);
   CheckpointOptions budget;
   budget.budget_states = 6;

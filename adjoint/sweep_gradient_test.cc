@@ -173,7 +173,13 @@ TEST(SweepGradient, DynamicOarsCrewParametersMatchDifferences) {
   const double offsets[4] = {0.004, 0.034, 0.012, -0.016};
   for (int i = 0; i < 4; ++i) config.scull->crew.rowers[i].phase_offset = offsets[i];
   const ForwardModel fm(config);
-  const Objective objective = Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N");
+  // (The signed muscle power: its positive part, a sum of max(P_j, 0) per
+  // step, has kinks where a rower's power changes sign, and P_j moves by
+  // ~4e5 W per metre of a segment's position, so whole-run differences at
+  // any step this test can take straddle some: 6e-2 off for a phase
+  // offset. The sweeps give its derivative away from the kinks.)
+  const Objective objective =
+      Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.002*mean_muscle_power_W");
   std::vector<int> indices;
   for (const char* n : {"crew.rower_2.phase_offset", "crew.rower_4.phase_offset",
                         "crew.rower_1.mass_kg", "crew.rower_3.seat_x_m", "stroke.drive_legs_end",

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "solver/body/friction_drag.h"
+#include "solver/body/muscle_power.h"
 #include "solver/hull/hull_forces.h"
 
 namespace rowflow {
@@ -260,29 +261,13 @@ void ScullModel::RecordEnergy(const ScullState& st, const Eigen::Vector3d& q_new
   const Eigen::Vector3d v = (q_new - st.q_old) / (2 * dt);  // central, at t^n
   auto power = [&](const Wrench& w) { return w.force_N.dot(v.head<2>()) + w.moment_Nm * v[2]; };
   r->energy_new_J = MechanicalEnergyJ(q, crew.masses, q_new, crew_new);
-  // Muscles: on each segment the body's own force B_k = m_k A_k - m_k g -
-  // (oar force on the hands), times its velocity relative to the boat.
-  const double c = std::cos(q[2]), sn = std::sin(q[2]);
-  const int per_rower = kNumSegments;
-  std::vector<double> rower_power(crew.masses.size() / per_rower, 0.0);
-  for (size_t k = 0; k < crew.masses.size(); ++k) {
-    const double m = crew.masses[k].mass_kg;
-    const Eigen::Vector2d p_old = BodyToWorld(st.q_old, crew_old[k].position_m),
-                          p = BodyToWorld(q, crew.masses[k].position_m),
-                          p_new = BodyToWorld(q_new, crew_new[k].position_m);
-    Eigen::Vector2d b = m * (p_new - 2 * p + p_old) / (dt * dt) + Eigen::Vector2d(0, m * g);
-    const Eigen::Vector2d rel_body =
-        (crew_new[k].position_m - crew_old[k].position_m) / (2 * dt);
-    if (static_cast<int>(k % per_rower) == static_cast<int>(Segment::kHands)) {
-      const RowerOarState& os = crew.oars[k / per_rower];
-      const double fx = os.hands_force_x_N;
-      b -= Eigen::Vector2d(c * fx, sn * fx);
-      // The hands also sweep sideways with the handles (out of the plane):
-      // the part of the handle power not done along x_b.
-      rower_power[k / per_rower] += os.power_W + fx * rel_body.x();
-    }
-    rower_power[k / per_rower] += b.dot(Eigen::Vector2d(c * rel_body.x() - sn * rel_body.y(),
-                                                       sn * rel_body.x() + c * rel_body.y()));
+  // Muscles (body/muscle_power.h), rower by rower.
+  std::vector<double> rower_power(crew.masses.size() / kNumSegments, 0.0);
+  for (size_t j = 0; j < rower_power.size(); ++j) {
+    const RowerOarState& os = crew.oars[j];
+    const size_t k = j * kNumSegments;
+    rower_power[j] = RowerMusclePowerW<double>(st.q_old, q, q_new, &crew_old[k], &crew.masses[k],
+                                               &crew_new[k], os.hands_force_x_N, os.power_W, dt, g);
   }
   for (double p : rower_power) {
     r->power_rowers_W += p;
