@@ -7,9 +7,11 @@
 // The sweeps differentiate the coupled flow model's state and these
 // parameters: flow.chezy_m05_s, drag.ittc_a, drag.ittc_b,
 // drag.form_factor_k, the prescribed oars' force (oars.target_power_W, or
-// oars.peak_handle_force_N without a target), and the crew parameters
-// (adjoint/crew_linearization.h: the stroke's shape, each rower's phase
-// offset, mass and seat, the ballast and the boat's centre of mass). Not
+// oars.peak_handle_force_N without a target), the dynamic oars' target
+// power, and the crew parameters (adjoint/crew_linearization.h: the
+// stroke's shape, each rower's phase offset, mass and seat, the ballast,
+// the boat's centre of mass, and with dynamic oars the force curve's
+// peak). Not
 // differentiated (finite differences cover them): the stroke rate (it sets
 // the time step), the blade oar model's parameters, and the crew
 // parameters in the flow mode from the case's still-water start (the

@@ -126,11 +126,7 @@ TEST(KeptVelocityStart, AdjointAndTangentMatchDifferences) {
 // force scales follow the target power, and the sweeps' gradient in it and
 // in the friction line against extrapolated central differences.
 TEST(SweepGradient, DynamicOarsFromTheInitialStateMatchDifferences) {
-  std::string toml = testing::QuadCrewTables("surge_only", 5.8) +
-                     "[run]\nsteps_per_stroke = 60\nfixed_strokes = 3\naverage_strokes = 2\n";
-  toml.replace(toml.find("target_power_W = 500.0"), 22,
-               "model = \"dynamic\"\ntarget_power_W = 500.0");
-  const ForwardModel fm(testing::CaseFromToml(toml));
+  const ForwardModel fm(testing::DynamicQuadCase(3, 2, false));
   const Objective objective = Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N");
   std::vector<int> indices;
   for (const char* n : {"oars.target_power_W", "drag.ittc_a", "drag.form_factor_k"})
@@ -163,16 +159,7 @@ TEST(SweepGradient, DynamicOarsFromTheInitialStateMatchDifferences) {
 // (surge-only quad): the first drive state and the equilibrium move with
 // them, then every step's drive and masses.
 TEST(SweepGradient, DynamicOarsCrewParametersMatchDifferences) {
-  std::string toml = testing::QuadCrewTables("surge_only", 5.8) +
-                     "[run]\nsteps_per_stroke = 60\nfixed_strokes = 3\naverage_strokes = 2\n";
-  toml.replace(toml.find("target_power_W = 500.0"), 22,
-               "model = \"dynamic\"\ntarget_power_W = 500.0");
-  CaseConfig config = testing::CaseFromToml(toml);
-  // No catch on a step's end (where the whole run's differences would
-  // straddle the two one-sided derivatives).
-  const double offsets[4] = {0.004, 0.034, 0.012, -0.016};
-  for (int i = 0; i < 4; ++i) config.scull->crew.rowers[i].phase_offset = offsets[i];
-  const ForwardModel fm(config);
+  const ForwardModel fm(testing::DynamicQuadCase(3, 2, true));
   // (The signed muscle power: its positive part, a sum of max(P_j, 0) per
   // step, has kinks where a rower's power changes sign, and P_j moves by
   // ~4e5 W per metre of a segment's position, so whole-run differences at

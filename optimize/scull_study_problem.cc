@@ -83,10 +83,12 @@ ScullStudyProblem::ScullStudyProblem(const CaseConfig& base, const StudyConfig& 
     double initial = p0[i];
     for (const auto& [name, value] : study.optimizer_start)
       if (name == v.name) initial = std::clamp(value, lo, hi);
+    const GradientObstacle obstacle = SweepGradientObstacle(reg, base, v.name, start != nullptr);
+    (obstacle == GradientObstacle::kNone ? swept_ : differenced_)
+        .push_back(static_cast<int>(registry_index_.size()));
     registry_index_.push_back(i);
     variables_.push_back({v.name, info.unit, lo, hi, initial});
-    if (SweepGradientObstacle(reg, base, v.name, start != nullptr) != GradientObstacle::kNone)
-      differentiable_ = false;
+    if (obstacle == GradientObstacle::kNeedsStoredStart) differentiable_ = false;
   }
   if (!study.hold.output.empty()) {
     hold_ = study.hold;
@@ -137,6 +139,22 @@ Eigen::VectorXd ScullStudyProblem::ParametersAt(const Eigen::VectorXd& x) const 
   return p;
 }
 
+std::vector<std::string> ScullStudyProblem::DifferencedVariables() const {
+  std::vector<std::string> names;
+  for (int j : differenced_) names.push_back(variables_[j].name);
+  return names;
+}
+
+const ScullState* ScullStudyProblem::SweepStart(const CaseConfig& at, ScullState* storage) const {
+  if (!start_) return nullptr;
+  const ScullModel m(at);
+  if (start_->dt_s == m.dt_s()) return start_;
+  ForwardRunOptions o = RunOptions();
+  o.start_com_velocity_m_s = std::numeric_limits<double>::quiet_NaN();  // the sweeps keep it
+  *storage = RunStartState(m, o);
+  return storage;
+}
+
 CaseConfig ScullStudyProblem::CaseAt(const Eigen::VectorXd& x) const {
   return model_.CaseAt(ParametersAt(x));
 }
@@ -151,10 +169,11 @@ bool ScullStudyProblem::SolveHold(Eigen::VectorXd* p, PointValues* v, double* sl
   adjoint::SweepGradientOptions so;
   so.method = "tangent";
   so.fixed_strokes = fixed_strokes_;
-  so.start = start_;
   so.start_com_velocity_m_s = start_velocity_m_s_;
+  ScullState retimed;
   for (int k = 0; k < hold_.max_iterations; ++k) {
     const ForwardModel at(model_.CaseAt(*p));
+    so.start = SweepStart(at.base(), &retimed);
     const adjoint::SweepGradientResult r = adjoint::SweepGradient(at, hold_output_, {hold_index_}, so);
     v->forward_runs += 1;
     v->tangent_sweeps += 1;
@@ -232,13 +251,39 @@ PointValues ScullStudyProblem::Evaluate(const Eigen::VectorXd& x, bool gradient)
     } else {
       // The point as a model of its own: the sweeps differentiate at its base.
       const ForwardModel at(model_.CaseAt(p));
+      ScullState retimed;
       adjoint::SweepGradientOptions so;
       so.method = "adjoint";
       so.fixed_strokes = fixed_strokes_;
-      so.start = start_;
+      so.start = SweepStart(at.base(), &retimed);
       so.start_com_velocity_m_s = start_velocity_m_s_;
-      std::vector<int> indices = registry_index_;
+      std::vector<int> indices;
+      for (int j : swept_) indices.push_back(registry_index_[j]);
       if (hold_index_ >= 0) indices.push_back(hold_index_);
+      const int nh = n + (hold_index_ >= 0 ? 1 : 0);
+      // The differenced variables' runs, two each (all outputs at once).
+      std::vector<std::map<std::string, double>> plus(differenced_.size()), minus(differenced_.size());
+      std::vector<double> span(differenced_.size());
+      bool ok = true;
+      for (size_t k = 0; ok && k < differenced_.size(); ++k) {
+        const int j = differenced_[k], index = registry_index_[j];
+        const DesignVariable& dv = variables_[j];
+        const double h = 1e-3 * (dv.upper - dv.lower);
+        Eigen::VectorXd p_hi = p, p_lo = p;
+        p_hi[index] = std::min(dv.upper, p[index] + h);
+        p_lo[index] = std::max(dv.lower, p[index] - h);
+        span[k] = p_hi[index] - p_lo[index];
+        for (auto [at_p, out] : {std::pair{&p_hi, &plus[k]}, std::pair{&p_lo, &minus[k]}}) {
+          const ForwardEvaluation fe = model_.Evaluate(*at_p, RunOptions());
+          v.forward_runs += 1;
+          if (!fe.ok) {
+            v.message = fmt::format("differences in {}: {}", dv.name, fe.message);
+            ok = false;
+            break;
+          }
+          *out = fe.outputs;
+        }
+      }
       // The gradient of one expression over the outputs in the design
       // variables (and the held output's parameter, last).
       auto sweep = [&](const adjoint::Objective& f, double* value, Eigen::Ref<Eigen::VectorXd> grad) {
@@ -251,20 +296,21 @@ PointValues ScullStudyProblem::Evaluate(const Eigen::VectorXd& x, bool gradient)
         }
         for (const auto& [name, value_out] : r.sweep.outputs) v.outputs[name] = value_out;
         *value = r.gradient.objective;
-        for (int j = 0; j < static_cast<int>(indices.size()); ++j) {
-          const std::string& name = model_.parameters()[indices[j]].name;
+        for (size_t s = 0; s < indices.size(); ++s) {
+          const std::string& name = model_.parameters()[indices[s]].name;
           bool found = false;
           for (const auto& e : r.gradient.entries)
-            if (e.name == name) grad[j] = e.derivative, found = true;
+            if (e.name == name) grad[s < swept_.size() ? swept_[s] : n] = e.derivative, found = true;
           if (!found) throw std::logic_error("the sweep did not differentiate " + name);
         }
+        for (size_t k = 0; k < differenced_.size(); ++k)
+          grad[differenced_[k]] = (f.Evaluate(plus[k]) - f.Evaluate(minus[k])) / span[k];
         return true;
       };
-      const int nh = static_cast<int>(indices.size());
       // With a held output S(x, p_h) = value: d/dx = d/dx|_p - (d/dp_h / dS/dp_h) dS/dx.
       Eigen::VectorXd held_gradient = Eigen::VectorXd::Zero(nh);
       double held = 0.0;
-      bool ok = hold_index_ < 0 || sweep(hold_output_, &held, held_gradient);
+      ok = ok && (hold_index_ < 0 || sweep(hold_output_, &held, held_gradient));
       auto through_hold = [&](const Eigen::VectorXd& g) -> Eigen::VectorXd {
         if (hold_index_ < 0) return g;
         return g.head(n) - (g[n] / held_gradient[n]) * held_gradient.head(n);

@@ -1,4 +1,4 @@
-// The scull as an optimization problem (issue 5): design variables are
+// The scull as an optimization problem: design variables are
 // registry parameters (model/parameter_registry.h); the objective and the
 // output constraints are expressions over the forward model's outputs
 // (adjoint/objective.h); parameter constraints (seat spacing, total crew
@@ -7,14 +7,17 @@
 // Each evaluation runs the case's fixed-length mode from one stored start
 // (the baseline's periodic state, say): run.fixed_strokes strokes with the
 // outputs averaged under the hann2 window over the last average_strokes,
-// dt fixed (the stroke rate is not a design variable the sweeps
-// differentiate). The start keeps the baseline's centre-of-mass surge
+// the stored start moved to the point's time step when the stroke rate
+// changes (model/forward_model.h). The start keeps the baseline's centre-of-mass surge
 // velocity (model/start_momentum.h: without it a change of the crew's timing
 // restarts with a jump of its momentum that decays over about three
 // strokes, and the few-stroke average measures the jump: on the CI quad a
 // phase offset's derivative is 10x the kept start's). Values alone: one forward run. With gradients: one
 // adjoint sweep (adjoint/sweep_gradient.h, which runs its own forward) for
-// the objective and one per output constraint.
+// the objective and one per output constraint, in the variables the sweeps
+// differentiate; the others (the stroke rate, which sets the time step) by
+// central differences of forward runs, two per variable for all outputs at
+// once, steps of 1e-3 of the variable's range (one-sided at a bound).
 //
 // Held outputs ([problem.hold]): an output held at a value by solving a
 // parameter in each evaluation (mean speed by oars.target_power_W, say),
@@ -102,9 +105,21 @@ class ScullStudyProblem final : public Problem {
   int fixed_strokes_;
   double start_velocity_m_s_ = std::numeric_limits<double>::quiet_NaN();
   bool maximize_;
-  bool differentiable_ = true;  // every variable differentiated by the sweeps
+  bool differentiable_ = true;  // every variable differentiated, by the sweeps or differences
+  // Design variables' positions differentiated by the sweeps, and by
+  // central differences.
+  std::vector<int> swept_, differenced_;
+  // The sweeps' start at the case `at` (null: the case's initial state):
+  // start_, or in *storage start_ moved to at's time step.
+  const ScullState* SweepStart(const CaseConfig& at, ScullState* storage) const;
   adjoint::Objective objective_;
   std::vector<int> registry_index_;  // per design variable
+ public:
+  // The design variables' names the sweeps do not differentiate (central
+  // differences instead).
+  std::vector<std::string> DifferencedVariables() const;
+
+ private:
   std::vector<DesignVariable> variables_;
   std::vector<ConstraintSpec> constraints_;
   std::vector<Expression> expressions_;  // per constraint

@@ -9,6 +9,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
 
 #include "solver/model/scull_run.h"
 #include "solver/model/start_momentum.h"
@@ -42,6 +45,22 @@ StudyConfig Study(bool hold) {
   return s;
 }
 
+// The objective's central difference in variable j at x, step h, from
+// value-only evaluations; `check` sees both.
+double CentralDifference(const ScullStudyProblem& problem, const Eigen::VectorXd& x, int j, double h,
+                         const std::function<void(const PointValues&)>& check = {}) {
+  Eigen::VectorXd a = x, b = x;
+  a[j] += h;
+  b[j] -= h;
+  const PointValues va = problem.Evaluate(a, false), vb = problem.Evaluate(b, false);
+  EXPECT_TRUE(va.ok && vb.ok) << va.message << vb.message;
+  if (check) {
+    check(va);
+    check(vb);
+  }
+  return (va.objective - vb.objective) / (2 * h);
+}
+
 TEST(ScullStudyProblem, HeldOutputAndTheGradientThroughItsSolve) {
   const CaseConfig config = CiQuad();
   const ScullState start = testing::StateAfterRun(config);
@@ -60,13 +79,9 @@ TEST(ScullStudyProblem, HeldOutputAndTheGradientThroughItsSolve) {
   const double steps[2] = {2e-6, 1e-1};
   for (int j = 0; j < 2; ++j) {
     auto fd = [&](double h) {
-      Eigen::VectorXd a = x, b = x;
-      a[j] += h;
-      b[j] -= h;
-      const PointValues va = problem.Evaluate(a, false), vb = problem.Evaluate(b, false);
-      EXPECT_TRUE(va.ok && vb.ok) << va.message << vb.message;
-      EXPECT_NEAR(va.outputs.at("mean_speed_m_s"), 6.02, 1e-12);
-      return (va.objective - vb.objective) / (2 * h);
+      return CentralDifference(problem, x, j, h, [](const PointValues& v) {
+        EXPECT_NEAR(v.outputs.at("mean_speed_m_s"), 6.02, 1e-12);
+      });
     };
     const double d1 = fd(steps[j]), d2 = fd(steps[j] / 2), ex = (4 * d2 - d1) / 3;
     const double rel = std::abs(ex - g.objective_gradient[j]) / std::abs(g.objective_gradient[j]);
@@ -86,6 +101,48 @@ TEST(ScullStudyProblem, GradientEvaluationReportsThePlainRunsValues) {
   const PointValues a = problem.Evaluate(x, false), b = problem.Evaluate(x, true);
   ASSERT_TRUE(a.ok && b.ok);
   EXPECT_EQ(a.objective, b.objective);
+}
+
+// Dynamic oars, surge-only quad: the stroke rate (differences: it sets the
+// time step) beside a phase offset and the force curve's peak (the
+// sweeps), holding the positive muscle power by the target power: the
+// gradient through the solve against extrapolated central differences of
+// the held values, at a rate away from the start's (the start is moved to
+// the point's time step).
+TEST(ScullStudyProblem, DynamicOarsRateByDifferencesBesideTheSweeps) {
+  const CaseConfig config = testing::DynamicQuadCase(3, 2, true);
+  const ScullState start = testing::StateAfterRun(config);
+  StudyConfig study;
+  study.name = "test";
+  study.objective = "mean_speed_m_s";
+  study.fixed_strokes = 2;
+  study.average_strokes = 2;
+  study.variables = {{"stroke.rate_spm"}, {"crew.rower_3.phase_offset"},
+                     {"oars.force_peak_fraction"}};
+  study.hold.output = "mean_muscle_power_W";
+  study.hold.value = 2000.0;
+  study.hold.by = "oars.target_power_W";
+  study.hold.relative_tolerance = 1e-13;
+  ScullStudyProblem problem(config, study, &start);
+  problem.KeepStartVelocity(CentreOfMassSurgeVelocity(ScullModel(config), start));
+  ASSERT_EQ(problem.DifferencedVariables(), std::vector<std::string>{"stroke.rate_spm"});
+  Eigen::VectorXd x = problem.initial_point();
+  x[0] += 0.5;  // 36.5 spm against the start's 36
+  const PointValues g = problem.Evaluate(x, true);
+  ASSERT_TRUE(g.ok) << g.message;
+  EXPECT_NEAR(g.outputs.at("mean_muscle_power_W"), 2000.0, 1e-9);
+  // The sweeps' variables to 1e-6; the rate's own differences (1e-3 of its
+  // range inside the evaluation) to their truncation, 1e-4.
+  const double steps[3] = {2e-2, 2e-5, 2e-4}, tolerance[3] = {1e-4, 1e-6, 1e-6};
+  for (int j = 0; j < 3; ++j) {
+    auto fd = [&](double h) { return CentralDifference(problem, x, j, h); };
+    const double d1 = fd(steps[j]), d2 = fd(steps[j] / 2), ex = (4 * d2 - d1) / 3;
+    const double rel = std::abs(ex - g.objective_gradient[j]) / std::abs(g.objective_gradient[j]);
+    fmt::print("dJ/d{}: through the solve {:.10e}, differences {:.10e} (h->h/2 {:.1e}): rel {:.1e}\n",
+               problem.variables()[j].name, g.objective_gradient[j], ex,
+               std::abs(d1 - d2) / std::abs(ex), rel);
+    EXPECT_LT(rel, tolerance[j]) << problem.variables()[j].name;
+  }
 }
 
 }  // namespace

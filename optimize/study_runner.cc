@@ -254,16 +254,6 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
         const ForwardModel probe(study_case);
         for (const StudyVariable& v : study.variables) {
           const GradientObstacle obstacle = SweepGradientObstacle(probe.parameters(), study_case, v.name, stored);
-          if (obstacle == GradientObstacle::kNotDifferentiated)
-            throw std::invalid_argument(fmt::format(
-                "variables: {} is not differentiated by the adjoint sweeps "
-                "(adjoint/sweep_gradient.h{}); use a derivative-free algorithm (LN_BOBYQA, "
-                "LN_COBYLA) or drop it",
-                v.name,
-                study_case.scull->crew.oars.model != "prescribed"
-                    ? fmt::format(", which cover oars.model = \"prescribed\" only, not \"{}\"",
-                                  study_case.scull->crew.oars.model)
-                    : ""));
           if (obstacle == GradientObstacle::kNeedsStoredStart)
             throw std::invalid_argument(fmt::format(
                 "variables: {} needs a stored start in the flow mode: run.start = \"periodic\"",
@@ -284,6 +274,11 @@ int RunStudy(const StudyConfig& study, const StudyRunOptions& options) {
         start = ReadScullCheckpoint(study.start, ScullModel(study_case));
       }
       auto p = std::make_unique<ScullStudyProblem>(study_case, study, stored ? &start : nullptr);
+      if (study.algorithm.uses_gradients())
+        for (const std::string& name : p->DifferencedVariables())
+          fmt::print("rowflow optimize: {} is not differentiated by the adjoint sweeps: central "
+                     "differences, two more forward runs per gradient\n",
+                     name);
       scull = p.get();
       problem = std::move(p);
     }

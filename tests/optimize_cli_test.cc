@@ -184,11 +184,12 @@ start = "periodic"
                      name, strokes);
 }
 
-// Dynamic oars (the water sets the oar's speed): a gradient-based study is
-// refused, naming the model; a derivative-free one times the stroke at the
+// Dynamic oars (the water sets the oar's speed): a gradient-based study
+// takes the stroke rate by differences, saying so, and keeps the muscle
+// power within its bound; a derivative-free one times the stroke at the
 // baseline's muscle power, and its optimum re-runs from what it wrote (at
 // another stroke rate, so from the start moved to the optimum's time step).
-TEST_F(OptimizeCli, DynamicOarsStudyIsDerivativeFreeAndHoldsMusclePower) {
+TEST_F(OptimizeCli, DynamicOarsStudiesTimeTheStrokeAtTheMusclePower) {
   WriteText(dir_ / "case.toml", DynamicQuadCase("ci_quad_dynamic"));
   const std::string study = MaximizeSpeedStudyHead("ci_quad_dynamic_timing", 2) + R"([[variables]]
 name = "oars.force_peak_fraction"
@@ -212,10 +213,18 @@ max_evaluations = 12
 enabled = false
 )";
   WriteText(dir_ / "study.toml", std::string(study).replace(study.find("LN_COBYLA"), 9, "LD_SLSQP"));
-  const RunResult refused = Run({"optimize", (dir_ / "study.toml").string(), "--out", (dir_ / "no").string()});
-  EXPECT_EQ(refused.exit_code, 2) << refused.err;
-  EXPECT_NE(refused.err.find("not \"dynamic\""), std::string::npos) << refused.err;
-  EXPECT_FALSE(fs::exists(dir_ / "no"));
+  const fs::path by_gradients = dir_ / "slsqp";
+  const RunResult g = Run({"optimize", (dir_ / "study.toml").string(), "--out", by_gradients.string()});
+  ASSERT_EQ(g.exit_code, 0) << g.err << g.out;
+  EXPECT_NE(g.out.find("stroke.rate_spm is not differentiated by the adjoint sweeps: central "
+                       "differences"),
+            std::string::npos)
+      << g.out;
+  const nlohmann::json jg = nlohmann::json::parse(ReadText(by_gradients / "result.json"));
+  EXPECT_GE(jg["objective"]["optimum"].get<double>(), jg["objective"]["baseline"].get<double>());
+  EXPECT_TRUE(jg["first_order"]["computed"].get<bool>());
+  EXPECT_LE(jg["constraints"][0]["optimum"].get<double>(),
+            jg["constraints"][0]["bound"].get<double>() * (1 + 1e-6));
 
   WriteText(dir_ / "study.toml", study);
   const fs::path out = dir_ / "out";
@@ -223,7 +232,9 @@ enabled = false
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const nlohmann::json j = nlohmann::json::parse(ReadText(out / "result.json"));
   EXPECT_GE(j["objective"]["optimum"].get<double>(), j["objective"]["baseline"].get<double>());
-  EXPECT_FALSE(j["first_order"]["computed"].get<bool>());
+  // Every variable is differentiated (the rate by differences): the
+  // optimum's first-order conditions are checked even after COBYLA.
+  EXPECT_TRUE(j["first_order"]["computed"].get<bool>());
   const nlohmann::json& c = j["constraints"][0];
   EXPECT_LE(c["optimum"].get<double>(), c["bound"].get<double>() * (1 + 1e-6));
   // Every evaluation ran (none asked for a gradient the model lacks).

@@ -278,4 +278,24 @@ inline CaseConfig CiQuadDerivativeCase(bool friction) {
   return c;
 }
 
+// The surge-only quad with dynamic oars (500 W each at the handles), 60
+// steps per stroke, `fixed_strokes` strokes averaged over the last
+// `average_strokes`; with `staggered`, the rowers' phase offsets 0.004,
+// 0.034, 0.012, -0.016, so that no catch falls on a step's end (where a
+// difference would straddle the catch step's two one-sided derivatives).
+inline CaseConfig DynamicQuadCase(int fixed_strokes, int average_strokes, bool staggered) {
+  std::string toml = QuadCrewTables("surge_only", 5.8) +
+                     fmt::format("[run]\nsteps_per_stroke = 60\nfixed_strokes = {}\n"
+                                 "average_strokes = {}\n",
+                                 fixed_strokes, average_strokes);
+  toml.replace(toml.find("target_power_W = 500.0"), 22,
+               "model = \"dynamic\"\ntarget_power_W = 500.0");
+  CaseConfig c = CaseFromToml(toml);
+  if (staggered) {
+    const double offsets[4] = {0.004, 0.034, 0.012, -0.016};
+    for (int i = 0; i < 4; ++i) c.scull->crew.rowers[i].phase_offset = offsets[i];
+  }
+  return c;
+}
+
 }  // namespace rowflow::testing
