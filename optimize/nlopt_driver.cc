@@ -124,7 +124,9 @@ std::string ResultName(nlopt::result r) {
 }
 
 // Derivative-free algorithms (COBYLA) may stop at a point that violates an
-// inequality constraint by more than constraint_tol: then *best_z becomes
+// inequality constraint by more than constraint_tol, and any algorithm
+// stopped by max_evaluations may return a point worse than one it
+// evaluated (SLSQP returns its last accepted iterate): then *best_z becomes
 // the best feasible point evaluated, as OptimizationSummary::x promises.
 // Not with equality constraints, which such algorithms meet only
 // approximately. Returns how the point was chosen (empty: unchanged).
@@ -132,7 +134,6 @@ std::string KeepBestFeasibleEvaluated(CachedEvaluator& evaluator, const Optimize
                                       const UnitBox& box, double sign, Eigen::VectorXd* best_z, double* best_f,
                                       bool* best_feasible) {
   const Problem& problem = evaluator.problem();
-  if (problem.num_constraints() == 0) return {};
   for (const auto& c : problem.constraints())
     if (c.kind == ConstraintKind::kEqual) return {};
   const double returned_violation = problem.MaxViolation(evaluator.At(box.ToX(*best_z), false).constraints);
@@ -280,7 +281,7 @@ OptimizationSummary RunNlopt(CachedEvaluator& evaluator, const OptimizerOptions&
     }
     if (context.out_of_evaluations) break;
   }
-  if (!gradient && have_best && context.failure.empty())
+  if ((!gradient || context.out_of_evaluations) && have_best && context.failure.empty())
     summary.selection = KeepBestFeasibleEvaluated(evaluator, options, context.box, context.sign, &best_z,
                                                   &best_f, &best_feasible);
   summary.starts = static_cast<int>(starts.size());

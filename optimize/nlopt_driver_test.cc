@@ -80,6 +80,34 @@ TEST(NloptDerivativeFree, ReturnsTheBestFeasiblePointEvaluated) {
   EXPECT_GT(replaced, 0);
 }
 
+// A gradient-based algorithm stopped by max_evaluations returns the best
+// point it evaluated (SLSQP's own returned point is its last accepted
+// iterate, which a line search's better trial point can beat), here on the
+// unconstrained and the disk-constrained Rosenbrock problems.
+TEST(NloptGradient, StoppedByTheBudgetReturnsTheBestPointEvaluated) {
+  int replaced = 0;
+  for (const char* name : {"rosenbrock_bound", "rosenbrock_disk"})
+    for (int budget = 2; budget <= 30; budget += 2) {
+      SCOPED_TRACE(fmt::format("{} budget {}", name, budget));
+      const auto problem = MakeAnalyticProblem(name);
+      EvaluationRecord record({}, *problem, "t", false);
+      CachedEvaluator evaluator(*problem, record);
+      OptimizerOptions options;
+      options.algorithm = "LD_SLSQP";
+      options.constraint_tol = 1e-10;
+      options.max_evaluations = budget;
+      const OptimizationSummary s = RunNlopt(evaluator, options);
+      double best = std::numeric_limits<double>::infinity();
+      for (const EvaluationEntry* e : evaluator.used())
+        if (e->values.ok && problem->MaxViolation(e->values.constraints) <= options.constraint_tol)
+          best = std::min(best, e->values.objective);
+      if (!std::isfinite(best)) continue;
+      EXPECT_EQ(s.objective, best);
+      replaced += !s.selection.empty();
+    }
+  EXPECT_GT(replaced, 0);
+}
+
 // Gradient-based to 1e-6; derivative-free ones stop on their own step
 // tolerance and reach 1e-4 (BOBYQA, COBYLA) on the curved valley; ISRES,
 // a stochastic global search, 1e-2.
