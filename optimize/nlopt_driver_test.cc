@@ -55,6 +55,16 @@ TEST_P(NloptOnAnalytic, ReachesTheKnownOptimum) {
 // A derivative-free run stopped early anywhere on its path returns the
 // best feasible point it evaluated whenever it evaluated one, whatever
 // point NLopt returned (COBYLA's iterates cross the constraint).
+// The smallest objective over the feasible points `evaluator` evaluated
+// (infinity: none).
+double BestFeasibleObjective(CachedEvaluator& evaluator, double constraint_tol) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const EvaluationEntry* e : evaluator.used())
+    if (e->values.ok && evaluator.problem().MaxViolation(e->values.constraints) <= constraint_tol)
+      best = std::min(best, e->values.objective);
+  return best;
+}
+
 TEST(NloptDerivativeFree, ReturnsTheBestFeasiblePointEvaluated) {
   const auto problem = MakeAnalyticProblem("rosenbrock_disk");
   int replaced = 0;
@@ -67,10 +77,7 @@ TEST(NloptDerivativeFree, ReturnsTheBestFeasiblePointEvaluated) {
     options.constraint_tol = 1e-10;
     options.max_evaluations = budget;
     const OptimizationSummary s = RunNlopt(evaluator, options);
-    double best = std::numeric_limits<double>::infinity();
-    for (const EvaluationEntry* e : evaluator.used())
-      if (e->values.ok && problem->MaxViolation(e->values.constraints) <= options.constraint_tol)
-        best = std::min(best, e->values.objective);
+    const double best = BestFeasibleObjective(evaluator, options.constraint_tol);
     if (!std::isfinite(best)) continue;
     EXPECT_LE(problem->MaxViolation(s.constraints), options.constraint_tol);
     EXPECT_EQ(s.objective, best);
@@ -97,10 +104,7 @@ TEST(NloptGradient, StoppedByTheBudgetReturnsTheBestPointEvaluated) {
       options.constraint_tol = 1e-10;
       options.max_evaluations = budget;
       const OptimizationSummary s = RunNlopt(evaluator, options);
-      double best = std::numeric_limits<double>::infinity();
-      for (const EvaluationEntry* e : evaluator.used())
-        if (e->values.ok && problem->MaxViolation(e->values.constraints) <= options.constraint_tol)
-          best = std::min(best, e->values.objective);
+      const double best = BestFeasibleObjective(evaluator, options.constraint_tol);
       if (!std::isfinite(best)) continue;
       EXPECT_EQ(s.objective, best);
       replaced += !s.selection.empty();
