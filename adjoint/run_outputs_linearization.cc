@@ -22,8 +22,9 @@ enum Quantity {
 };
 
 // kPlainMean: the window's unweighted mean (the energy outputs' time sums
-// over its duration, model/scull_run.h).
-enum class Reduction { kMean, kRms, kDragSum, kEnergyPerDistance, kPlainMean };
+// over its duration, model/scull_run.h); kRowersMean: the mean over the
+// rowers of their quantities' means, from column `quantity` on.
+enum class Reduction { kMean, kRms, kDragSum, kEnergyPerDistance, kPlainMean, kRowersMean };
 
 // A rower's muscle power's inputs (body/muscle_power.h), in one vector:
 // q^{n-1}, q^n, q^{n+1}; its segments' (x, y) at t^{n-1}, t^n, t^{n+1};
@@ -56,11 +57,21 @@ bool Spec(const std::string& name, int num_rowers, OutputSpec* s) {
     *s = it->second;
     return true;
   }
-  for (int j = 0; j < num_rowers; ++j)
+  // Per rower: the handle power, then (dynamic oars) the peak handle force.
+  for (int j = 0; j < num_rowers; ++j) {
     if (name == fmt::format("mean_power_W_rower_{}", j + 1)) {
       *s = {Reduction::kMean, kRowerPower + j};
       return true;
     }
+    if (name == fmt::format("peak_handle_force_N_rower_{}", j + 1)) {
+      *s = {Reduction::kMean, kRowerPower + num_rowers + j};
+      return true;
+    }
+  }
+  if (name == "peak_handle_force_N") {
+    *s = {Reduction::kRowersMean, kRowerPower + num_rowers};
+    return true;
+  }
   return false;
 }
 
@@ -76,6 +87,9 @@ std::vector<std::string> RunOutputsLinearization::Differentiable(const ScullMode
   if (model.crew_drive()) {
     names.push_back("mean_muscle_power_W");
     names.push_back("mean_positive_muscle_power_W");
+    names.push_back("peak_handle_force_N");
+    for (int j = 0; j < model.crew().num_rowers(); ++j)
+      names.push_back(fmt::format("peak_handle_force_N_rower_{}", j + 1));
   }
   return names;
 }
@@ -94,7 +108,8 @@ RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
   for (const std::string& o : outputs) {
     OutputSpec s;
     const bool known = Spec(o, num_rowers_, &s) &&
-                       (dynamic_ || (s.quantity != kMuscle && s.quantity != kMusclePositive));
+                       (dynamic_ || (s.quantity != kMuscle && s.quantity != kMusclePositive &&
+                                     s.quantity < kRowerPower + num_rowers_));
     reduced_.push_back({static_cast<int>(s.reduction), s.quantity});
     if (!known) {
       std::string list;
@@ -110,8 +125,9 @@ RunOutputsLinearization::RunOutputsLinearization(const ScullModel& model,
                                             first_step, num_steps));
   const int n = num_steps - first_step;
   weights_ = WindowWeights(model.scull().average_window, n);
-  q_ = Eigen::MatrixXd::Zero(n, kRowerPower + num_rowers_);
-  dq_ = Eigen::MatrixXd::Zero(n, kRowerPower + num_rowers_);
+  // Columns: the quantities, the rowers' powers, their force scales.
+  q_ = Eigen::MatrixXd::Zero(n, kRowerPower + 2 * num_rowers_);
+  dq_ = Eigen::MatrixXd::Zero(n, kRowerPower + 2 * num_rowers_);
   steps_.assign(n, {});
   if (crew_) crew_dq_.assign(n, Eigen::MatrixXd());
 }
@@ -134,6 +150,8 @@ void RunOutputsLinearization::Record(int n, const ScullState& before, const Scul
     total += r.power_W[j];
   }
   q_(k, kPower) = total;
+  for (size_t j = 0; j < r.force_scale_N.size(); ++j)
+    q_(k, kRowerPower + num_rowers_ + j) = r.force_scale_N[j];
   q_(k, kMuscle) = r.power_rowers_W;
   q_(k, kMusclePositive) = r.power_rowers_positive_W;
   const double dt = model_.dt_s();
@@ -214,6 +232,9 @@ void RunOutputsLinearization::Finish() {
       case Reduction::kDragSum: values_[o] = mean_[kWave] + mean_[kViscous] + mean_[kAir]; break;
       case Reduction::kEnergyPerDistance: values_[o] = mean_[kPower] / mean_[kSpeed]; break;
       case Reduction::kPlainMean: values_[o] = q_.col(s.quantity).mean(); break;
+      case Reduction::kRowersMean:
+        values_[o] = mean_.segment(s.quantity, num_rowers_).mean();
+        break;
     }
   }
 }
@@ -231,6 +252,8 @@ double RunOutputsLinearization::OutputGradient(int i, int k, int quantity) const
       return quantity == kWave || quantity == kViscous || quantity == kAir ? w : 0.0;
     case Reduction::kPlainMean:
       return quantity == s.quantity ? 1.0 / static_cast<double>(q_.rows()) : 0.0;
+    case Reduction::kRowersMean:
+      return quantity >= s.quantity && quantity < s.quantity + num_rowers_ ? w / num_rowers_ : 0.0;
     case Reduction::kEnergyPerDistance:
       if (quantity == kPower) return w / mean_[kSpeed];
       if (quantity == kSpeed) return -w * mean_[kPower] / (mean_[kSpeed] * mean_[kSpeed]);
@@ -277,6 +300,11 @@ void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
       dq_(k, kPower) += dp_j;
       dq_(k, kPropulsive) += DriveLoad(b, a, j, CrewDriveLinearization::kHalfOldPropulsive);
     }
+    for (int j = 0; j < num_rowers_; ++j)
+      dq_(k, kRowerPower + num_rowers_ + j) =
+          a.crew_drive.size()
+              ? a.crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kForceScale]
+              : 0.0;
     dq_(k, kMuscle) = 0;
     dq_(k, kMusclePositive) = 0;
     for (int j = 0; j < num_rowers_; ++j) {
@@ -286,7 +314,7 @@ void RunOutputsLinearization::RecordTangent(int n, const ScullStateVector& b,
     }
   } else {
     for (int j = kPropulsive; j < q_.cols(); ++j)
-      if (j == kPropulsive || j == kPower || j >= kRowerPower)
+      if (j == kPropulsive || j == kPower || (j >= kRowerPower && j < kRowerPower + num_rowers_))
         dq_(k, j) = q_(k, j) * dp.oar_force_scale;
   }
   if (crew_ && dp.crew.size() > 0) dq_.row(k) += (crew_dq_[k] * dp.crew).transpose();
@@ -337,12 +365,15 @@ void RunOutputsLinearization::AddAdjointSeeds(int n, const std::vector<double>& 
         level->crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kHalfOldPower] += 0.5 * power_bar;
         level->crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kHalfOldPropulsive] += 0.5 * g[kPropulsive];
       }
+      a->crew_drive[j * CrewDriveLinearization::kRowerValues + CrewDriveLinearization::kForceScale] +=
+          g[kRowerPower + num_rowers_ + j];
       const double muscle_bar = g[kMuscle] + (s.muscle_positive[j] ? g[kMusclePositive] : 0.0);
       if (muscle_bar != 0.0) AddMuscleInputsAdjoint(j, muscle_bar * s.muscle_gradient[j], b, a);
     }
   } else {
     for (int j = kPropulsive; j < q_.cols(); ++j)
-      if (j == kPropulsive || j == kPower || j >= kRowerPower) p->oar_force_scale += g[j] * q_(k, j);
+      if (j == kPropulsive || j == kPower || (j >= kRowerPower && j < kRowerPower + num_rowers_))
+        p->oar_force_scale += g[j] * q_(k, j);
   }
   if (crew_) {
     if (p->crew.size() == 0) p->crew = Eigen::VectorXd::Zero(crew_->num_parameters());

@@ -14,7 +14,8 @@
 // drive's loads in the states before and after the step); with dynamic
 // oars also the crew's muscle power and its positive part
 // (body/muscle_power.h, the window's unweighted means as the run reports
-// them).
+// them) and each rower's peak handle force (the force curve's scale at
+// t^{n+1}, the drive's state) with the crew's mean of them.
 // Extremes (speed_min_m_s, pitch_peak_to_peak_deg) and the other energy
 // outputs are not differentiable this way and are refused, naming what is.
 #pragma once

@@ -383,7 +383,8 @@ average_window = "hann2"
 
 // Dynamic oars (the water sets each oar's speed, the force scales follow
 // the target power at the catches), surge-only: the sweeps carry the
-// crew's drive state; the handle and muscle powers join the objective.
+// crew's drive state; the handle and muscle powers and the peak handle
+// force join the objective.
 // Adjoint against the tangent, against differences of whole runs in the
 // friction constants and the target power, and Taylor rates. (The
 // positive muscle power, a sum of max(P_j, 0) per step, is only piecewise
@@ -412,7 +413,7 @@ average_window = "hann2"
   CheckSurgeOnlySweeps(config, WarmStart(config, 3),
                        Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + "
                                         "20*heave_rms_m + 0.001*mean_power_W + "
-                                        "0.002*mean_muscle_power_W"),
+                                        "0.002*mean_muscle_power_W + 0.001*peak_handle_force_N"),
                        ds, "dynamic oars");
 }
 
@@ -426,7 +427,7 @@ TEST(ScullSweep, DynamicOarsFlowAdjointMatchesTangentAndDifferences) {
   const ScullState start = WarmStart(config, 2);
   const Objective objective = Objective::Parse(
       "mean_speed_m_s + 0.002*mean_drag_N + 0.5*pitch_rms_deg + 0.001*mean_power_W + "
-      "0.002*mean_positive_muscle_power_W");
+      "0.002*mean_positive_muscle_power_W + 0.002*peak_handle_force_N_rower_2");
   ScullModel model(config);
   CheckpointOptions budget;
   budget.budget_states = 6;

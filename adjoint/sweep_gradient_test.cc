@@ -166,7 +166,8 @@ TEST(SweepGradient, DynamicOarsCrewParametersMatchDifferences) {
   // any step this test can take straddle some: 6e-2 off for a phase
   // offset. The sweeps give its derivative away from the kinks.)
   const Objective objective =
-      Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.002*mean_muscle_power_W");
+      Objective::Parse("mean_speed_m_s + 0.002*mean_drag_N + 0.002*mean_muscle_power_W + "
+                       "0.001*peak_handle_force_N");
   std::vector<int> indices;
   for (const char* n : {"crew.rower_2.phase_offset", "crew.rower_4.phase_offset",
                         "crew.rower_1.mass_kg", "crew.rower_3.seat_x_m", "stroke.drive_legs_end",

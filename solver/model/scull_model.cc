@@ -604,6 +604,8 @@ bool ScullModel::Step(ScullState* st, ScullStepRecord* rec, std::string* message
     crew_drive_->Advance(drive, t, dt, PinSpeed(st->q, q_new), &drive_step);
     crew_new = drive_step.masses;
     FinishCrewDriveStep(drive, t, &drive_step, &crew, &r, &st->crew_drive);
+    for (const RowerDriveState& rower : st->crew_drive.rowers)
+      r.force_scale_N.push_back(rower.force_scale_N);
   }
   if (trace)
     trace->explicit_wrench << in.explicit_wrench.force_N.x(), in.explicit_wrench.force_N.y(),

@@ -78,6 +78,9 @@ struct ScullStepRecord {
   double air_drag_N = 0.0;
   double propulsive_force_N = 0.0;    // sum over rowers, at t^n
   std::vector<double> power_W;        // per rower, at t^n
+  // Dynamic oars, per rower: the handle-force curve's scale (its peak
+  // handle force per oar, N) at t^{n+1}; empty otherwise.
+  std::vector<double> force_scale_N;
   std::vector<double> oar_angle_deg;  // per rower, at t^n
   std::vector<double> handle_force_N; // per rower and oar, at t^n
   double crew_com_x_m = 0.0;          // the crew's centre of mass, x_b, at t^{n+1}

@@ -149,6 +149,19 @@ void ReduceCrewOutputs(const ScullModel& model, double x_start_m, size_t first,
   out["heave_rms_m"] = Rms(heave);
   out["mean_power_W"] = Mean(total_power);
   for (int j = 0; j < nr; ++j) out[fmt::format("mean_power_W_rower_{}", j + 1)] = Mean(power[j]);
+  if (!rec[first].force_scale_N.empty()) {
+    // Dynamic oars: each rower's peak handle force (the force curve's
+    // scale, per oar), and the crew's mean of them.
+    double crew = 0;
+    for (int j = 0; j < nr; ++j) {
+      std::vector<double> scale;
+      for (size_t k = first; k < rec.size(); ++k) scale.push_back(rec[k].force_scale_N[j]);
+      const double m = Mean(scale);
+      out[fmt::format("peak_handle_force_N_rower_{}", j + 1)] = m;
+      crew += m / nr;
+    }
+    out["peak_handle_force_N"] = crew;
+  }
   out["energy_per_distance_J_m"] = Mean(total_power) / out["mean_speed_m_s"];
   // Energy balance of boat + crew over the window (scull_model.h records).
   double rowers = 0, rowers_positive = 0, handle = 0, loss = 0, viscous = 0, air_e = 0, water = 0;
