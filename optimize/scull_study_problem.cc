@@ -147,6 +147,9 @@ std::vector<std::string> ScullStudyProblem::DifferencedVariables() const {
 
 const ScullState* ScullStudyProblem::SweepStart(const CaseConfig& at, ScullState* storage) const {
   if (!start_) return nullptr;
+  // The case's time step (DeriveRowingTime, as CaseAt leaves it): a model,
+  // with its mesh, is built only to move the start.
+  if (start_->dt_s == at.time.dt_s) return start_;
   const ScullModel m(at);
   if (start_->dt_s == m.dt_s()) return start_;
   ForwardRunOptions o = RunOptions();
