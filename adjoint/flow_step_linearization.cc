@@ -138,25 +138,116 @@ struct FlowStepLinearization::Impl {
         off[k] = -c;
       }
   }
-  Eigen::Vector2d VelocityGradientTimes(int k, int cell, const Eigen::Vector2d& dx) const {
+  // The P1 interpolant's gradient of nodal field nv in `cell`, times dx;
+  // and its transpose times v.
+  Eigen::Vector2d GradientTimes(const std::vector<Eigen::Vector2d>& nv, int cell,
+                                const Eigen::Vector2d& dx) const {
     const auto& t = mesh.cell_nodes(cell);
     const Eigen::Matrix2d& gb = step.locator().BarycentricGradient(cell);
-    const std::vector<Eigen::Vector2d>& nv = nodal[k];
     return (nv[t[1]] - nv[t[0]]) * gb.row(0).dot(dx) + (nv[t[2]] - nv[t[0]]) * gb.row(1).dot(dx);
   }
-  Eigen::Vector2d VelocityGradientTransposeTimes(int k, int cell, const Eigen::Vector2d& v) const {
+  Eigen::Vector2d GradientTransposeTimes(const std::vector<Eigen::Vector2d>& nv, int cell,
+                                         const Eigen::Vector2d& v) const {
     const auto& t = mesh.cell_nodes(cell);
     const Eigen::Matrix2d& gb = step.locator().BarycentricGradient(cell);
-    const std::vector<Eigen::Vector2d>& nv = nodal[k];
     return gb.row(0).transpose() * (nv[t[1]] - nv[t[0]]).dot(v) +
            gb.row(1).transpose() * (nv[t[2]] - nv[t[0]]).dot(v);
+  }
+  Eigen::Vector2d VelocityGradientTimes(int k, int cell, const Eigen::Vector2d& dx) const {
+    return GradientTimes(nodal[k], cell, dx);
+  }
+  Eigen::Vector2d VelocityGradientTransposeTimes(int k, int cell, const Eigen::Vector2d& v) const {
+    return GradientTransposeTimes(nodal[k], cell, v);
   }
 
   void SemiLagrangianTangent(const Eigen::MatrixXd& du, const Eigen::Vector2d& du_ext,
                              Eigen::MatrixXd* dfu) const;
   void SemiLagrangianAdjoint(const Eigen::MatrixXd& fu_bar, Eigen::MatrixXd* u_bar,
                              Eigen::Vector2d* u_ext_bar) const;
+  // MacCormack's round trip (flow/semi_lagrangian.h), about the trace's
+  // forward paths. Tangent: dfu holds du^ on entry, the corrected tangent on
+  // return. Adjoint: from fu_bar, hat_bar (for u^) is set and u_bar added to.
+  bool maccormack() const { return o.semi_lagrangian == "maccormack"; }
+  void MacCormackTangent(const Eigen::MatrixXd& du, Eigen::MatrixXd* dfu) const;
+  void MacCormackAdjoint(const Eigen::MatrixXd& fu_bar, Eigen::MatrixXd* hat_bar,
+                         Eigen::MatrixXd* u_bar) const;
+  // Per layer: u^'s nodal vectors (maccormack only).
+  std::vector<std::vector<Eigen::Vector2d>> hat_nodal;
 };
+
+void FlowStepLinearization::Impl::MacCormackTangent(const Eigen::MatrixXd& du,
+                                                    Eigen::MatrixXd* dfu) const {
+  const int ne = mesh.num_edges();
+  const CharacteristicTrace& ct = trace->characteristics;
+  const VelocityReconstruction& rec = step.reconstruction();
+  std::vector<Eigen::Vector2d> cells, du_nodal, dhat_nodal;
+  for (int k = 0; k < nl(); ++k) {
+    const Eigen::VectorXd duk = du.row(k).transpose(), dhat = dfu->row(k).transpose();
+    rec.CellVectors(duk, &cells);
+    rec.NodalVectors(cells, &du_nodal);
+    rec.CellVectors(dhat, &cells);
+    rec.NodalVectors(cells, &dhat_nodal);
+    for (int j = 0; j < ne; ++j) {
+      const int path = k * ne + j, first = ct.forward_offset[path], last = ct.forward_offset[path + 1] - 1;
+      if (last < first) continue;
+      const double h = ct.forward_substep_s[path];
+      Eigen::Vector2d dx = Eigen::Vector2d::Zero();
+      for (int s = first; s < last; ++s) {
+        const int cell = ct.forward_cell[s];
+        const Eigen::Vector3d b = step.locator().Barycentric(cell, ct.forward_point_m[s]);
+        dx += h * (rec.Interpolate(du_nodal, cell, b) + GradientTimes(nodal[k], cell, dx));
+      }
+      const int cell = ct.forward_cell[last];
+      const Eigen::Vector3d b = step.locator().Barycentric(cell, ct.forward_point_m[last]);
+      const double dtilde =
+          (rec.Interpolate(dhat_nodal, cell, b) + GradientTimes(hat_nodal[k], cell, dx)).dot(mesh.edge_normal(j));
+      (*dfu)(k, j) = dhat[j] + 0.5 * (duk[j] - dtilde);
+    }
+  }
+}
+
+void FlowStepLinearization::Impl::MacCormackAdjoint(const Eigen::MatrixXd& fu_bar,
+                                                    Eigen::MatrixXd* hat_bar,
+                                                    Eigen::MatrixXd* u_bar) const {
+  const int ne = mesh.num_edges(), nc = mesh.num_cells(), nn = mesh.num_nodes();
+  const CharacteristicTrace& ct = trace->characteristics;
+  const VelocityReconstruction& rec = step.reconstruction();
+  *hat_bar = fu_bar;
+  std::vector<Eigen::Vector2d> u_nodal_bar, hat_nodal_bar, cell_bar;
+  Eigen::VectorXd row_bar(ne);
+  for (int k = 0; k < nl(); ++k) {
+    u_nodal_bar.assign(nn, Eigen::Vector2d::Zero());
+    hat_nodal_bar.assign(nn, Eigen::Vector2d::Zero());
+    for (int j = 0; j < ne; ++j) {
+      const int path = k * ne + j, first = ct.forward_offset[path], last = ct.forward_offset[path + 1] - 1;
+      const double f = fu_bar(k, j);
+      if (last < first || f == 0.0) continue;
+      (*u_bar)(k, j) += 0.5 * f;
+      const Eigen::Vector2d tilde_bar = -0.5 * f * mesh.edge_normal(j);
+      int cell = ct.forward_cell[last];
+      Eigen::Vector3d b = step.locator().Barycentric(cell, ct.forward_point_m[last]);
+      const auto& tl = mesh.cell_nodes(cell);
+      for (int a = 0; a < 3; ++a) hat_nodal_bar[tl[a]] += b[a] * tilde_bar;
+      Eigen::Vector2d x_bar = GradientTransposeTimes(hat_nodal[k], cell, tilde_bar);
+      const double h = ct.forward_substep_s[path];
+      for (int s = last - 1; s >= first; --s) {
+        cell = ct.forward_cell[s];
+        b = step.locator().Barycentric(cell, ct.forward_point_m[s]);
+        const Eigen::Vector2d v_bar = h * x_bar;
+        const auto& t = mesh.cell_nodes(cell);
+        for (int a = 0; a < 3; ++a) u_nodal_bar[t[a]] += b[a] * v_bar;
+        x_bar += GradientTransposeTimes(nodal[k], cell, v_bar);
+      }
+    }
+    for (auto [nodal_bar, out] : {std::pair{&hat_nodal_bar, hat_bar}, std::pair{&u_nodal_bar, u_bar}}) {
+      cell_bar.assign(nc, Eigen::Vector2d::Zero());
+      rec.AddNodalVectorsTranspose(*nodal_bar, &cell_bar);
+      row_bar.setZero();
+      rec.AddCellVectorsTranspose(cell_bar, row_bar);
+      out->row(k) += row_bar.transpose();
+    }
+  }
+}
 
 void FlowStepLinearization::Impl::SemiLagrangianTangent(const Eigen::MatrixXd& du,
                                                         const Eigen::Vector2d& du_ext,
@@ -230,10 +321,10 @@ void FlowStepLinearization::Impl::SemiLagrangianAdjoint(const Eigen::MatrixXd& f
 FlowStepLinearization::FlowStepLinearization(const HydrostaticStep& step,
                                              const FlowLinearizationOptions& options)
     : impl_(nullptr) {
-  if (step.options().semi_lagrangian != "smoothing")
+  if (step.options().semi_lagrangian == "exact_at_rest")
     throw std::invalid_argument(
-        "the flow step's linearization does not differentiate flow.semi_lagrangian = \"" +
-        step.options().semi_lagrangian + "\" yet");
+        "the flow step's linearization does not differentiate flow.semi_lagrangian = "
+        "\"exact_at_rest\" (experimental); use \"smoothing\" or \"maccormack\"");
   impl_ = std::make_unique<Impl>(step, options);
   if (step.options().nonhydrostatic())
     impl_->nonhydrostatic = std::make_unique<NonHydrostaticLinearization>(step);
@@ -276,6 +367,19 @@ FlowLinearizationSummary FlowStepLinearization::Linearize(double dt, const FlowS
     const Eigen::VectorXd uk = before.u_m_s.row(k).transpose();
     m.step.reconstruction().CellVectors(uk, &cell);
     m.step.reconstruction().NodalVectors(cell, &m.nodal[k]);
+  }
+  if (m.maccormack()) {
+    const CharacteristicTrace& ct = trace.characteristics;
+    if (ct.hat_m_s.rows() != nl || ct.forward_offset.size() != ct.offset.size()) {
+      summary.message = "the trace has no MacCormack round trip (HydrostaticStep::Advance fills it)";
+      return summary;
+    }
+    m.hat_nodal.resize(nl);
+    for (int k = 0; k < nl; ++k) {
+      const Eigen::VectorXd hk = ct.hat_m_s.row(k).transpose();
+      m.step.reconstruction().CellVectors(hk, &cell);
+      m.step.reconstruction().NodalVectors(cell, &m.hat_nodal[k]);
+    }
   }
   const int np = static_cast<int>(trace.passes.size());
   if (static_cast<int>(m.passes.size()) < np) m.passes.resize(np);
@@ -420,6 +524,7 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
   // 1-2. Semi-Lagrangian term and horizontal viscosity.
   Eigen::MatrixXd dfu;
   m.SemiLagrangianTangent(d.u_m_s, -d.frame_velocity_old_m_s, &dfu);
+  if (m.maccormack()) m.MacCormackTangent(d.u_m_s, &dfu);
   if (o.horizontal_viscosity_m2_s > 0) {
     const int sub = m.step.ViscositySubsteps(dt);
     const double c = dt / sub * o.horizontal_viscosity_m2_s;
@@ -469,11 +574,15 @@ void FlowStepLinearization::Tangent(const FlowStepInputs& d, FlowStepOutputs* ou
       const int sens = m.SensitiveLayer(tp, j);
       const double deta_e = m.step.EdgeSurface(deta_depth, j);
       double depth = 0, ddepth = sens >= 0 ? deta_e : 0.0, flux_old = 0, dflux_old = 0;
+      // Continuity's explicit velocity (FlowOptions::explicit_flux_velocity).
+      const bool advected = !boundary && o.AdvectedExplicitFlux();
+      const Eigen::MatrixXd& u_old = advected ? tr.fu_m_s : before.u_m_s;
+      const Eigen::MatrixXd& du_old = advected ? dfu : d.u_m_s;
       for (int k = 0; k < nl; ++k) {
         ddz[k] = k == sens ? deta_e : 0.0;
         depth += dz[k];
-        flux_old += dz[k] * before.u_m_s(k, j);
-        dflux_old += ddz[k] * before.u_m_s(k, j) + dz[k] * d.u_m_s(k, j);
+        flux_old += dz[k] * u_old(k, j);
+        dflux_old += ddz[k] * u_old(k, j) + dz[k] * du_old(k, j);
       }
       (void)flux_old;
       const double len = mesh.edge_length_m(j);
@@ -846,9 +955,10 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar_out, FlowStepInpu
         in->head_m[r] += sg * grad_old_bar;
         in->head_m[l] -= sg * grad_old_bar;
       }
+      const bool advected = !boundary && o.AdvectedExplicitFlux();
       for (int k = 0; k < nl; ++k) {
-        dz_bar[k] += depth_bar + flux_old_bar * before.u_m_s(k, j);
-        in->u_m_s(k, j) += flux_old_bar * dz[k];
+        dz_bar[k] += depth_bar + flux_old_bar * (advected ? tr.fu_m_s(k, j) : before.u_m_s(k, j));
+        (advected ? fu_bar(k, j) : in->u_m_s(k, j)) += flux_old_bar * dz[k];
       }
       if (sens >= 0) {
         const double eta_e_bar = dz_bar[sens];
@@ -907,7 +1017,13 @@ void FlowStepLinearization::Adjoint(const FlowStepOutputs& bar_out, FlowStepInpu
       in->u_m_s.row(k) += gk.transpose();
     }
   }
-  m.SemiLagrangianAdjoint(fu_total_bar, &in->u_m_s, &sl_ext_bar);
+  if (m.maccormack()) {
+    Eigen::MatrixXd hat_bar;
+    m.MacCormackAdjoint(fu_total_bar, &hat_bar, &in->u_m_s);
+    m.SemiLagrangianAdjoint(hat_bar, &in->u_m_s, &sl_ext_bar);
+  } else {
+    m.SemiLagrangianAdjoint(fu_total_bar, &in->u_m_s, &sl_ext_bar);
+  }
   in->frame_velocity_old_m_s -= sl_ext_bar;
   // u_ext = -V^{n+1}; a_f = (V^{n+1} - V^n) / dt.
   in->frame_velocity_new_m_s += -u_ext_bar + a_f_bar / dt;

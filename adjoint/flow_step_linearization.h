@@ -8,7 +8,10 @@
 // velocity: their derivative is the P1 velocity's gradient in the cell), the
 // wet layers, the boundary regimes, and the contact status of every Psi
 // sample (the constraint's converged solution differentiated with the
-// active set frozen).
+// active set frozen). With flow.semi_lagrangian = "maccormack" the round
+// trip's forward characteristics are frozen the same way (their sub-steps,
+// their cells, and which edges and cells were corrected); their end points
+// still move with the velocity.
 //
 // Per pass of the elevation solve the converged head solves
 //   W(H; Psi) + T(eta*, u^n) H = b(eta^n, eta*, u^n, H^n, V, C),

@@ -22,7 +22,13 @@
 namespace rowflow::adjoint {
 namespace {
 
-std::string CaseToml(int surface_iterations, const std::string& pressure = "hydrostatic") {
+std::string CaseToml(int surface_iterations, const std::string& pressure = "hydrostatic",
+                     const std::string& scheme = "smoothing") {
+  // scheme: flow.semi_lagrangian, or that and flow.explicit_flux_velocity
+  // as "maccormack/advected".
+  const size_t slash = scheme.find('/');
+  const std::string semi_lagrangian = scheme.substr(0, slash);
+  const std::string explicit_flux = slash == std::string::npos ? "edge" : scheme.substr(slash + 1);
   return fmt::format(R"(
 frame = "boat_fixed"
 [mesh]
@@ -42,6 +48,8 @@ chezy_m05_s = 30.0
 sponge_width_m = 1.0
 surface_iterations = {}
 pressure = "{}"
+semi_lagrangian = "{}"
+explicit_flux_velocity = "{}"
 nonhydrostatic_tolerance = 1e-13
 [hull]
 shape = "semi_ellipsoid"
@@ -57,7 +65,7 @@ pitch_deg = 1.0
 [time]
 dt_s = 0.02
 end_time_s = 1.0
-)", surface_iterations, pressure);
+)", surface_iterations, pressure, semi_lagrangian, explicit_flux);
 }
 
 const Eigen::Rotation2Dd kOblique(20 * M_PI / 180);
@@ -217,12 +225,13 @@ struct MovedInputs {
   }
 };
 
-// (passes of the elevation solve, flow.pressure)
-class FlowStepLinearizationTest : public ::testing::TestWithParam<std::tuple<int, std::string>> {};
+// (passes of the elevation solve, flow.pressure, flow.semi_lagrangian)
+class FlowStepLinearizationTest
+    : public ::testing::TestWithParam<std::tuple<int, std::string, std::string>> {};
 
 TEST_P(FlowStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTranspose) {
-  const auto [passes, pressure] = GetParam();
-  FlowCase fc(testing::CaseFromToml(CaseToml(passes, pressure)));
+  const auto [passes, pressure, scheme] = GetParam();
+  FlowCase fc(testing::CaseFromToml(CaseToml(passes, pressure, scheme)));
   const double dt = fc.config().time.dt_s;
   const FlowState state = WarmedUpState(fc);
   const double t0 = state.time_s, t1 = t0 + dt;
@@ -244,9 +253,9 @@ TEST_P(FlowStepLinearizationTest, TangentMatchesDifferencesAndAdjointIsItsTransp
   const FlowLinearizationSummary ls = lin.Linearize(dt, state, &hull, frame, trace);
   ASSERT_TRUE(ls.ok) << ls.message;
   EXPECT_EQ(ls.factorizations + ls.borrowed_factors, passes);
-  fmt::print("{}, passes {}: degenerate samples {}, pressed cells {}\n", pressure, passes,
+  fmt::print("{}, {}, passes {}: degenerate samples {}, pressed cells {}\n", pressure, scheme, passes,
              ls.degenerate_samples, pressed);
-  CheckLinearization(fmt::format("{}, passes {}", pressure, passes), lin,
+  CheckLinearization(fmt::format("{}, {}, passes {}", pressure, scheme, passes), lin,
                      [&](const FlowStepInputs& d, double e) {
                        MovedInputs in(fc, fc.step().options(), state, frame, d, e);
                        HullSamples moved = hull;
@@ -356,7 +365,15 @@ TEST_P(CoupledBodyTest, MatchesDifferencesAndAdjointIsItsTranspose) {
 
 INSTANTIATE_TEST_SUITE_P(PassesAndPressure, FlowStepLinearizationTest,
                          ::testing::Combine(::testing::Values(1, 2),
-                                            ::testing::Values("hydrostatic", "nonhydrostatic")));
+                                            ::testing::Values("hydrostatic", "nonhydrostatic"),
+                                            ::testing::Values("smoothing")));
+// MacCormack's round trip (flow/semi_lagrangian.h), of u and, with the
+// correction step, of its vertical velocity; continuity's explicit flux at
+// u^n or at the advected velocity (flow_options.h).
+INSTANTIATE_TEST_SUITE_P(MacCormack, FlowStepLinearizationTest,
+                         ::testing::Combine(::testing::Values(1, 2),
+                                            ::testing::Values("hydrostatic", "nonhydrostatic"),
+                                            ::testing::Values("maccormack", "maccormack/advected")));
 INSTANTIATE_TEST_SUITE_P(Pressure, CoupledBodyTest, ::testing::Values("hydrostatic", "nonhydrostatic"));
 
 TEST(FlowStepLinearization, RefusesTheRigidLidByName) {

@@ -33,6 +33,22 @@ struct NonHydrostaticLinearization::Impl {
   Eigen::MatrixXd du_q;                // G_u q: the forward correction of u
   std::vector<Eigen::VectorXd> nodal;  // per layer: nodal values of the layer mean of w^n
   std::vector<int> edge_layer, cell_layer;  // the layer holding the surface, or -1
+  // MacCormack's round trip of w (flow.semi_lagrangian = "maccormack"):
+  // per layer, the nodal values of w^ (the sampled values before it).
+  bool maccormack = false;
+  std::vector<Eigen::VectorXd> hat_nodal;
+
+  // The sampler's P1 value of nodal field `nodal` at `x` in `cell`.
+  double Interpolate(const Eigen::VectorXd& nodal, int cell, const Eigen::Vector2d& x) const {
+    const Eigen::Vector3d b = step.locator().Barycentric(cell, x);
+    const auto& tn = mesh.cell_nodes(cell);
+    return b[0] * nodal[tn[0]] + b[1] * nodal[tn[1]] + b[2] * nodal[tn[2]];
+  }
+  // Adds NodalValues^T nodal_bar to cell_bar (CellFieldSampler's area weights).
+  void AddNodalValuesTranspose(const Eigen::VectorXd& nodal_bar, Eigen::VectorXd* cell_bar) const {
+    for (int i = 0; i < mesh.num_cells(); ++i)
+      for (int n : mesh.cell_nodes(i)) (*cell_bar)[i] += mesh.cell_area_m2(i) * nodal_bar[n] / node_area[n];
+  }
 
   int nl() const { return o.num_layers; }
   NonHydrostaticCorrection::Input SolverInput() const {
@@ -89,6 +105,15 @@ bool NonHydrostaticLinearization::Linearize(double dt, const FlowState& before, 
     for (int i = 0; i < nc; ++i) wk[i] = 0.5 * ((k > 0 ? before.w_m_s(k - 1, i) : 0.0) + before.w_m_s(k, i));
     m.nodal[k] = m.sampler.NodalValues(wk);
   }
+  m.maccormack = m.o.semi_lagrangian == "maccormack";
+  if (m.maccormack) {
+    if (t.w_hat_m_s.rows() != nl || static_cast<int>(t.forward_foot_cell.size()) != nl * nc) {
+      *message = "the trace has no MacCormack round trip of w (HydrostaticStep::Advance fills it)";
+      return false;
+    }
+    m.hat_nodal.resize(nl);
+    for (int k = 0; k < nl; ++k) m.hat_nodal[k] = m.sampler.NodalValues(t.w_hat_m_s.row(k).transpose());
+  }
   const Eigen::VectorXd& eta_depth = trace.passes.back().eta_depth_m;
   m.edge_layer.resize(ne);
   for (int j = 0; j < ne; ++j)
@@ -124,18 +149,28 @@ void NonHydrostaticLinearization::Tangent(const Inputs& d, Outputs* out) const {
     const Eigen::VectorXd dnodal = m.sampler.NodalValues(dwk);
     const Eigen::VectorXd duk = d.u_before_m_s.row(k).transpose();
     m.step.reconstruction().CellVectors(duk, &dcell);
+    Eigen::VectorXd dhat = Eigen::VectorXd::Zero(nc);
     for (int i = 0; i < nc; ++i) {
       const int f = t.foot_cell[k * nc + i];
-      double v = 0.0;
-      if (f >= 0) {
-        const Eigen::Vector3d b = m.step.locator().Barycentric(f, t.foot_m[k * nc + i]);
-        const auto& tn = mesh.cell_nodes(f);
-        v = b[0] * dnodal[tn[0]] + b[1] * dnodal[tn[1]] + b[2] * dnodal[tn[2]] -
-            dt * m.sampler.Gradient(m.nodal[k], f).dot(dcell[i]);
-      }
-      dwb(k, i) = v / (1.0 + dt * m.step.sponge_cell_rate_per_s()[i]) +
-                  dt * (q(k + 1, i) - q(k, i)) * ddz_c(k, i) / (dz_c(k, i) * dz_c(k, i));
+      if (f >= 0)
+        dhat[i] = m.Interpolate(dnodal, f, t.foot_m[k * nc + i]) -
+                  dt * m.sampler.Gradient(m.nodal[k], f).dot(dcell[i]);
     }
+    Eigen::VectorXd dv = dhat;
+    if (m.maccormack) {
+      // w = w^ + (w_k - w~) / 2, w~ = P1(w^) at x_i + dt c_i(u).
+      const Eigen::VectorXd dhat_nodal = m.sampler.NodalValues(dhat);
+      for (int i = 0; i < nc; ++i) {
+        const int f = t.forward_foot_cell[k * nc + i];
+        if (f < 0) continue;
+        const double dtilde = m.Interpolate(dhat_nodal, f, t.forward_foot_m[k * nc + i]) +
+                              dt * m.sampler.Gradient(m.hat_nodal[k], f).dot(dcell[i]);
+        dv[i] = dhat[i] + 0.5 * (dwk[i] - dtilde);
+      }
+    }
+    for (int i = 0; i < nc; ++i)
+      dwb(k, i) = dv[i] / (1.0 + dt * m.step.sponge_cell_rate_per_s()[i]) +
+                  dt * (q(k + 1, i) - q(k, i)) * ddz_c(k, i) / (dz_c(k, i) * dz_c(k, i));
   }
   // The pressure's change and the outputs.
   // D(ddz_e, u^{n+1}): the thicknesses' share of both the constraints and w^{n+1}.
@@ -192,26 +227,45 @@ void NonHydrostaticLinearization::Adjoint(const Outputs& bar, Inputs* in) const 
   Eigen::MatrixXd dz_c_bar = Eigen::MatrixXd::Zero(nl, nc);
   Eigen::VectorXd nodal_bar(nn), uk_bar(ne);
   std::vector<Eigen::Vector2d> cell_bar;
+  Eigen::VectorXd hat_bar(nc), wk_bar(nc), hat_nodal_bar(nn);
   for (int k = 0; k < nl; ++k) {
     nodal_bar.setZero();
     cell_bar.assign(nc, Eigen::Vector2d::Zero());
+    wk_bar.setZero();
     for (int i = 0; i < nc; ++i) {
       const double wb = dwb_bar(k, i);
       dz_c_bar(k, i) += dt * (q(k + 1, i) - q(k, i)) * wb / (dz_c(k, i) * dz_c(k, i));
+      hat_bar[i] = wb / (1.0 + dt * m.step.sponge_cell_rate_per_s()[i]);
+    }
+    if (m.maccormack) {
+      hat_nodal_bar.setZero();
+      for (int i = 0; i < nc; ++i) {
+        const int f = t.forward_foot_cell[k * nc + i];
+        if (f < 0) continue;
+        const double v_bar = hat_bar[i];
+        wk_bar[i] += 0.5 * v_bar;
+        const double tilde_bar = -0.5 * v_bar;
+        const Eigen::Vector3d b = m.step.locator().Barycentric(f, t.forward_foot_m[k * nc + i]);
+        const auto& tn = mesh.cell_nodes(f);
+        for (int a = 0; a < 3; ++a) hat_nodal_bar[tn[a]] += b[a] * tilde_bar;
+        cell_bar[i] += dt * tilde_bar * m.sampler.Gradient(m.hat_nodal[k], f);
+      }
+      m.AddNodalValuesTranspose(hat_nodal_bar, &hat_bar);
+    }
+    for (int i = 0; i < nc; ++i) {
       const int f = t.foot_cell[k * nc + i];
       if (f < 0) continue;
-      const double v_bar = wb / (1.0 + dt * m.step.sponge_cell_rate_per_s()[i]);
+      const double v_bar = hat_bar[i];
       const Eigen::Vector3d b = m.step.locator().Barycentric(f, t.foot_m[k * nc + i]);
       const auto& tn = mesh.cell_nodes(f);
       for (int a = 0; a < 3; ++a) nodal_bar[tn[a]] += b[a] * v_bar;
       cell_bar[i] -= dt * v_bar * m.sampler.Gradient(m.nodal[k], f);
     }
     // NodalValues^T, then the layer mean of w^n.
+    m.AddNodalValuesTranspose(nodal_bar, &wk_bar);
     for (int i = 0; i < nc; ++i) {
-      double wk_bar = 0.0;
-      for (int n : mesh.cell_nodes(i)) wk_bar += mesh.cell_area_m2(i) * nodal_bar[n] / m.node_area[n];
-      if (k > 0) in->w_before_m_s(k - 1, i) += 0.5 * wk_bar;
-      in->w_before_m_s(k, i) += 0.5 * wk_bar;
+      if (k > 0) in->w_before_m_s(k - 1, i) += 0.5 * wk_bar[i];
+      in->w_before_m_s(k, i) += 0.5 * wk_bar[i];
     }
     uk_bar.setZero();
     m.step.reconstruction().AddCellVectorsTranspose(cell_bar, uk_bar);

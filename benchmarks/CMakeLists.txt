@@ -31,3 +31,8 @@ target_link_libraries(study_benchmark PRIVATE rowflow_optimize)
 # hydrostatic step on the same mesh, and its solve statistics.
 add_executable(nonhydrostatic_benchmark nonhydrostatic_benchmark.cc)
 target_link_libraries(nonhydrostatic_benchmark PRIVATE rowflow_solver)
+
+# Growth per step of the flow step's tangent about the boat-fixed free
+# stream, on a case's mesh (power iteration; adjoint/stream_stability.h).
+add_executable(stream_stability stream_stability.cc)
+target_link_libraries(stream_stability PRIVATE rowflow_adjoint)

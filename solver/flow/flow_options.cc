@@ -21,8 +21,14 @@ bool ValidHull(const std::string& v, std::string* error) {
   return false;
 }
 bool ValidSemiLagrangian(const std::string& v, std::string* error) {
-  if (v == "smoothing" || v == "exact_at_rest") return true;
-  *error = fmt::format("flow.semi_lagrangian = \"{}\" is not one of \"smoothing\", \"exact_at_rest\"", v);
+  if (v == "smoothing" || v == "exact_at_rest" || v == "maccormack") return true;
+  *error = fmt::format(
+      "flow.semi_lagrangian = \"{}\" is not one of \"smoothing\", \"exact_at_rest\", \"maccormack\"", v);
+  return false;
+}
+bool ValidExplicitFlux(const std::string& v, std::string* error) {
+  if (v == "edge" || v == "advected") return true;
+  *error = fmt::format("flow.explicit_flux_velocity = \"{}\" is not one of \"edge\", \"advected\"", v);
   return false;
 }
 }  // namespace
@@ -46,6 +52,7 @@ bool FlowOptions::IsValid(std::string* error) const {
          InRange("min_depth_m", min_depth_m, 1e-9, 1.0, error) &&
          ValidPressure(pressure, error) && ValidHull(nonhydrostatic_hull, error) &&
          ValidSemiLagrangian(semi_lagrangian, error) &&
+         ValidExplicitFlux(explicit_flux_velocity, error) &&
          InRange("semi_lagrangian_defect_damping", semi_lagrangian_defect_damping, 0.0, 1.0, error) &&
          InRange("nonhydrostatic_tolerance", nonhydrostatic_tolerance, 1e-16, 1e-2, error) &&
          InRange("nonhydrostatic_max_iterations", nonhydrostatic_max_iterations, 1, 100000, error) &&

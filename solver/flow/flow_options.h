@@ -47,7 +47,16 @@ struct FlowOptions {
   // interpolant's change between it and the foot; the same wave keeps 0.999
   // of its amplitude. For the earth frame: in the boat-fixed frame's 6 m/s
   // stream over 3 m it blew up after 3.2 s, as the exact interpolants noted
-  // in flow/semi_lagrangian.h did. Not differentiated by the gradients yet).
+  // in flow/semi_lagrangian.h did. Not differentiated by the gradients yet)
+  // or "maccormack" (experimental: the smoothing value corrected by half its
+  // round trip's error, for u and for the correction step's w; the same wave
+  // keeps 0.999 of its amplitude per period at 32 cells per wavelength and
+  // 0.989 at 16, against 0.825 and 0.465; differentiated). Its stability
+  // in a stream depends on explicit_flux_velocity (below): hydrostatic, it
+  // needs "advected" (with "edge" the tangent grows 1.0035 per step at
+  // 6 m/s); with the correction step it needs "edge" ("advected" blew up
+  // at an open boundary within 4 s in the boat-fixed stream and in the
+  // earth frame's Kelvin wake).
   std::string semi_lagrangian = "smoothing";
   // With "exact_at_rest": the fraction of the interpolation defect (the
   // value minus the interpolant's there) removed at each step, in [0, 1]
@@ -61,6 +70,17 @@ struct FlowOptions {
   double SemiLagrangianDefectWeight() const {
     return semi_lagrangian == "exact_at_rest" ? 1.0 - semi_lagrangian_defect_damping : 0.0;
   }
+  // The velocity of continuity's explicit (1 - theta) flux at interior
+  // edges (eq. 12): "edge" (u^n at the edge, the paper's) or "advected" (the
+  // semi-Lagrangian value u^n(X^n) . n with the horizontal viscosity, the
+  // velocity the momentum equation carries forward). With "advected" the
+  // surface and the momentum see one explicit velocity, which keeps the
+  // hydrostatic MacCormack round trip stable in a stream (tangent growth
+  // 0.9976 and 0.9968 per step at 6 and 8 m/s, adjoint/stream_stability.h),
+  // but not with the correction step (semi_lagrangian above). Open
+  // boundaries keep u^n.
+  std::string explicit_flux_velocity = "edge";
+  bool AdvectedExplicitFlux() const { return explicit_flux_velocity == "advected"; }
   int max_backtrack_substeps = 50;
   // Absorbing layer along open boundaries: momentum and elevation relax
   // toward the exterior state at rate sponge_rate_per_s * ((w - d) / w)^2

@@ -28,6 +28,17 @@ struct CharacteristicTrace {
   std::vector<Eigen::Vector2d> point_m;  // the points x_s
   std::vector<double> substep_s;         // h_p, per path
   std::vector<signed char> end;          // per path
+  // MacCormack's round trip (flow.semi_lagrangian = "maccormack"; empty
+  // otherwise). Path p's forward characteristic interpolated u^n at x_0
+  // (the midpoint), ..., x_{S-1} with x_{s+1} = x_s + h_p v(x_s), and the
+  // foot value u^ at x_S; forward_offset[p] == forward_offset[p + 1] where
+  // the edge kept u^ uncorrected. hat_m_s is u^ (num_layers x num_edges),
+  // m/s.
+  std::vector<int> forward_offset;               // size paths + 1
+  std::vector<int> forward_cell;
+  std::vector<Eigen::Vector2d> forward_point_m;  // x_0 .. x_S
+  std::vector<double> forward_substep_s;         // h_p, per path
+  Eigen::MatrixXd hat_m_s;
   void Clear(int num_paths);
 };
 
@@ -62,10 +73,17 @@ struct FlowStepTrace {
   // num_edges, m/s); per layer k and cell i (index k * num_cells + i) the
   // foot of the vertical velocity's characteristic from the centroid and
   // the cell it fell in (-1: outside omega, w = 0 there).
+  // With flow.semi_lagrangian = "maccormack" also the round trip's forward
+  // foot from the centroid and its cell (-1: the cell kept the sampled
+  // value) and the sampled values w^ before the correction (num_layers x
+  // num_cells, m/s).
   struct NonHydrostatic {
     Eigen::MatrixXd dz_cell_m, q_m2_s2, u_m_s;
     std::vector<Eigen::Vector2d> foot_m;
     std::vector<int> foot_cell;
+    std::vector<Eigen::Vector2d> forward_foot_m;
+    std::vector<int> forward_foot_cell;
+    Eigen::MatrixXd w_hat_m_s;
   };
   NonHydrostatic nonhydrostatic;
 };

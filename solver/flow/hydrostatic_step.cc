@@ -35,7 +35,8 @@ HydrostaticStep::HydrostaticStep(const Mesh& mesh, const FlowOptions& flow,
       locator_(mesh),
       reconstruction_(mesh),
       semi_lagrangian_(mesh, locator_, reconstruction_, flow.backtrack_courant,
-                       flow.max_backtrack_substeps, flow.SemiLagrangianDefectWeight()),
+                       flow.max_backtrack_substeps, flow.SemiLagrangianDefectWeight(),
+                       flow.semi_lagrangian == "maccormack"),
       wave_operator_(mesh),
       contact_(ConstrainedElevationSolver::Create(contact, mesh)),
       cell_sampler_(mesh, locator_) {
@@ -295,8 +296,9 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
     const double len = mesh_.edge_length_m(j);
     const int l = mesh_.edge_cells(j)[0];
     const bool boundary = mesh_.is_boundary_edge(j);
+    const Eigen::MatrixXd& u_explicit = !boundary && o.AdvectedExplicitFlux() ? fu_ : u;
     double flux_old = 0.0;
-    for (int k = 0; k < nl; ++k) flux_old += dz[k] * u(k, j);
+    for (int k = 0; k < nl; ++k) flux_old += dz[k] * u_explicit(k, j);
     if (boundary) {
       ainv_dz_.col(j).setZero();
       ainv_g_.col(j).setZero();
@@ -490,8 +492,38 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
           const auto& nd = mesh_.cell_nodes(i);
           w_foot += defect_weight * (wk[i] - (nodal[nd[0]] + nodal[nd[1]] + nodal[nd[2]]) / 3.0);
         }
-        wbar(k, i) = w_foot / (1.0 + dt * sponge_cell_rate_per_s_[i]);
+        wbar(k, i) = w_foot;
       }
+      // MacCormack's round trip (semi_lagrangian.h), on the same foot points
+      // traced forward; cells whose foot left omega keep the sampled value.
+      if (o.semi_lagrangian == "maccormack") {
+        const Eigen::VectorXd hat = wbar.row(k).transpose();
+        const Eigen::VectorXd nodal_hat = cell_sampler_.NodalValues(hat);
+        if (trace) {
+          if (k == 0) {
+            trace->nonhydrostatic.forward_foot_m.assign(static_cast<size_t>(nl) * nc, Eigen::Vector2d::Zero());
+            trace->nonhydrostatic.forward_foot_cell.assign(static_cast<size_t>(nl) * nc, -1);
+            trace->nonhydrostatic.w_hat_m_s.resize(nl, nc);
+          }
+          trace->nonhydrostatic.w_hat_m_s.row(k) = hat.transpose();
+        }
+        for (int i = 0; i < nc; ++i) {
+          int hint = i;
+          const std::optional<double> back =
+              cell_sampler_.Sample(nodal, mesh_.cell_centroid(i) - dt * cell_vectors[k][i], &hint);
+          if (!back) continue;
+          hint = i;
+          const Eigen::Vector2d forward = mesh_.cell_centroid(i) + dt * cell_vectors[k][i];
+          const std::optional<double> tilde = cell_sampler_.Sample(nodal_hat, forward, &hint);
+          if (!tilde || semi_lagrangian_.TouchesOpenBoundary(hint)) continue;
+          wbar(k, i) = hat[i] + 0.5 * (wk[i] - *tilde);
+          if (trace) {
+            trace->nonhydrostatic.forward_foot_m[k * nc + i] = forward;
+            trace->nonhydrostatic.forward_foot_cell[k * nc + i] = hint;
+          }
+        }
+      }
+      for (int i = 0; i < nc; ++i) wbar(k, i) /= 1.0 + dt * sponge_cell_rate_per_s_[i];
     }
     NonHydrostaticCorrection::Input in;
     in.dt_s = dt;
@@ -530,8 +562,10 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
         double div = 0.0;
         for (int a = 0; a < 3; ++a) {
           const int j = mesh_.cell_edge(i, a);
+          const double u_old =
+              o.AdvectedExplicitFlux() && !mesh_.is_boundary_edge(j) ? fu_(k, j) : u(k, j);
           div += mesh_.cell_edge_sign(i, a) * mesh_.edge_length_m(j) * dz_(k, j) *
-                 (theta * u_new(k, j) + (1 - theta) * u(k, j));
+                 (theta * u_new(k, j) + (1 - theta) * u_old);
         }
         below -= div / area_[i];
         w(k, i) = below;

@@ -36,7 +36,25 @@ class SemiLagrangian {
   // smoothing form's rate (flow_options.h).
   SemiLagrangian(const Mesh& mesh, const PointLocator& locator,
                  const VelocityReconstruction& reconstruction, double courant, int max_substeps,
-                 double defect_weight = 0.0);
+                 double defect_weight = 0.0, bool maccormack = false);
+
+  // maccormack: the value at the foot u^ (the smoothing form above) is
+  // corrected by half the round trip's error (Selle et al., J. Sci. Comput.
+  // 35, 2008): u~ is u^'s P1 interpolant at the end of the characteristic
+  // traced forward from the midpoint over dt in the same field u^n, and the
+  // result is u^ + (u_j - u~) / 2. With S the interpolant's smoothing
+  // symbol at rest, S becomes S + (1 - S^2) / 2 = 1 - (1 - S)^2 / 2: the
+  // damping falls from order (k h)^2 to (k h)^4. It is linear in the field
+  // and exact for constants. No limiter. Where either trace leaves omega
+  // (an open boundary or a wall), or the forward trace ends in a cell with
+  // a node on an open boundary, the edge keeps u^: there u^'s interpolant
+  // mixes in the exterior state, and the round trip's "error" would be the
+  // jump to it (corrected, it grew 1.07 per step at an inflow boundary at
+  // stream Courant 0.4, adjoint/stream_stability.h).
+
+  // Whether a node of `cell` lies on an open boundary (maccormack keeps the
+  // sampled value where its forward trace ends in such a cell).
+  bool TouchesOpenBoundary(int cell) const { return touches_open_[cell] != 0; }
 
   // u: num_layers x num_edges at t^n; exterior_velocity: frame-relative
   // velocity of undisturbed water (m/s). Output fu has the shape of u; it is
@@ -49,13 +67,24 @@ class SemiLagrangian {
               CharacteristicTrace* trace = nullptr) const;
 
  private:
+  // The round trip's correction of one layer (maccormack): uk the layer's
+  // u^n, nodal_u its nodal vectors, interior the edges whose backward trace
+  // ended inside omega; fuk holds u^ and receives the corrected values;
+  // trace (optional) receives the forward paths of that layer.
+  void CorrectRoundTrip(const Eigen::VectorXd& uk, const std::vector<Eigen::Vector2d>& nodal_u,
+                        const std::vector<char>& interior, double dt,
+                        Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> fuk, int layer,
+                        CharacteristicTrace* trace) const;
+
   const Mesh& mesh_;
   const PointLocator& locator_;
   const VelocityReconstruction& reconstruction_;
   double courant_;
   int max_substeps_;
   double defect_weight_;
+  bool maccormack_;
   std::vector<double> edge_scale_m_;  // per edge: shortest edge of the adjacent cells
+  std::vector<char> touches_open_;    // per cell: a node on an open boundary
 };
 
 }  // namespace rowflow

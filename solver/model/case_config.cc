@@ -73,7 +73,9 @@ void ParseFlowTable(io::ConfigTable& root, CaseConfig* c) {
   o.chezy_regularization_m_s =
       f.GetDouble("chezy_regularization_m_s", o.chezy_regularization_m_s, 0, 1);
   o.backtrack_courant = f.GetDouble("backtrack_courant", o.backtrack_courant, 0.01, 10);
-  o.semi_lagrangian = f.GetString("semi_lagrangian", o.semi_lagrangian, {"smoothing", "exact_at_rest"});
+  o.semi_lagrangian = f.GetString("semi_lagrangian", o.semi_lagrangian, {"smoothing", "exact_at_rest", "maccormack"});
+  o.explicit_flux_velocity =
+      f.GetString("explicit_flux_velocity", o.explicit_flux_velocity, {"edge", "advected"});
   o.semi_lagrangian_defect_damping =
       f.GetDouble("semi_lagrangian_defect_damping", o.semi_lagrangian_defect_damping, 0.0, 1.0);
   o.surface_iterations = f.GetInt("surface_iterations", o.surface_iterations, 1, 10);
