@@ -39,6 +39,34 @@ double Norm(const FlowStepOutputs& v, double u_scale) {
   return std::sqrt(s);
 }
 
+// The random start: normal values in the seed band (u scaled by 1/u_scale,
+// zero on walls), zero elsewhere; the head and eta alike (no hull).
+void SeedPerturbation(const Mesh& mesh, const StreamStabilityOptions& options, double u_scale,
+                      FlowStepOutputs* v) {
+  std::mt19937 rng(options.seed);
+  std::normal_distribution<double> normal;
+  const auto in_band = [&](const Eigen::Vector2d& x) {
+    return x.x() >= options.seed_x_min_m && x.x() <= options.seed_x_max_m;
+  };
+  for (int j = 0; j < mesh.num_edges(); ++j) {
+    const bool wall = mesh.is_boundary_edge(j) && mesh.edge_boundary_kind(j) == BoundaryKind::kWall;
+    for (int k = 0; k < v->u_m_s.rows(); ++k) {
+      const double r = normal(rng);
+      v->u_m_s(k, j) = !wall && in_band(mesh.edge_midpoint(j)) ? r / u_scale : 0.0;
+    }
+  }
+  for (int i = 0; i < mesh.num_cells(); ++i) {
+    const bool inside = in_band(mesh.cell_centroid(i));
+    const double r = normal(rng);
+    v->head_m[i] = inside ? r : 0.0;
+    for (int k = 0; k < v->w_m_s.rows(); ++k) {
+      const double rw = normal(rng);
+      v->w_m_s(k, i) = inside ? rw / u_scale : 0.0;
+    }
+  }
+  v->eta_m = v->head_m;
+}
+
 }  // namespace
 
 StreamStabilitySummary MeasureStreamStability(FlowCase& fc, const StreamStabilityOptions& options,
@@ -74,28 +102,7 @@ StreamStabilitySummary MeasureStreamStability(FlowCase& fc, const StreamStabilit
 
   FlowStepLinearization lin(fc.step());
   FlowStepOutputs v = lin.ZeroOutputs();
-  std::mt19937 rng(options.seed);
-  std::normal_distribution<double> normal;
-  const auto in_band = [&](const Eigen::Vector2d& x) {
-    return x.x() >= options.seed_x_min_m && x.x() <= options.seed_x_max_m;
-  };
-  for (int j = 0; j < mesh.num_edges(); ++j) {
-    const bool wall = mesh.is_boundary_edge(j) && mesh.edge_boundary_kind(j) == BoundaryKind::kWall;
-    for (int k = 0; k < v.u_m_s.rows(); ++k) {
-      const double r = normal(rng);
-      v.u_m_s(k, j) = !wall && in_band(mesh.edge_midpoint(j)) ? r / u_scale : 0.0;
-    }
-  }
-  for (int i = 0; i < mesh.num_cells(); ++i) {
-    const bool inside = in_band(mesh.cell_centroid(i));
-    const double r = normal(rng);
-    v.head_m[i] = inside ? r : 0.0;
-    for (int k = 0; k < v.w_m_s.rows(); ++k) {
-      const double rw = normal(rng);
-      v.w_m_s(k, i) = inside ? rw / u_scale : 0.0;
-    }
-  }
-  v.eta_m = v.head_m;  // no hull: the head is the elevation
+  SeedPerturbation(mesh, options, u_scale, &v);
   if (v.u_m_s.norm() == 0.0) {
     summary.message = fmt::format("no edge lies in the seed band x in [{}, {}] m", options.seed_x_min_m,
                                   options.seed_x_max_m);

@@ -472,16 +472,19 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
       trace->nonhydrostatic.foot_m.resize(static_cast<size_t>(nl) * nc);
       trace->nonhydrostatic.foot_cell.resize(static_cast<size_t>(nl) * nc);
     }
+    std::vector<char> back_inside;  // per cell of a layer: its foot lies in omega
     for (int k = 0; k < nl; ++k) {
       Eigen::VectorXd wk(nc);
       for (int i = 0; i < nc; ++i)
         wk[i] = 0.5 * ((k > 0 ? state->w_m_s(k - 1, i) : 0.0) + state->w_m_s(k, i));
       const Eigen::VectorXd nodal = cell_sampler_.NodalValues(wk);
       const double defect_weight = o.SemiLagrangianDefectWeight();
+      back_inside.assign(nc, 0);
       for (int i = 0; i < nc; ++i) {
         int hint = i;
         const Eigen::Vector2d foot = mesh_.cell_centroid(i) - dt * cell_vectors[k][i];
         const std::optional<double> sampled = cell_sampler_.Sample(nodal, foot, &hint);
+        back_inside[i] = sampled.has_value();
         double w_foot = sampled.value_or(0.0);
         if (trace) {
           trace->nonhydrostatic.foot_m[k * nc + i] = foot;
@@ -508,11 +511,8 @@ bool HydrostaticStep::Advance(double dt, const HullSamples* hull, const FrameMot
           trace->nonhydrostatic.w_hat_m_s.row(k) = hat.transpose();
         }
         for (int i = 0; i < nc; ++i) {
+          if (!back_inside[i]) continue;
           int hint = i;
-          const std::optional<double> back =
-              cell_sampler_.Sample(nodal, mesh_.cell_centroid(i) - dt * cell_vectors[k][i], &hint);
-          if (!back) continue;
-          hint = i;
           const Eigen::Vector2d forward = mesh_.cell_centroid(i) + dt * cell_vectors[k][i];
           const std::optional<double> tilde = cell_sampler_.Sample(nodal_hat, forward, &hint);
           if (!tilde || semi_lagrangian_.TouchesOpenBoundary(hint)) continue;
