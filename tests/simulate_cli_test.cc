@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -224,6 +225,67 @@ end_time_s = 0.3
   EXPECT_EQ(j.at("options").at("time").at("dt_s").get<double>(), 0.1);
   EXPECT_TRUE(j.at("outputs").is_object());
   EXPECT_TRUE(Temporaries(out).empty()) << ::testing::PrintToString(Temporaries(out));
+}
+
+TEST_F(SimulateCli, TowedWigleyHullWritesItsWaveResistance) {
+  // A 1 m Wigley hull towed at 0.5 m/s over a coarse basin for 1 s: the
+  // summary's C_w is the mean of resistance.csv over the window, on the
+  // design wetted area 0.1488 L^2, and Fr is U / sqrt(g L).
+  const fs::path case_path = dir_ / "wigley.toml";
+  WriteText(case_path, R"(name = "tiny_wigley"
+[mesh]
+x_min_m = -1.5
+x_max_m = 2.5
+y_min_m = -1.0
+y_max_m = 1.0
+spacing_m = 0.1
+[hull]
+shape = "wigley"
+length_m = 1.0
+subgrid_refinement = 2
+[motion]
+z_m = 0.03125
+speed_m_s = 0.5
+ramp_time_s = 0.5
+[time]
+dt_s = 0.05
+end_time_s = 1.0
+[output.resistance]
+enabled = true
+average_s = 0.5
+)");
+  const fs::path out = dir_ / "out";
+  const RunResult r = Simulate(case_path, out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(out / "summary.json"));
+  const nlohmann::json& o = j.at("outputs");
+  EXPECT_NEAR(o.at("froude_number").get<double>(), 0.5 / std::sqrt(9.81), 1e-12);
+  const double area_m2 = o.at("reference_area_m2").get<double>();
+  EXPECT_NEAR(area_m2, 0.1488, 1e-4);
+  const std::string csv = ReadText(out / "resistance.csv");
+  std::istringstream lines(csv);
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "time_s,wave_resistance_N");
+  double sum_N = 0.0;
+  int rows = 0, averaged = 0;
+  while (std::getline(lines, line)) {
+    ++rows;
+    double t = 0, r_n = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf", &t, &r_n), 2) << line;
+    if (t > 0.5 + 1e-9) {
+      sum_N += r_n;
+      ++averaged;
+    }
+  }
+  EXPECT_EQ(rows, 20);
+  ASSERT_EQ(averaged, 10);
+  const double mean_N = sum_N / averaged;
+  EXPECT_NEAR(o.at("wave_resistance_N").get<double>(), mean_N, 1e-12 * (1 + std::abs(mean_N)));
+  EXPECT_NEAR(o.at("wave_resistance_coefficient").get<double>(),
+              mean_N / (0.5 * 1000.0 * 0.25 * area_m2), 1e-12);
+  EXPECT_EQ(j.at("options").at("hull").at("draft_m").get<double>(), 0.0625);
+  EXPECT_FALSE(j.at("options").at("hull").contains("height_m"));
 }
 
 TEST_F(SimulateCli, CaseTomlWithARelativeOffsetTableReRuns) {

@@ -9,6 +9,7 @@
 #include "solver/hull/offset_table_hull.h"
 #include "solver/hull/racing_shell_hull.h"
 #include "solver/hull/semi_ellipsoid_hull.h"
+#include "solver/hull/wigley_hull.h"
 #include "solver/io/config_reader.h"
 #include "solver/model/boat_class.h"
 
@@ -121,7 +122,15 @@ void ParseHullTable(io::ConfigTable& root, const std::string& source_path, CaseC
     o.shape = "racing_shell";
     o.racing_preset = boat_class->hull_preset;
   }
-  o.shape = h.GetString("shape", o.shape, {"semi_ellipsoid", "offset_table", "racing_shell"});
+  o.shape = h.GetString("shape", o.shape,
+                        {"semi_ellipsoid", "offset_table", "racing_shell", "wigley"});
+  if (o.shape == "wigley") {
+    // The standard form (L / B = 10, L / T = 16) of the given length.
+    o.length_m = h.GetDouble("length_m", 2.5, 0.01, 100);
+    o.breadth_m = h.GetDouble("breadth_m", o.length_m / 10, 0.001, 100);
+    o.draft_m = h.GetDouble("draft_m", o.length_m / 16, 0.001, 100);
+    o.freeboard_m = h.GetDouble("freeboard_m", o.draft_m / 2, 0.0, 100);
+  }
   if (o.shape == "racing_shell") {
     o.racing_preset =
         h.GetString("preset", o.racing_preset, {"single", "double", "quad", "eight", "custom"});
@@ -132,9 +141,11 @@ void ParseHullTable(io::ConfigTable& root, const std::string& source_path, CaseC
       o.draft_m = h.RequireDouble("draft_m", 0.01, 10);
     }
   }
-  o.length_m = h.GetDouble("length_m", o.length_m, 0.01, 100);
-  o.breadth_m = h.GetDouble("breadth_m", o.breadth_m, 0.01, 100);
-  o.height_m = h.GetDouble("height_m", o.height_m, 0.001, 100);
+  if (o.shape != "wigley") {
+    o.length_m = h.GetDouble("length_m", o.length_m, 0.01, 100);
+    o.breadth_m = h.GetDouble("breadth_m", o.breadth_m, 0.01, 100);
+    o.height_m = h.GetDouble("height_m", o.height_m, 0.001, 100);
+  }
   o.subgrid_refinement = h.GetInt("subgrid_refinement", o.subgrid_refinement, 1, 16);
   o.waterline_depth_scale_m =
       h.GetDouble("waterline_depth_scale_m", o.waterline_depth_scale_m, 0, 1);
@@ -205,6 +216,11 @@ void ParseOutputTable(io::ConfigTable& root, CaseConfig* c) {
   ko.flank_baseline_m = kw.GetDouble("flank_baseline_m", ko.flank_baseline_m, 1e-4, 1e4);
   std::string error;
   if (!ko.IsValid(&error)) throw io::ConfigError(fmt::format("{}: {}", src, error));
+  io::ConfigTable rs = o.Table("resistance");
+  out.resistance = rs.GetBool("enabled", false);
+  out.resistance_average_s = rs.GetDouble("average_s", out.resistance_average_s, 0.0, 1e6);
+  out.resistance_reference_area_m2 =
+      rs.GetDouble("reference_area_m2", out.resistance_reference_area_m2, 0.0, 1e6);
 }
 
 CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
@@ -252,6 +268,20 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
         g.GetDouble("checkpoint_memory_mb", c.gradient.checkpoint_memory_mb, 1.0, 1e7);
   }
   root.CheckNoUnknownKeys();
+  if (c.output.resistance) {
+    if (!c.hull.enabled || c.scull)
+      throw io::ConfigError(src + ": output.resistance needs a towed hull (hull.enabled = true, "
+                                  "no [boat])");
+    if (c.output.resistance_reference_area_m2 == 0.0 && c.hull.shape != "wigley")
+      throw io::ConfigError(fmt::format(
+          "{}: output.resistance.reference_area_m2 = 0 (the design wetted area) is known for "
+          "hull.shape = \"wigley\" only; give it for hull.shape = \"{}\" (> 0 m^2)",
+          src, c.hull.shape));
+    if (!(c.output.resistance_average_s <= c.time.end_time_s))
+      throw io::ConfigError(fmt::format(
+          "{}: output.resistance.average_s = {} exceeds time.end_time_s = {}", src,
+          c.output.resistance_average_s, c.time.end_time_s));
+  }
   // Hull files are read now so that a bad offset table stops before any run.
   if (c.hull.enabled) {
     try {
@@ -287,6 +317,8 @@ void DeriveRowingTime(CaseConfig* c) {
 }
 
 std::unique_ptr<HullShape> MakeHullShape(const HullConfig& c) {
+  if (c.shape == "wigley")
+    return std::make_unique<WigleyHull>(c.length_m, c.breadth_m, c.draft_m, c.freeboard_m);
   if (c.shape == "offset_table")
     return std::make_unique<OffsetTableHull>(OffsetTableHull::FromCsv(c.offsets_csv));
   if (c.shape == "racing_shell") {

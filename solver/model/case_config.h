@@ -27,7 +27,7 @@ struct MeshConfig {
 
 struct HullConfig {
   bool enabled = true;
-  std::string shape = "semi_ellipsoid";  // or "offset_table", "racing_shell"
+  std::string shape = "semi_ellipsoid";  // or "offset_table", "racing_shell", "wigley"
   // Semi-ellipsoid dimensions (paper section 4.1 defaults), metres.
   double length_m = 6.0, breadth_m = 0.8, height_m = 0.6;
   std::string offsets_csv;  // offset_table: path (relative to the case file)
@@ -36,6 +36,9 @@ struct HullConfig {
   std::string racing_preset = "quad";
   double displaced_volume_m3 = 0.423, waterline_length_m = 13.26, waterline_beam_m = 0.437,
          draft_m = 0.155;
+  // wigley (hull/wigley_hull.h): length_m, breadth_m, draft_m T below the
+  // design waterline and the wall-sided freeboard above it, metres.
+  double freeboard_m = 0.078125;
   // Psi samples per cell = r^2 (see contact/hull_samples.h); 1 for uzawa.
   int subgrid_refinement = 4;
   // Depth scale over which a Psi sample's skin becomes wetted in the hull's
@@ -64,6 +67,13 @@ struct OutputConfig {
   // the bow.
   bool kelvin_wake = false;
   KelvinWakeOptions kelvin;
+  // Wave resistance of the towed hull: the time mean of the hull pressure's
+  // force against the motion over the run's last `resistance_average_s`,
+  // and C_w = R_w / (rho U^2 S / 2) on the reference area S (m^2; 0: the
+  // shape's design wetted area, which only the Wigley hull knows).
+  bool resistance = false;
+  double resistance_average_s = 2.0;
+  double resistance_reference_area_m2 = 0.0;
 };
 
 // How the gradients (adjoint/) run this case.

@@ -291,7 +291,7 @@ TEST(CaseConfig, OutOfRangeValuesInEverySectionNameKeyValueAndRange) {
        "test.toml: hull.subgrid_refinement = 17 is out of range [1, 16]"},
       {"[hull]\nenabled = 1\n", "test.toml: hull.enabled = 1 must be true or false"},
       {"[hull]\nshape = \"box\"\n",
-       "test.toml: hull.shape = \"box\" is not one of \"semi_ellipsoid\", \"offset_table\", \"racing_shell\""},
+       "test.toml: hull.shape = \"box\" is not one of \"semi_ellipsoid\", \"offset_table\", \"racing_shell\", \"wigley\""},
       {"[motion]\nspeed_m_s = 31\n", "test.toml: motion.speed_m_s = 31 is out of range [0, 30]"},
       {"[motion]\npitch_deg = -12\n",
        "test.toml: motion.pitch_deg = -12 is out of range [-10, 10]"},
@@ -369,6 +369,39 @@ TEST(CaseConfig, GmshMeshNeedsAFile) {
 TEST(CaseConfig, OffsetTableHullNeedsItsFile) {
   EXPECT_EQ(ParseError(std::string("[hull]\nshape = \"offset_table\"\n") + kTime),
             "test.toml: hull.offsets_csv is required");
+}
+
+TEST(CaseConfig, WigleyHullDefaultsToTheStandardFormOfItsLength) {
+  const CaseConfig c =
+      ParseCaseConfig(std::string("[hull]\nshape = \"wigley\"\nlength_m = 4.0\n") + kTime, "test.toml");
+  EXPECT_DOUBLE_EQ(c.hull.length_m, 4.0);
+  EXPECT_DOUBLE_EQ(c.hull.breadth_m, 0.4);
+  EXPECT_DOUBLE_EQ(c.hull.draft_m, 0.25);
+  EXPECT_DOUBLE_EQ(c.hull.freeboard_m, 0.125);
+  const auto hull = MakeHullShape(c.hull);
+  EXPECT_EQ(hull->name(), "wigley");
+  EXPECT_DOUBLE_EQ(hull->max_depth_m(), 0.375);
+  EXPECT_DOUBLE_EQ(hull->footprint_max_m().x(), 2.0);
+  EXPECT_DOUBLE_EQ(hull->footprint_max_m().y(), 0.2);
+  // The ellipsoid's height_m is not a Wigley key.
+  EXPECT_TRUE(Contains(ParseError(std::string("[hull]\nshape = \"wigley\"\nheight_m = 0.2\n") + kTime),
+                       "unknown key 'hull.height_m'"));
+}
+
+TEST(CaseConfig, ResistanceOutputNeedsAReferenceAreaAndAWindowInsideTheRun) {
+  const std::string on = "[output.resistance]\nenabled = true\n";
+  // Only the Wigley hull knows its design wetted area.
+  const std::string e = ParseError(on + kTime);
+  EXPECT_TRUE(Contains(e, "output.resistance.reference_area_m2 = 0")) << e;
+  EXPECT_TRUE(Contains(e, "semi_ellipsoid")) << e;
+  EXPECT_NO_THROW(
+      ParseCaseConfig(on + "reference_area_m2 = 3.0\naverage_s = 0.5\n" + kTime, "test.toml"));
+  EXPECT_NO_THROW(ParseCaseConfig("[hull]\nshape = \"wigley\"\n" + on + "average_s = 0.5\n" + kTime,
+                                  "test.toml"));
+  // The averaging window (2 s by default) must fit in the run (1 s here).
+  const std::string w =
+      ParseError("[hull]\nshape = \"wigley\"\n" + on + "average_s = 1.5\n" + kTime);
+  EXPECT_TRUE(Contains(w, "output.resistance.average_s = 1.5 exceeds time.end_time_s = 1")) << w;
 }
 
 TEST_F(CaseConfigFiles, OffsetTableHullFromAnAbsolutePath) {

@@ -66,6 +66,11 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
   j["hull"] = {{"enabled", h.enabled}, {"shape", h.shape}, {"length_m", h.length_m},
                {"breadth_m", h.breadth_m}, {"height_m", h.height_m},
                {"offsets_csv", h.offsets_csv}, {"subgrid_refinement", h.subgrid_refinement}};
+  if (h.shape == "wigley") {
+    j["hull"].erase("height_m");
+    j["hull"]["draft_m"] = h.draft_m;
+    j["hull"]["freeboard_m"] = h.freeboard_m;
+  }
   const PrescribedMotionOptions& m = c.motion;
   j["motion"] = {{"x0_m", m.x0_m}, {"y_m", m.y_m}, {"z_m", m.z_m}, {"speed_m_s", m.speed_m_s},
                  {"ramp_time_s", m.ramp_time_s}, {"z_start_m", m.z_start_m},
@@ -89,7 +94,11 @@ nlohmann::json CaseConfigToJson(const CaseConfig& c) {
                    {"sample_spacing_m", c.output.kelvin.sample_spacing_m},
                    {"envelope_window_m", c.output.kelvin.envelope_window_m},
                    {"threshold", c.output.kelvin.threshold}, {"cusp", c.output.kelvin.cusp},
-                   {"flank_baseline_m", c.output.kelvin.flank_baseline_m}}}};
+                   {"flank_baseline_m", c.output.kelvin.flank_baseline_m}}},
+                 {"resistance",
+                  {{"enabled", c.output.resistance},
+                   {"average_s", c.output.resistance_average_s},
+                   {"reference_area_m2", c.output.resistance_reference_area_m2}}}};
   return j;
 }
 
@@ -152,6 +161,7 @@ CaseOutputWriter::CaseOutputWriter(const FlowCase& fc, std::filesystem::path dir
       dir_(std::move(dir)),
       pvd_(dir_ / "fields.pvd"),
       probes_(ProbeColumns(fc.config())),
+      resistance_({"time_s", "wave_resistance_N"}),
       sampler_(fc.mesh(), fc.step().locator()) {
   std::filesystem::create_directories(dir_ / "fields");
 }
@@ -192,6 +202,8 @@ void CaseOutputWriter::OnStep(const StepRecord& r) {
     probes_.AddRow(row);
     next_probe_s_ = r.time_s + o.probes_interval_s;
   }
+  if (o.resistance && case_.has_hull() && r.hull)
+    resistance_.AddRow({r.time_s, -case_.Loads(*r.hull, *r.state, r.time_s).force_N.x()});
   if (o.fields_interval_s > 0 && r.time_s + eps >= next_frame_s_) {
     WriteFrame(*r.state, r.time_s);
     next_frame_s_ = r.time_s + o.fields_interval_s;
@@ -201,6 +213,7 @@ void CaseOutputWriter::OnStep(const StepRecord& r) {
 void CaseOutputWriter::Finish(const FlowState& s, const FlowRunSummary& summary) {
   WriteFrame(s, s.time_s);
   if (!case_.config().output.probes_m.empty()) probes_.WriteAtomically(dir_ / "probes.csv");
+  if (case_.config().output.resistance) resistance_.WriteAtomically(dir_ / "resistance.csv");
   nlohmann::json j;
   j["case"] = case_.config().name;
   j["rowflow_version"] = "0.1.0";

@@ -40,6 +40,9 @@ class CaseOutputWriter {
   std::filesystem::path dir_;
   io::PvdCollection pvd_;
   io::CsvTimeSeries probes_;
+  // With output.resistance: -F_x of the hull pressure every step
+  // (resistance.csv), to judge how steady the averaging window is.
+  io::CsvTimeSeries resistance_;
   CellFieldSampler sampler_;
   double next_frame_s_ = 0.0, next_probe_s_ = 0.0;
   double last_frame_time_s_ = -1.0;

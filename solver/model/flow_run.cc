@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "solver/hull/wigley_hull.h"
+
 namespace rowflow {
 
 std::string FlowRunSummary::BriefReport() const {
@@ -34,6 +36,12 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
   sum.initial_volume_m3 = fc.step().WaterVolume_m3(state);
   double iter_sum = 0, solve_sum = 0, tri_sum = 0, fact_sum = 0;
   StepDiagnostics diag;
+  // Wave resistance: sums of -F_x over the averaging window's steps.
+  const bool resistance = cfg.output.resistance && fc.has_hull();
+  const int first_averaged_step =
+      num_steps - static_cast<int>(std::llround(cfg.output.resistance_average_s / dt));
+  double resistance_sum_N = 0, resistance_sq_sum_N2 = 0;
+  int resistance_samples = 0;
   for (int n = 0; n < num_steps; ++n) {
     const double t_new = (n + 1) * dt;
     fc.SampleHullAt(t_new, &hull);
@@ -60,6 +68,12 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     sum.max_linear_solves = std::max(sum.max_linear_solves, diag.contact.linear_solves);
     sum.max_residual_m3 = std::max(sum.max_residual_m3, diag.contact.residual_m3);
     sum.boundary_outflow_m3 += diag.boundary_outflow_m3;
+    if (resistance && n + 1 > first_averaged_step) {
+      const double r_N = -fc.Loads(hull, state, t_new).force_N.x();
+      resistance_sum_N += r_N;
+      resistance_sq_sum_N2 += r_N * r_N;
+      ++resistance_samples;
+    }
     if (observer) {
       StepRecord rec;
       rec.step = n + 1;
@@ -97,6 +111,26 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     out["hull_pitch_moment_Nm"] = loads.pitch_moment_Nm;
     out["hull_displaced_volume_m3"] = loads.displaced_volume_m3;
     out["hull_wetted_plan_area_m2"] = loads.wetted_plan_area_m2;
+  }
+  if (resistance && resistance_samples > 0) {
+    const double mean_N = resistance_sum_N / resistance_samples;
+    const double var_N2 =
+        std::max(0.0, resistance_sq_sum_N2 / resistance_samples - mean_N * mean_N);
+    double area_m2 = cfg.output.resistance_reference_area_m2;
+    if (area_m2 == 0.0) {
+      // Validated at parse time: only the Wigley hull leaves it to the shape.
+      const auto* wigley = dynamic_cast<const WigleyHull*>(fc.hull_shape());
+      if (wigley) area_m2 = wigley->DesignWettedArea_m2();
+    }
+    const double u = cfg.motion.speed_m_s, g = cfg.flow.gravity_m_s2;
+    const double length_m =
+        fc.hull_shape()->footprint_max_m().x() - fc.hull_shape()->footprint_min_m().x();
+    out["wave_resistance_N"] = mean_N;
+    out["wave_resistance_std_N"] = std::sqrt(var_N2);
+    out["reference_area_m2"] = area_m2;
+    out["froude_number"] = u / std::sqrt(g * length_m);
+    if (u > 0)
+      out["wave_resistance_coefficient"] = mean_N / (0.5 * cfg.flow.density_kg_m3 * u * u * area_m2);
   }
   if (cfg.output.wake_angle && fc.has_hull()) {
     const HullPose pose = fc.PoseInFrame(state.time_s);
