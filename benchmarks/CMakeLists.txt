@@ -36,3 +36,8 @@ target_link_libraries(nonhydrostatic_benchmark PRIVATE rowflow_solver)
 # stream, on a case's mesh (power iteration; adjoint/stream_stability.h).
 add_executable(stream_stability stream_stability.cc)
 target_link_libraries(stream_stability PRIVATE rowflow_adjoint)
+
+# Wall time per triangle-step of the smoothing and MacCormack
+# semi-Lagrangian forms on one case, in the same run.
+add_executable(semi_lagrangian_cost semi_lagrangian_cost.cc)
+target_link_libraries(semi_lagrangian_cost PRIVATE rowflow_solver)

@@ -2,7 +2,8 @@
 """Wave-resistance coefficient of the Wigley hull against the Froude number:
 the runs of experiments/wigley_sweep (DIR/fr_*/summary.json, written by
 `rowflow simulate`) beside the towing-tank measurements of
-experiments/data/wigley_cw_measured.csv.
+experiments/data/wigley_cw_measured.csv and Michell's thin-ship integral
+for the same hull.
 
 Usage: plot_wigley.py SWEEP_DIR
 Writes SWEEP_DIR/cw_vs_froude.csv (per run: Fr, C_w computed, C_w measured
@@ -15,7 +16,10 @@ import json
 import os
 import sys
 
+import math
+
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -43,18 +47,43 @@ def interpolate(points, fr):
     return None
 
 
+def michell_cw(fr, length_m, breadth_m, draft_m, area_m2, gravity_m_s2=9.81):
+    """Michell's thin-ship wave resistance of the Wigley hull, as C_w on its
+    design wetted area: R = 4 rho g^2 / (pi U^2) int_1^inf |I(l)|^2 l^2 /
+    sqrt(l^2 - 1) dl with I = int int dy/dx exp(k0 l^2 z) exp(i k0 l x) dx dz,
+    k0 = g / U^2, l = 1 + w^2 removing the singularity at l = 1."""
+    u = fr * math.sqrt(gravity_m_s2 * length_m)
+    k0 = gravity_m_s2 / u ** 2
+    x = np.linspace(-length_m / 2, length_m / 2, 801)
+    z = np.linspace(-draft_m, 0.0, 401)
+    slope_x = -4 * breadth_m * x / length_m ** 2          # d(half-breadth)/dx / (1 - zeta^2)
+    section = 1 - (z / draft_m) ** 2
+    w = np.linspace(0.0, (60.0 / (k0 * draft_m)) ** 0.25, 2000)
+    lam = 1 + w ** 2
+    ix = np.trapz(slope_x[None, :] * np.exp(1j * k0 * lam[:, None] * x[None, :]), x, axis=1)
+    iz = np.trapz(section[None, :] * np.exp(k0 * lam[:, None] ** 2 * z[None, :]), z, axis=1)
+    integrand = np.abs(ix * iz) ** 2 * lam ** 2 * 2 / np.sqrt(lam + 1)
+    rho = 1000.0
+    r_n = 4 * rho * gravity_m_s2 ** 2 / (math.pi * u ** 2) * np.trapz(integrand, w)
+    return r_n / (0.5 * rho * u ** 2 * area_m2)
+
+
 def main(argv):
     if len(argv) != 2:
         print(__doc__, file=sys.stderr)
         return 2
     sweep = argv[1]
     runs = []
+    hull, area_m2 = None, None
     for path in sorted(glob.glob(os.path.join(sweep, "fr_*", "summary.json"))):
         with open(path) as f:
-            out = json.load(f).get("outputs", {})
+            summary = json.load(f)
+        out = summary.get("outputs", {})
+        hull = summary.get("options", {}).get("hull", hull)
         if "wave_resistance_coefficient" not in out:
             print(f"{path}: no outputs.wave_resistance_coefficient (run failed?)", file=sys.stderr)
             continue
+        area_m2 = out["reference_area_m2"]
         runs.append((out["froude_number"], out["wave_resistance_coefficient"],
                      out["wave_resistance_N"], out["wave_resistance_std_N"]))
     if not runs:
@@ -85,6 +114,11 @@ def main(argv):
                 mfc="none", color="k", label=f"measured, {facility} (Kajitani et al. 1983)")
     ax.plot([r[0] for r in table], [1e3 * r[1] for r in table], "-*", color="tab:red", ms=10,
             label="rowflow")
+    if hull and hull.get("shape") == "wigley":
+        frs = np.linspace(0.2, 0.45, 60)
+        ax.plot(frs, [1e3 * michell_cw(f, hull["length_m"], hull["breadth_m"], hull["draft_m"], area_m2)
+                            for f in frs],
+                "--", color="tab:blue", label="Michell thin-ship theory")
     ax.set_xlabel("Froude number U / sqrt(g L)")
     ax.set_ylabel("C_w x 1000 (on the wetted surface at rest)")
     ax.set_title("Wigley hull, fixed, wave resistance")

@@ -42,8 +42,18 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
       num_steps - static_cast<int>(std::llround(cfg.output.resistance_average_s / dt));
   double resistance_sum_N = 0, resistance_sq_sum_N2 = 0;
   int resistance_samples = 0;
+  // The water's energy budget over the window (earth-frame velocities,
+  // HydrostaticStep::WaterEnergy_J): the hull's work R_w U dt = the change
+  // of the water's energy + what radiates and the sponge takes + the
+  // scheme's numerical dissipation (the remainder).
+  double hull_work_J = 0, radiated_J = 0, sponge_J = 0, water_energy_start_J = 0;
+  // The split correction's largest rise of a pressed column (flow/
+  // nonhydrostatic_correction.h), m: the next step's constraint undoes it.
+  double max_hull_surface_rise_m = 0, rise_sum_m = 0;
   for (int n = 0; n < num_steps; ++n) {
     const double t_new = (n + 1) * dt;
+    if (resistance && n == first_averaged_step)
+      water_energy_start_J = fc.step().WaterEnergy_J(state, fc.FrameVelocity(n * dt));
     fc.SampleHullAt(t_new, &hull);
     FrameMotion frame;
     frame.velocity_old_m_s = fc.FrameVelocity(n * dt);
@@ -68,8 +78,20 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     sum.max_linear_solves = std::max(sum.max_linear_solves, diag.contact.linear_solves);
     sum.max_residual_m3 = std::max(sum.max_residual_m3, diag.contact.residual_m3);
     sum.boundary_outflow_m3 += diag.boundary_outflow_m3;
+    max_hull_surface_rise_m =
+        std::max(max_hull_surface_rise_m, diag.nonhydrostatic.max_hull_surface_rise_m);
+    rise_sum_m += diag.nonhydrostatic.max_hull_surface_rise_m;
     if (resistance && n + 1 > first_averaged_step) {
       const double r_N = -fc.Loads(hull, state, t_new).force_N.x();
+      // The hull's earth-frame speed over the step: its motion in the frame
+      // plus the frame's.
+      const double u_m_s = (fc.PoseInFrame(t_new).x_m - fc.PoseInFrame(n * dt).x_m) / dt +
+                           0.5 * (frame.velocity_old_m_s.x() + frame.velocity_new_m_s.x());
+      hull_work_J += r_N * u_m_s * dt;
+      const HydrostaticStep::EnergySinks sinks =
+          fc.step().WaterEnergySinks(state, frame.velocity_new_m_s);
+      radiated_J += sinks.boundary_W * dt;
+      sponge_J += sinks.sponge_W * dt;
       resistance_sum_N += r_N;
       resistance_sq_sum_N2 += r_N * r_N;
       ++resistance_samples;
@@ -112,6 +134,10 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     out["hull_displaced_volume_m3"] = loads.displaced_volume_m3;
     out["hull_wetted_plan_area_m2"] = loads.wetted_plan_area_m2;
   }
+  if (cfg.flow.pressure == "nonhydrostatic" && fc.has_hull() && sum.steps > 0) {
+    out["nonhydrostatic_max_hull_surface_rise_m"] = max_hull_surface_rise_m;
+    out["nonhydrostatic_mean_hull_surface_rise_m"] = rise_sum_m / sum.steps;
+  }
   if (resistance && resistance_samples > 0) {
     const double mean_N = resistance_sum_N / resistance_samples;
     const double var_N2 =
@@ -131,6 +157,15 @@ FlowRunSummary RunFlowCase(FlowCase& fc, const StepObserver& observer, FlowState
     out["froude_number"] = u / std::sqrt(g * length_m);
     if (u > 0)
       out["wave_resistance_coefficient"] = mean_N / (0.5 * cfg.flow.density_kg_m3 * u * u * area_m2);
+    const double delta_water_J =
+        fc.step().WaterEnergy_J(state, fc.FrameVelocity(state.time_s)) - water_energy_start_J;
+    const double remainder_J = hull_work_J - delta_water_J - radiated_J - sponge_J;
+    out["energy_hull_work_J"] = hull_work_J;
+    out["delta_energy_water_J"] = delta_water_J;
+    out["energy_radiated_J"] = radiated_J;
+    out["energy_sponge_J"] = sponge_J;
+    out["energy_numerical_dissipation_J"] = remainder_J;
+    if (hull_work_J != 0) out["numerical_dissipation_share"] = remainder_J / hull_work_J;
   }
   if (cfg.output.wake_angle && fc.has_hull()) {
     const HullPose pose = fc.PoseInFrame(state.time_s);
