@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace rowflow {
@@ -33,6 +34,9 @@ class HullShape {
   // above still water: the integral over B of max(0, -freeboard_m - r_hat).
   // Exact where known, else by fine quadrature.
   virtual double DisplacedVolume_m3(double freeboard_m) const;
+  // Wetted surface at the design waterline, m^2 (both sides): the reference
+  // area of resistance coefficients; nullopt where the shape does not know it.
+  virtual std::optional<double> DesignWettedArea_m2() const { return std::nullopt; }
   virtual std::string name() const = 0;
 };
 

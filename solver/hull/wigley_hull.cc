@@ -60,7 +60,7 @@ double WigleyHull::DisplacedVolume_m3(double freeboard_m) const {
   return waterplane_m2 * ((t - a) - (t * t * t - a * a * a) / (3.0 * t * t));
 }
 
-double WigleyHull::DesignWettedArea_m2() const {
+std::optional<double> WigleyHull::DesignWettedArea_m2() const {
   // Parametric skin y = b(x) (1 - zeta^2) over x in (-L/2, L/2), z_w in
   // (-T, 0); dS = sqrt(1 + y_x^2 + y_z^2) dx dz, two sides. The integrand
   // is smooth: Gauss-Legendre on 48 x 48 points.

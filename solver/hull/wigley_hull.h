@@ -10,8 +10,6 @@
 // is capped there as for the other shapes.
 #pragma once
 
-#include <optional>
-
 #include "solver/hull/hull_shape.h"
 
 namespace rowflow {
@@ -32,7 +30,7 @@ class WigleyHull final : public HullShapeFromDepth<WigleyHull> {
   // Wetted surface below the design waterline, m^2 (both sides), by
   // Gauss-Legendre quadrature of the smooth parametric skin: the reference
   // area of C_w = R_w / (rho U^2 S / 2). 0.14884 L^2 for the standard form.
-  double DesignWettedArea_m2() const;
+  std::optional<double> DesignWettedArea_m2() const override;
   double length_m() const { return length_m_; }
   double freeboard_m() const { return freeboard_m_; }
   std::string name() const override { return "wigley"; }

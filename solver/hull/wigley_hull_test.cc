@@ -60,7 +60,7 @@ TEST(WigleyHull, DesignWettedAreaOfTheStandardForm) {
   // L / B = 10, L / T = 16: S = 0.1488 L^2 (the area the cooperative
   // Wigley experiments quote their coefficients on).
   const WigleyHull unit(1.0, 0.1, 0.0625, 0.03);
-  EXPECT_NEAR(unit.DesignWettedArea_m2(), 0.1488, 1e-4);
+  EXPECT_NEAR(*unit.DesignWettedArea_m2(), 0.1488, 1e-4);
   // Independent check: a midpoint rule on the same parametric skin.
   const int n = 800;
   double s = 0.0;
@@ -72,10 +72,10 @@ TEST(WigleyHull, DesignWettedAreaOfTheStandardForm) {
       s += std::sqrt(1 + y_x * y_x + y_z * y_z);
     }
   s *= 2.0 * (1.0 / n) * (0.0625 / n);
-  EXPECT_NEAR(unit.DesignWettedArea_m2(), s, 1e-6);
+  EXPECT_NEAR(*unit.DesignWettedArea_m2(), s, 1e-6);
   // Scales as L^2 at fixed proportions.
   const WigleyHull standard;
-  EXPECT_NEAR(standard.DesignWettedArea_m2(), 6.25 * unit.DesignWettedArea_m2(), 1e-12);
+  EXPECT_NEAR(*standard.DesignWettedArea_m2(), 6.25 * *unit.DesignWettedArea_m2(), 1e-12);
 }
 
 TEST(WigleyHull, RejectsNonPositiveDimensions) {

@@ -268,28 +268,27 @@ CaseConfig Parse(io::ConfigTable root, const std::string& source_path) {
         g.GetDouble("checkpoint_memory_mb", c.gradient.checkpoint_memory_mb, 1.0, 1e7);
   }
   root.CheckNoUnknownKeys();
-  if (c.output.resistance) {
-    if (!c.hull.enabled || c.scull)
-      throw io::ConfigError(src + ": output.resistance needs a towed hull (hull.enabled = true, "
-                                  "no [boat])");
-    if (c.output.resistance_reference_area_m2 == 0.0 && c.hull.shape != "wigley")
-      throw io::ConfigError(fmt::format(
-          "{}: output.resistance.reference_area_m2 = 0 (the design wetted area) is known for "
-          "hull.shape = \"wigley\" only; give it for hull.shape = \"{}\" (> 0 m^2)",
-          src, c.hull.shape));
-    if (!(c.output.resistance_average_s <= c.time.end_time_s))
-      throw io::ConfigError(fmt::format(
-          "{}: output.resistance.average_s = {} exceeds time.end_time_s = {}", src,
-          c.output.resistance_average_s, c.time.end_time_s));
-  }
+  if (c.output.resistance && (!c.hull.enabled || c.scull))
+    throw io::ConfigError(src + ": output.resistance needs a towed hull (hull.enabled = true, "
+                                "no [boat])");
   // Hull files are read now so that a bad offset table stops before any run.
   if (c.hull.enabled) {
+    std::unique_ptr<HullShape> shape;
     try {
-      MakeHullShape(c.hull);
+      shape = MakeHullShape(c.hull);
     } catch (const std::invalid_argument& e) {
       throw io::ConfigError(fmt::format("{}: hull: {}", src, e.what()));
     }
+    if (c.output.resistance && c.output.resistance_reference_area_m2 == 0.0 &&
+        !shape->DesignWettedArea_m2())
+      throw io::ConfigError(fmt::format(
+          "{}: output.resistance.reference_area_m2 = 0 (the design wetted area) is not known for "
+          "hull.shape = \"{}\"; give it (> 0 m^2)",
+          src, c.hull.shape));
   }
+  if (c.output.resistance && !(c.output.resistance_average_s <= c.time.end_time_s))
+    throw io::ConfigError(fmt::format("{}: output.resistance.average_s = {} exceeds time.end_time_s = {}",
+                                      src, c.output.resistance_average_s, c.time.end_time_s));
   return c;
 }
 

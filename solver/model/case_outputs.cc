@@ -202,8 +202,7 @@ void CaseOutputWriter::OnStep(const StepRecord& r) {
     probes_.AddRow(row);
     next_probe_s_ = r.time_s + o.probes_interval_s;
   }
-  if (o.resistance && case_.has_hull() && r.hull)
-    resistance_.AddRow({r.time_s, -case_.Loads(*r.hull, *r.state, r.time_s).force_N.x()});
+  if (r.wave_resistance_N) resistance_.AddRow({r.time_s, *r.wave_resistance_N});
   if (o.fields_interval_s > 0 && r.time_s + eps >= next_frame_s_) {
     WriteFrame(*r.state, r.time_s);
     next_frame_s_ = r.time_s + o.fields_interval_s;

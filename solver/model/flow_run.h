@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "solver/model/flow_case.h"
@@ -22,6 +23,8 @@ struct StepRecord {
   const FlowState* state = nullptr;
   const HullSamples* hull = nullptr;
   const StepDiagnostics* diagnostics = nullptr;
+  // With output.resistance: -F_x of the hull pressure at time_s, N.
+  std::optional<double> wave_resistance_N;
 };
 
 struct FlowRunSummary {
